@@ -1,0 +1,123 @@
+"""MuJoCo sim adapter: turns the simulator into the sensor frame LOLA's controller sees, and applies its commands.
+
+The controller never sees ground truth: joint encoders, the two FT sensors (foot frame), the eight pad switches
+(closing above `switch_threshold` = 30 N, paper "System overview") and the IMU inclination/rate. Commands are
+joint position targets applied at the servo rate (one physics step of 1 ms per control tick).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from controllers.types import LOLA_JOINTS, SensorFrame
+from models import LOLA_SCENE
+
+
+class SimDiverged(RuntimeError):
+    """The physics state became non-finite (NaN/Inf)."""
+
+
+def inclination_from_quat(quat_wxyz: np.ndarray) -> np.ndarray:
+    """Torso inclination [φx, φy] in [rad] from its world orientation: the tilt of the torso z axis.
+
+    φy > 0 leans forward (torso top toward +x), φx > 0 rotates about +x (top toward −y).
+    """
+    w, x, y, z = quat_wxyz
+    # Third column of the rotation matrix: the torso z axis in world coordinates.
+    zx = 2.0 * (x * z + w * y)
+    zy = 2.0 * (y * z - w * x)
+    zz = 1.0 - 2.0 * (x * x + y * y)
+    return np.array([np.arctan2(-zy, zz), np.arctan2(zx, zz)])
+
+
+@dataclass
+class SimConfig:
+    """Adapter settings. switch_threshold: pad switch closing force in [N]."""
+
+    switch_threshold: float = 30.0
+
+
+class LolaSim:
+    """Owns MjModel/MjData of the LOLA scene. `model`/`data` may be replaced when boards are added."""
+
+    def __init__(self, model: mujoco.MjModel | None = None, config: SimConfig | None = None):
+        self.model = model if model is not None else mujoco.MjModel.from_xml_path(str(LOLA_SCENE))
+        self.config = config or SimConfig()
+        self.data = mujoco.MjData(self.model)
+        self._index()
+
+    def _index(self) -> None:
+        m = self.model
+        self.qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in LOLA_JOINTS])
+        self.vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in LOLA_JOINTS])
+        self.act = np.array([m.actuator(n).id for n in LOLA_JOINTS])
+
+        def sl(name: str) -> slice:
+            s = m.sensor(name)
+            return slice(int(s.adr[0]), int(s.adr[0] + s.dim[0]))
+
+        self.s_force = [sl("l_ft_force"), sl("r_ft_force")]
+        self.s_torque = [sl("l_ft_torque"), sl("r_ft_torque")]
+        self.s_pads = [[sl(f"{f}_pad{i}").start for i in range(4)] for f in ("l", "r")]
+        self.s_quat = sl("imu_quat")
+        self.s_gyro = sl("imu_gyro")
+        self.torso_id = m.body("torso").id
+        self.dt = float(m.opt.timestep)
+
+    def replace_model(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Swap in a recompiled model (boards added) that kept the state."""
+        self.model, self.data = model, data
+        self._index()
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def set_configuration(self, base_pos: np.ndarray, base_quat_wxyz: np.ndarray, joints: np.ndarray) -> None:
+        d = self.data
+        d.qpos[:3] = base_pos
+        d.qpos[3:7] = base_quat_wxyz
+        d.qpos[self.qadr] = joints
+        d.qvel[:] = 0.0
+        d.ctrl[self.act] = joints
+        mujoco.mj_forward(self.model, d)
+
+    def pad_forces(self) -> np.ndarray:
+        """(2, 4) summed normal force per pad [N] (touch sensors): ground truth, not for the controller."""
+        sd = self.data.sensordata
+        return np.array([[sd[a] for a in row] for row in self.s_pads])
+
+    def read(self) -> SensorFrame:
+        """The sensor frame at the current time (one bulk copy of sensordata)."""
+        d = self.data
+        sd = d.sensordata.copy()
+        pads = np.array([[sd[a] > self.config.switch_threshold for a in row] for row in self.s_pads])
+        quat = sd[self.s_quat]
+        gyro = sd[self.s_gyro]
+        return SensorFrame(
+            t=float(d.time),
+            q=d.qpos[self.qadr].copy(),
+            qd=d.qvel[self.vadr].copy(),
+            ft_force_foot=np.stack([sd[s] for s in self.s_force]),
+            ft_torque_foot=np.stack([sd[s] for s in self.s_torque]),
+            pads=pads,
+            incl=inclination_from_quat(quat),
+            incl_rate=gyro[:2].copy(),
+        )
+
+    def apply(self, q_des: np.ndarray) -> None:
+        self.data.ctrl[self.act] = q_des
+
+    def step(self) -> None:
+        mujoco.mj_step(self.model, self.data)
+        if not np.isfinite(self.data.qacc).all() or not np.isfinite(self.data.qpos).all():
+            raise SimDiverged(f"simulation state became non-finite at t={self.data.time:.3f} s")
+
+    # ----- ground truth for metrics (never passed to the controller) --------------------------------
+    def com_world(self) -> np.ndarray:
+        return self.data.subtree_com[self.torso_id].copy()
+
+    def torso_pos(self) -> np.ndarray:
+        return self.data.xpos[self.torso_id].copy()

@@ -1,0 +1,89 @@
+"""Balance control, eq. (1), and force distribution with planned relative load factors.
+
+Section "Balance control and force distribution" of Sygulla & Rixen (2020), after Buschmann (2010):
+
+    ΔT^CoM = K [φ_d − φ_m, φ̇_d − φ̇_m]^T,  φ_d = φ̇_d = 0                                   (1)
+
+is a torque about the CoM (x and y only) added to the ideal wrench Λ_id, giving Λ_mod. Λ_mod is distributed to
+the feet with the relative load factors planned from the gait phase. In double support "a subsequent heuristic
+then modifies this initial distribution to realize the torques preferably via modification of the relative
+normal forces". The paper cites that heuristic (ref. 21) without stating it; ours:
+  1. the desired total CoP p_d follows from Λ_mod (torque about the CoM of a ground force at z = 0);
+  2. in double support, ρ_r += the shift of p_d along the left→right foot line / its length, clipped to [0, 1];
+  3. what remains of p_d is realised by the same CoP offset on every loaded foot, clipped to its sole minus a
+     margin, i.e. by foot torques T_x = r_y F_z, T_y = −r_x F_z about each TCP.
+The result λ_f,d = [T_x, T_y, F_z] per foot is in the torso frame T (the ideal pattern plans an upright torso,
+so T coincides with the world axes of the plan).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from controllers.params import Param
+
+SECTION = "Balance control and force distribution"
+PARAMS = [
+    Param("balance.kp_x", 1500.0, 500.0, 3000.0, "N m/rad", "K (φx)", "(1)", SECTION, "frontal inclination gain"),
+    Param("balance.kd_x", 150.0, 50.0, 300.0, "N m s/rad", "K (φ̇x)", "(1)", SECTION, "frontal rate gain"),
+    Param("balance.kp_y", 1500.0, 500.0, 3000.0, "N m/rad", "K (φy)", "(1)", SECTION, "sagittal inclination gain"),
+    Param("balance.kd_y", 150.0, 50.0, 300.0, "N m s/rad", "K (φ̇y)", "(1)", SECTION, "sagittal rate gain"),
+    Param("balance.cop_margin", 0.02, 0.0, 0.04, "m", "", "distribution", SECTION,
+          "distance kept between a foot's desired CoP and the sole edge"),
+]
+
+
+class Distribution(NamedTuple):
+    """Output of one tick. lambda_d_torso: (2, 3) [T_x, T_y, F_z] per foot about its TCP; rho: (2,) loads."""
+
+    lambda_d_torso: np.ndarray
+    rho: np.ndarray
+    delta_T_com: np.ndarray
+    cop_desired: np.ndarray
+
+
+def balance_torque(p: dict, incl: np.ndarray, incl_rate: np.ndarray) -> np.ndarray:
+    """Eq. (1) with φ_d = φ̇_d = 0: ΔT^CoM = [ΔT_x, ΔT_y, 0] in [N m]."""
+    return np.array([
+        -p["balance.kp_x"] * incl[0] - p["balance.kd_x"] * incl_rate[0],
+        -p["balance.kp_y"] * incl[1] - p["balance.kd_y"] * incl_rate[1],
+        0.0,
+    ])
+
+
+def desired_cop(F: np.ndarray, T_com: np.ndarray, com: np.ndarray) -> np.ndarray:
+    """Ground point p (z = 0) at which force F produces torque T_com about the CoM: T = (p − c) × F."""
+    r_z = -com[2]
+    r_y = (T_com[0] + r_z * F[1]) / F[2]
+    r_x = (r_z * F[0] - T_com[1]) / F[2]
+    return com[:2] + np.array([r_x, r_y])
+
+
+def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_xy: np.ndarray,
+               rho_planned: np.ndarray, contact_planned: np.ndarray, sole_half: tuple[float, float]) -> Distribution:
+    """Distribute Λ_mod = (F, T_com) to the feet (see module docstring).
+
+    Args:
+        F, T_com: total force [N] and torque about the CoM [N m], world/torso axes.
+        com: (3,) planned CoM [m]; tcp_xy: (2, 2) TCP positions [m]; rho_planned: (2,) planned loads.
+        contact_planned: (2,) bool; sole_half: (half length, half width) of the sole [m].
+    """
+    p_d = desired_cop(F, T_com, com)
+    rho = rho_planned.astype(float).copy()
+    if contact_planned[0] and contact_planned[1]:
+        seg = tcp_xy[1] - tcp_xy[0]
+        L2 = float(seg @ seg)
+        p_plan = rho[0] * tcp_xy[0] + rho[1] * tcp_xy[1]
+        if L2 > 1e-6:
+            rho[1] = np.clip(rho[1] + float((p_d - p_plan) @ seg) / L2, 0.0, 1.0)
+            rho[0] = 1.0 - rho[1]
+    offset = p_d - (rho[0] * tcp_xy[0] + rho[1] * tcp_xy[1])
+    m = p["balance.cop_margin"]
+    lim = np.array([sole_half[0] - m, sole_half[1] - m])
+    lam = np.zeros((2, 3))
+    for f in range(2):
+        r = np.clip(offset, -lim, lim)
+        Fz = rho[f] * F[2]
+        lam[f] = [r[1] * Fz, -r[0] * Fz, Fz]
+    return Distribution(lam, rho, np.zeros(3), p_d)

@@ -1,0 +1,156 @@
+"""Contact forces through CoM acceleration, eqs. (23)-(27) (Sygulla & Rixen 2020).
+
+A point mass m at the CoM, in the torso frame T. Vertical force errors e_f,3 = F_z,d - F_z of the feet in
+contact ask for a CoM acceleration (23); a virtual spring/damper keeps the CoM height (25); the feet in
+contact realise the acceleration by integrating it into their vertical velocity (26), which is added to
+the third component of the force-control output ẇ_f,λ of (8).
+
+Sign of (24)/(26), checked against the text ("late contact: the vertical force on the contacting foot
+is higher than expected; consequently the controller commands a downwards acceleration of the CoM"):
+- (23): F_z > F_z,d gives e_z < 0, so Δz̈_c = e_z / m < 0, a downward CoM acceleration. Right, since the
+  total ground force is m (g + z̈_c): lowering z̈_c by |e_z|/m lowers the force by |e_z|.
+- The feet in contact stand still in space, so with w_f,3 = z_TCP - z_c we get z_c = z_TCP - w_f,3 and
+  z̈_c = -ẅ_f,3. The acceleration Δz̈_c therefore needs Δẅ_f,3 = -Δz̈_c, i.e.
+  Δẇ_f,3 = -∫ Δz̈_c dτ: the minus sign of (24)/(26) is right. For e_z < 0 the command Δẇ_f,3 grows
+  positive, so w_f,3 increases: the feet move up relative to the CoM, i.e. the CoM moves down.
+  (tests/test_com_acceleration.py::test_sign_too_high_force_lowers_com checks this.)
+- (25) follows the same logic: a CoM below its reference (z_c,ref - z_c > 0) asks for an upward
+  acceleration, so w_f,3 decreases (the legs extend).
+
+Other notes on the PDF text:
+- "K = 4.500 N/m", "652.000 N/m" use the thousands dot: K = 4500 N/m, ground stiffness 652 000 N/m.
+- (27) m Δz̈_c + D Δż_c + K Δz_c = e_z holds for g_c = 1. With the gain g_c of (26) the closed loop is
+  m Δz̈_c + g_c D Δż_c + g_c K Δz_c = g_c e_z (effective mass m / g_c); the static compliance 1/K is
+  unchanged. The test compares against this g_c form.
+- The rate limiter on a_f makes a_f continuous (C^0), not C^2 as the text says; Δẇ_f,3 is then C^0 and
+  the foot position C^1.
+- Choice: g_c is applied inside the integral (∫ g_c (...) dτ), identical for a constant g_c, so that a
+  live edit of g_c changes the slope and does not scale the stored integral (no velocity jump).
+
+See also: controllers.early_contact (the other feed-forward of the force controller).
+"""
+from __future__ import annotations
+
+from typing import Mapping, NamedTuple
+
+from controllers.early_contact import resolve_params
+from controllers.params import Param
+
+SECTION = "Contact forces through CoM acceleration"
+
+PARAMS: list[Param] = [
+    Param("com_accel.enabled", 1.0, 0.0, 1.0, "1", "", "(26)", SECTION,
+          "CoM-acceleration force control on; off = zero vertical velocity modification", kind="bool"),
+    Param("com_accel.K", 4500.0, 2000.0, 9000.0, "N/m", "K", "(25), (27)", SECTION,
+          "Virtual spring of the CoM height tracking"),
+    Param("com_accel.D", 300.0, 100.0, 600.0, "N s/m", "D", "(25), (27)", SECTION,
+          "Virtual damper of the CoM height tracking"),
+    Param("com_accel.m", 62.0, 50.0, 75.0, "kg", "m", "(23), (25)", SECTION,
+          "Total robot mass of the point-mass model"),
+    Param("com_accel.g_c", 0.26, 0.0, 0.5, "1", "g_c", "(26)", SECTION,
+          "Gain limiting the bandwidth of the CoM dynamics feedback"),
+    Param("com_accel.dt_ramp", 0.02, 0.01, 0.05, "s", "1/max|ȧ|", "(23) text", SECTION,
+          "Rate limit of the contact activations a_l, a_r: full 0 -> 1 change takes dt_ramp"),
+]
+
+
+class ComAccelerationOutput(NamedTuple):
+    """Result of one tick: Δẇ_f,λ,3 of (26) per foot, in [m/s], third component of w_f (torso frame).
+
+    Add each to the third component of the force-control output ẇ_f,λ of (8) of that foot.
+    """
+
+    dw_l3: float
+    dw_r3: float
+
+
+def rate_limit(value: float, target: float, max_step: float) -> float:
+    """Move `value` towards `target` by at most `max_step`; snaps onto the target within 1e-12."""
+    if abs(target - value) <= max_step + 1e-12:
+        return target
+    return value + max_step if target > value else value - max_step
+
+
+class ComAcceleration:
+    """Vertical CoM acceleration from force errors (23), height tracking (25), foot velocities (26).
+
+    Attributes:
+        a_l, a_r: rate-limited contact activations a_f in [0, 1].
+        e_z: combined vertical force error a_l e_l,3 + a_r e_r,3 in [N], (23).
+        ddz_c: Δz̈_c = e_z / m in [m/s^2], (23).
+        ddz_c_h: Δz̈_c,h of (25) in [m/s^2].
+        integral: ∫ g_c (e_z/m + Δz̈_c,h) dτ in [m/s] (g_c inside, see module notes); 0 while a_l = a_r = 0.
+        dw_l3, dw_r3: outputs Δẇ_f,λ,3 = -a_f * integral in [m/s], (26).
+    """
+
+    a_l: float
+    a_r: float
+    e_z: float
+    ddz_c: float
+    ddz_c_h: float
+    integral: float
+    dw_l3: float
+    dw_r3: float
+
+    def __init__(self, params: Mapping[str, float] | None = None, dt: float = 0.001):
+        """Args:
+            params: name -> value for the keys of `PARAMS` (missing keys: defaults); a ParamSet works.
+            dt: control sample time in [s].
+        """
+        if dt <= 0.0:
+            raise ValueError(f"dt must be > 0, got {dt}")
+        self.dt = float(dt)
+        self._p = resolve_params(params, PARAMS)
+        self.reset()
+
+    def update_params(self, params: Mapping[str, float]) -> None:
+        """Re-read the parameters; they apply from the next `step`."""
+        self._p = resolve_params(params, PARAMS)
+
+    @property
+    def enabled(self) -> bool:
+        return self._p["com_accel.enabled"] >= 0.5
+
+    def reset(self) -> None:
+        """No contact, integrator at zero."""
+        self.a_l = self.a_r = 0.0
+        self.e_z = self.ddz_c = self.ddz_c_h = 0.0
+        self.integral = 0.0
+        self.dw_l3 = self.dw_r3 = 0.0
+
+    def step(self, e_l3: float, e_r3: float, contact_l: bool, contact_r: bool,
+             z_err: float, dz_err: float) -> ComAccelerationOutput:
+        """Advance one tick.
+
+        Args:
+            e_l3, e_r3: vertical force errors F_z,d - F_z of the left/right foot in [N], torso frame.
+            contact_l, contact_r: the foot touches the ground (any pad switch closed).
+            z_err: CoM height error z_c,ref - z_c in [m], torso frame.
+            dz_err: CoM vertical velocity error ż_c,ref - ż_c in [m/s], torso frame.
+
+        Returns:
+            Δẇ_f,λ,3 of (26) for the left and right foot in [m/s].
+        """
+        p = self._p
+        if not self.enabled:
+            self.reset()
+            return ComAccelerationOutput(0.0, 0.0)
+        step = self.dt / p["com_accel.dt_ramp"]  # max|ȧ| dt = dt / 0.02 s
+        self.a_l = rate_limit(self.a_l, 1.0 if contact_l else 0.0, step)
+        self.a_r = rate_limit(self.a_r, 1.0 if contact_r else 0.0, step)
+        m = p["com_accel.m"]
+        self.e_z = self.a_l * float(e_l3) + self.a_r * float(e_r3)                          # (23)
+        self.ddz_c = self.e_z / m                                                           # (23)
+        self.ddz_c_h = (p["com_accel.K"] * float(z_err) + p["com_accel.D"] * float(dz_err)) / m  # (25)
+        if self.a_l == 0.0 and self.a_r == 0.0:
+            self.integral = 0.0  # no contact: reset (text after (24))
+        else:
+            self.integral += p["com_accel.g_c"] * (self.ddz_c + self.ddz_c_h) * self.dt    # (26), Euler
+        self.dw_l3 = -self.a_l * self.integral                                              # (26)
+        self.dw_r3 = -self.a_r * self.integral
+        return ComAccelerationOutput(self.dw_l3, self.dw_r3)
+
+    def signals(self) -> dict[str, float]:
+        """The named signals of the last tick, for telemetry."""
+        return {"a_l": self.a_l, "a_r": self.a_r, "e_z": self.e_z, "ddz_c": self.ddz_c,
+                "ddz_c_h": self.ddz_c_h, "integral": self.integral, "dw_l3": self.dw_l3, "dw_r3": self.dw_r3}

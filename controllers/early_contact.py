@@ -1,0 +1,226 @@
+"""Early contacts: detection, feed-forward (11)-(12) and contact transition (Sygulla & Rixen 2020).
+
+One `EarlyContact` per foot f in {l, r}, stepped once per control tick (dt = 0.001 s):
+
+1. Detection: inside the early-contact window (foot in its planned swing, planned double support not
+   begun), an early contact is detected once any pad switch of the foot is closed AND the measured
+   vertical force F_z > F_ec,th. The activation factor a_ec is set to 1 and faded out linearly over
+   Δt_a once the planned double support begins.
+2. Feed-forward (12): Δẇ_ec = lpf(T, -a_ec S_i ẇ_id), in the selected directions [γ̇x, γ̇y, ż].
+3. Contact transition: right after t_ec, b_f and the relative load ρ_f (towards ρ_ec = F_z,ec / F_z,total)
+   are faded in linearly over Δt_b.
+
+Notes on the PDF text (checked against the stated purpose):
+- (12) reads "S_i^I lpf(...)"; the selection matrix is binary and maps back to the task space, so it is
+  the transpose S_i^T. This module works in the selected coordinates, i.e. returns lpf(T, -a_ec S_i ẇ_id).
+- "99 % build-up in 5T" does not hold for the paper's own filter F(s) = 1/(T^2 s^2 + 2 T s + 1): its step
+  response 1 - (1 + t/T) e^(-t/T) is 96.0 % at 5T and reaches 99 % at 6.64T (about 20 ms for T = 3 ms).
+  99 % in 5T is the first-order figure (1 - e^-5). tests/test_early_contact.py checks the true values.
+
+See also: controllers.lowpass.LowPass2 (lpf), controllers.com_acceleration (the other feed into (5)).
+"""
+from __future__ import annotations
+
+from typing import Mapping, NamedTuple, Sequence
+
+import numpy as np
+
+from controllers.lowpass import LowPass2
+from controllers.params import Param
+
+SECTION = "Early contacts"
+
+PARAMS: list[Param] = [
+    Param("early_contact.enabled", 1.0, 0.0, 1.0, "1", "", "(11)", SECTION,
+          "Early-contact method on; off = reference (outputs equal the planned inputs)", kind="bool"),
+    Param("early_contact.F_th", 100.0, 50.0, 200.0, "N", "F_ec,th", "Early-contact detection", SECTION,
+          "Vertical force above which a closed pad switch counts as an early contact"),
+    Param("early_contact.dt_a", 0.1, 0.05, 0.2, "s", "Δt_a", "(12)", SECTION,
+          "Linear fade-out time of a_ec after the planned double support begins"),
+    Param("early_contact.T_ff", 0.003, 0.002, 0.01, "s", "T", "(12)", SECTION,
+          "Time constant of the feed-forward jerk filter lpf"),
+    Param("early_contact.dt_b", 0.05, 0.02, 0.1, "s", "Δt_b", "Fig. 5", SECTION,
+          "Linear fade-in time of b_f and of the modified load after t_ec"),
+    Param("early_contact.F_z_ec", 30.0, 15.0, 60.0, "N", "F_z,ec", "Fig. 5", SECTION,
+          "Low normal force kept on the early-contact foot (instead of a zero-force reference)"),
+]
+
+_EPS = 1e-9  # [s] / [1] snap tolerance so ramps end exactly on their last tick despite float time
+
+
+def resolve_params(params: Mapping[str, float] | None, decls: Sequence[Param]) -> dict[str, float]:
+    """Values for `decls` from `params` (missing keys: defaults), range-checked (raises InvalidParam)."""
+    params = {} if params is None else params
+    return {p.name: p.coerce(params[p.name]) if p.name in params else p.default for p in decls}
+
+
+def linear_ramp(elapsed: float, duration: float) -> float:
+    """Linear fade-in clip(elapsed / duration, 0, 1); 1 exactly once elapsed >= duration - 1e-9 s."""
+    if elapsed >= duration - _EPS:
+        return 1.0
+    return max(0.0, elapsed / duration)
+
+
+def other_foot_rho(rho_f: float) -> float:
+    """Relative load of the opposite foot: the relative loads of both feet sum to 1 (Fig. 5 text)."""
+    return 1.0 - rho_f
+
+
+class EarlyContactOutput(NamedTuple):
+    """Result of one tick.
+
+    Attributes:
+        b_f: blending factor position (0) / force (1) control of this foot for (5), in [0, 1].
+        rho_f: relative load of this foot, in [0, 1]; the other foot gets `other_foot_rho(rho_f)`.
+        dw_ec: feed-forward Δẇ_ec of (12) in [γ̇x, γ̇y, ż] = [1/s, 1/s, m/s] (torso frame), shape (3,).
+    """
+
+    b_f: float
+    rho_f: float
+    dw_ec: np.ndarray
+
+
+class EarlyContact:
+    """Early-contact state machine of one foot.
+
+    Attributes:
+        a_ec: activation factor a_ec in [0, 1].
+        detected: an early contact was detected in the current swing.
+        t_ec: time of the early-contact event in [s] (nan if none this swing).
+        t_ds: time the planned double support was first seen after t_ec in [s] (nan if not yet).
+        b_f: blending factor output, [1].
+        rho_f: relative load output, [1].
+        rho_ec: current target load F_z,ec / F_z,total, [1].
+        dw_ec_raw: unfiltered feed-forward -a_ec S_i ẇ_id, shape (3,).
+        dw_ec: filtered feed-forward Δẇ_ec (12), shape (3,).
+    """
+
+    a_ec: float
+    detected: bool
+    t_ec: float
+    t_ds: float
+    b_f: float
+    rho_f: float
+    rho_ec: float
+    dw_ec_raw: np.ndarray
+    dw_ec: np.ndarray
+
+    def __init__(self, params: Mapping[str, float] | None = None, dt: float = 0.001):
+        """Args:
+            params: name -> value for the keys of `PARAMS` (missing keys: defaults); a ParamSet works.
+            dt: control sample time in [s].
+        """
+        self.dt = float(dt)
+        self._p = resolve_params(params, PARAMS)
+        self._lpf = LowPass2(self._p["early_contact.T_ff"], self.dt, shape=(3,))
+        self._prev_window = False
+        self._new_swing()
+        self.b_f = 0.0
+        self.rho_f = 0.0
+
+    def update_params(self, params: Mapping[str, float]) -> None:
+        """Re-read the parameters; they apply from the next `step`. A new T keeps the filter output."""
+        new = resolve_params(params, PARAMS)
+        if new["early_contact.T_ff"] != self._p["early_contact.T_ff"]:
+            self._lpf = LowPass2(new["early_contact.T_ff"], self.dt, shape=(3,), initial=self._lpf.y)
+        self._p = new
+
+    @property
+    def enabled(self) -> bool:
+        return self._p["early_contact.enabled"] >= 0.5
+
+    def _new_swing(self) -> None:
+        """Forget the last early contact: one early contact per swing."""
+        self.a_ec = 0.0
+        self.detected = False
+        self.t_ec = float("nan")
+        self.t_ds = float("nan")
+        self.rho_ec = 0.0
+        self._released_b = False
+        self._released_rho = False
+        self.dw_ec_raw = np.zeros(3)
+        self.dw_ec = np.asarray(self._lpf.y, dtype=float).copy()
+
+    def step(self, t: float, in_window: bool, ds_started: bool, pads_closed: Sequence[bool], F_z: float,
+             w_dot_id_sel: np.ndarray, b_planned: float, rho_planned: float, F_z_total: float) -> EarlyContactOutput:
+        """Advance one tick.
+
+        Args:
+            t: time in [s].
+            in_window: early-contact window, i.e. the foot is in its planned swing and the planned double
+                support has not begun. Its rising edge (swing start) resets the detection.
+            ds_started: the planned double-support phase that ends this swing has begun (level signal;
+                only its first True after t_ec matters).
+            pads_closed: the pad contact switches of this foot (any closed = pad contact).
+            F_z: measured vertical force of this foot in [N], torso frame, > 0 pushing the foot up.
+            w_dot_id_sel: planned ideal velocity S_i ẇ_id = [γ̇x, γ̇y, ż] of this foot, shape (3,).
+            b_planned: planned blending factor b_f, [1].
+            rho_planned: planned relative load ρ_f of this foot, [1].
+            F_z_total: total desired normal force of both feet in [N] (> 0).
+
+        Returns:
+            b_f, rho_f and Δẇ_ec (see `EarlyContactOutput`).
+        """
+        rising = in_window and not self._prev_window
+        self._prev_window = bool(in_window)
+        w_id = np.asarray(w_dot_id_sel, dtype=float).reshape(3)
+        if not self.enabled:  # reference behaviour
+            self._lpf.reset(0.0)
+            self._new_swing()
+            self.b_f, self.rho_f = float(b_planned), float(rho_planned)
+            return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec.copy())
+        if rising:
+            self._new_swing()
+        self._detect(t, in_window, pads_closed, F_z)
+        self._activation(t, ds_started)
+        # (12): unfiltered -a_ec S_i ẇ_id, filtered with lpf(T, .) every tick (decays to 0 when a_ec = 0).
+        self.dw_ec_raw = -self.a_ec * w_id
+        self.dw_ec = np.asarray(self._lpf(self.dw_ec_raw), dtype=float).copy()
+        self._transition(t, float(b_planned), float(rho_planned), float(F_z_total))
+        return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec.copy())
+
+    def _detect(self, t: float, in_window: bool, pads_closed: Sequence[bool], F_z: float) -> None:
+        if self.detected or not in_window:
+            return
+        if any(bool(c) for c in pads_closed) and F_z > self._p["early_contact.F_th"]:
+            self.detected = True
+            self.t_ec = float(t)
+            self.a_ec = 1.0
+
+    def _activation(self, t: float, ds_started: bool) -> None:
+        """a_ec = 1 from t_ec; linear fade-out to 0 over Δt_a from the planned double-support start."""
+        if not self.detected:
+            return
+        if ds_started and np.isnan(self.t_ds):
+            self.t_ds = float(t)
+        if not np.isnan(self.t_ds):
+            self.a_ec = 1.0 - linear_ramp(t - self.t_ds, self._p["early_contact.dt_a"])
+
+    def _transition(self, t: float, b_planned: float, rho_planned: float, F_z_total: float) -> None:
+        """Fade in b_f -> 1 and ρ_f -> ρ_ec over Δt_b after t_ec; hand over to the plan without a jump.
+
+        Combination: out = max(planned, modified) until the planned double support has begun AND the
+        planned value has reached the modified one; from then on (latched) out = planned. Plain max would
+        keep b_f = 1 and ρ_f = ρ_ec (30 N) on this foot until its next swing starts, i.e. also while the
+        plan unloads it before lift-off, and then jump; the latch hands over at a tick where both agree.
+        """
+        self.b_f, self.rho_f = b_planned, rho_planned
+        if not self.detected:
+            return
+        s = linear_ramp(t - self.t_ec, self._p["early_contact.dt_b"])
+        F_ec = self._p["early_contact.F_z_ec"]
+        self.rho_ec = min(1.0, F_ec / F_z_total) if F_z_total > 0.0 else 0.0
+        b_mod, rho_mod = s, s * self.rho_ec
+        handover = not np.isnan(self.t_ds)
+        self._released_b = self._released_b or (handover and b_planned >= b_mod)
+        self._released_rho = self._released_rho or (handover and rho_planned >= rho_mod)
+        if not self._released_b:
+            self.b_f = max(b_planned, b_mod)
+        if not self._released_rho:
+            self.rho_f = max(rho_planned, rho_mod)
+
+    def signals(self) -> dict[str, float | bool | np.ndarray]:
+        """The named signals of the last tick, for telemetry."""
+        return {"a_ec": self.a_ec, "detected": self.detected, "t_ec": self.t_ec, "t_ds": self.t_ds,
+                "b_f": self.b_f, "rho_f": self.rho_f, "rho_ec": self.rho_ec,
+                "dw_ec_raw": self.dw_ec_raw.copy(), "dw_ec": self.dw_ec.copy()}

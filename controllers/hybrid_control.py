@@ -1,0 +1,82 @@
+"""Hybrid position/force control, eqs (2)-(10), with the static full-contact model U, eq. (13).
+
+Section "Hybrid position/force control" of Sygulla & Rixen (2020) (after Sygulla et al. 2017). Per foot f the
+force-controlled coordinates are  w_f = S_f w_mod = [sin γx, sin γy, z_TCP − z_c]  (4), in the torso frame T, and
+the wrench λ_f = [T_x, T_y, F_z] about the TCP (7). Per tick:
+
+    ẇ_f,λ = V (λ̇_f,d + (λ_f,d − λ_f)/δ),  V = U^-1                                   (8), from (6)
+    ẇ_f,x = K_x [S_f(w_id − w_mod) + diag(0,0,1) S_f̄(w_mod − w_id)]                  (10), extends (9)
+    Δẇ_f  = b_f ẇ_f,λ + (1 − b_f) ẇ_f,x                                               (5)
+    Δw_f  = ∫ Δẇ_f dt,  w_mod = w_id + Δw                                           (2), (3)
+
+Extra velocity terms of the other methods (early-contact feed-forward (11), CoM acceleration (26)) are added by
+the caller through `extra`. The partial-foothold method replaces V by V_full + g_p (V_f(t) − V_full) (21).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.params import Param
+
+SECTION = "Hybrid position/force control"
+PARAMS = [
+    Param("hybrid.delta", 0.032, 0.02, 0.1, "s", "δ", "(6), (8)", SECTION, "force error time constant"),
+    Param("hybrid.K_x", 10.0, 2.0, 30.0, "1/s", "K_x", "(9), (10)", SECTION, "position-control gain in swing"),
+    Param("hybrid.c_z", 4.1e7, 2.0e7, 8.0e7, "N/m^3", "c_z", "(13)", SECTION,
+          "ground stiffness per contact area (calibrated on the simulated contact)"),
+    Param("hybrid.t_blend", 0.04, 0.02, 0.1, "s", "", "b_f in (5)", SECTION,
+          "ramp time of b_f after touchdown and before lift-off"),
+    Param("hybrid.max_tilt", 0.25, 0.1, 0.4, "1", "", "(4)", SECTION,
+          "limit on |sin γ| of the force-controlled foot tilt (kinematic safety)"),
+    Param("hybrid.max_dz", 0.10, 0.04, 0.15, "m", "", "(4)", SECTION,
+          "limit on |Δ(z_TCP − z_c)| of the force-controlled height (kinematic safety)"),
+]
+
+
+class HybridControl:
+    """State: Δw (2, 3), the integrated modifications of both feet; λ_d of the previous tick for λ̇_d."""
+
+    def __init__(self, dt: float):
+        self.dt = dt
+        self.dw = np.zeros((2, 3))
+        self.dw_dot = np.zeros((2, 3))
+        self.w_dot_lambda = np.zeros((2, 3))
+        self.force_error = np.zeros((2, 3))
+        self._lam_d_prev: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self.dw[:] = 0.0
+        self._lam_d_prev = None
+
+    def step(self, p: dict, lam_d: np.ndarray, lam: np.ndarray, b: np.ndarray, V: np.ndarray,
+             lam_d_ff: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
+        """Advance one tick. Returns Δw (2, 3).
+
+        Args:
+            lam_d, lam: (2, 3) desired and measured wrenches [T_x, T_y, F_z].
+            b: (2,) blending factors; V: (2, 3, 3) inverse contact models.
+            lam_d_ff: (2, 3) the planned (feed-forward) part of λ_f,d, whose finite difference is λ̇_f,d in (8).
+                Our choice: differentiating the full λ_f,d would differentiate the balance feedback (1) too, a
+                D-term on measured inclination rates, which shook the stiff position-controlled feet in
+                simulation; the paper does not say how λ̇_f,d is obtained.
+            extra: (2, 3) velocity terms of the other methods, added to Δẇ.
+        """
+        lam_d_dot = np.zeros((2, 3)) if self._lam_d_prev is None else (lam_d_ff - self._lam_d_prev) / self.dt
+        self._lam_d_prev = lam_d_ff.copy()
+        self.lambda_d_dot = lam_d_dot
+        self.force_error = lam_d - lam
+        target_rate = lam_d_dot + self.force_error / p["hybrid.delta"]
+        self.w_dot_lambda = np.einsum("fij,fj->fi", V, target_rate)  # (8)
+        kx = p["hybrid.K_x"]
+        w_dot_x = -kx * self.dw  # (9): w_id − w_mod = −Δw
+        w_dot_x[0, 2] += kx * self.dw[1, 2]  # (10): follow the other foot's height modification
+        w_dot_x[1, 2] += kx * self.dw[0, 2]
+        bb = b[:, None]
+        self.dw_dot = bb * self.w_dot_lambda + (1.0 - bb) * w_dot_x  # (5)
+        if extra is not None:
+            self.dw_dot += extra
+        self.dw += self.dw_dot * self.dt
+        lim_t, lim_z = p["hybrid.max_tilt"], p["hybrid.max_dz"]
+        np.clip(self.dw[:, :2], -lim_t, lim_t, out=self.dw[:, :2])
+        np.clip(self.dw[:, 2], -lim_z, lim_z, out=self.dw[:, 2])
+        return self.dw

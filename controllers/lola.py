@@ -1,0 +1,173 @@
+"""The LOLA control core: `LolaController.step(sensors) -> JointCommand` at 1 kHz.
+
+Signal flow of Fig. 3 in Sygulla & Rixen (2020): ideal walking pattern (walking_pattern.py) → balance control and
+force distribution (balance.py, eq. 1) → hybrid position/force control per foot (hybrid_control.py, eqs 2-10,
+with the methods of the paper plugged in: early contacts (11)-(12), partial footholds (21), CoM acceleration
+(26)) → velocity-level inverse kinematics (lola_kinematics.py) → joint position targets. Fall detection shuts
+the joints down like LOLA's safety stop. Imports numpy and pinocchio only: it could run on the robot.
+"""
+from __future__ import annotations
+
+from typing import Iterable
+
+import numpy as np
+
+from controllers import balance, hybrid_control, walking_pattern
+from controllers.balance import balance_torque, distribute
+from controllers.contact_model import PadLayout, v_full
+from controllers.hybrid_control import HybridControl
+from controllers.lola_kinematics import LolaKinematics
+from controllers.params import Param, ParamSet
+from controllers.types import JointCommand, SensorFrame
+
+# Part of the foot below the FT sensor (models/lola.xml, body *_foot): compensated statically.
+FOOT_MASS_BELOW_FT = 1.2  # [kg]
+FOOT_COM_BELOW_FT = np.array([0.0, 0.0, -0.045])  # [m], FT site frame
+GRAVITY = 9.81
+
+SECTION_SAFETY = "Safety"
+SECTION_IK = "Inverse kinematics"
+CORE_PARAMS = [
+    Param("ik.gain", 100.0, 20.0, 300.0, "1/s", "", "velocity IK", SECTION_IK, "task-error feedback gain"),
+    Param("safety.max_incl_deg", 20.0, 5.0, 45.0, "deg", "φ_max", "fall detection", SECTION_SAFETY,
+          "torso inclination that stops the run (status fell)"),
+    Param("safety.min_com_height", 0.6, 0.3, 0.85, "m", "", "fall detection", SECTION_SAFETY,
+          "CoM height above the lowest foot, from kinematics and IMU, that stops the run"),
+]
+
+
+def lola_param_decls() -> list[Param]:
+    """Every LOLA parameter, in slider order."""
+    from controllers import com_acceleration, early_contact, partial_footholds
+
+    decls: list[Param] = []
+    for mod in (walking_pattern, balance, hybrid_control, early_contact, partial_footholds, com_acceleration):
+        decls += mod.PARAMS
+    return decls + CORE_PARAMS
+
+
+def foot_rotation(sin_gx: float, sin_gy: float) -> np.ndarray:
+    """Foot orientation for tilt coordinates [sin γx, sin γy] (4): rotations about the torso x and y axes."""
+    gx, gy = np.arcsin(sin_gx), np.arcsin(sin_gy)
+    cx, sx, cy, sy = np.cos(gx), np.sin(gx), np.cos(gy), np.sin(gy)
+    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    return Rx @ Ry
+
+
+class LolaController:
+    """LOLA's walking controller. Construct, then call `step` once per servo tick (dt = 1 ms)."""
+
+    def __init__(self, robot_path: str, params: ParamSet | None = None, dt: float = 0.001):
+        self.dt = dt
+        self.params = params if params is not None else ParamSet.from_decls(lola_param_decls())
+        self.kin = LolaKinematics(robot_path)
+        self.layout = PadLayout.default()
+        self.sole_half = (0.11, 0.065)
+        self.hybrid = HybridControl(dt)
+        self.status = "walking"
+        self.fall_time: float | None = None
+        self.fall_reason = ""
+        self.signals: dict[str, object] = {}
+        self.plan()
+
+    # ----- planning ---------------------------------------------------------------------------------
+    def plan(self) -> None:
+        """(Re)plan the whole walk from the current parameters and compute the initial standing pose."""
+        p = self.params.values
+        self.pattern = walking_pattern.plan_walk(p, self.kin.mass, self.dt)
+        j0 = np.array([0, 0, -0.5, 1.0, -0.5, 0] * 2, float)
+        q0 = self.kin.full_q(j0, (0.0, 0.0, 1.0))
+        self.q_ik = self.kin.solve_pose(q0, self.pattern.com[0], self.pattern.foot_pos[0], iters=60)
+        self.hybrid.reset()
+        self.status, self.fall_time, self.fall_reason = "walking", None, ""
+
+    def initial_configuration(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(base position, base quaternion w-x-y-z, joints) of the planned start pose, for the simulator."""
+        q = self.q_ik
+        x, y, z, w = q[3:7]
+        return q[:3].copy(), np.array([w, x, y, z]), q[7:].copy()
+
+    # ----- sensing ----------------------------------------------------------------------------------
+    def measured_wrenches(self, s: SensorFrame, tcp_T, ft_T) -> np.ndarray:
+        """λ_f = A_TF λ_f,m (7): [T_x, T_y, F_z] of the ground on each foot about its TCP, torso frame. (2, 3)"""
+        lam = np.zeros((2, 3))
+        g_T = np.array([0.0, 0.0, -GRAVITY])
+        for f in range(2):
+            R = ft_T[f].rotation
+            f_grf = -(R @ s.ft_force_foot[f]) - FOOT_MASS_BELOW_FT * g_T
+            r_c = R @ FOOT_COM_BELOW_FT
+            tau_site = -(R @ s.ft_torque_foot[f]) - np.cross(r_c, FOOT_MASS_BELOW_FT * g_T)
+            tau_tcp = tau_site + np.cross(ft_T[f].translation - tcp_T[f].translation, f_grf)
+            lam[f] = [tau_tcp[0], tau_tcp[1], f_grf[2]]
+        return lam
+
+    def planned_blend(self, k: int) -> np.ndarray:
+        """Planned b_f: 1 in planned contact, ramped over hybrid.t_blend after touchdown and before lift-off."""
+        pat, tb = self.pattern, self.params["hybrid.t_blend"]
+        b = np.minimum(pat.since_touchdown[k] / tb, pat.to_liftoff[k] / tb)
+        return np.where(pat.contact[k], np.clip(b, 0.0, 1.0), 0.0)
+
+    # ----- the control tick -------------------------------------------------------------------------
+    def step(self, s: SensorFrame) -> JointCommand:
+        p = self.params.values
+        pat = self.pattern
+        k = pat.index(s.t)
+        tcp_T, ft_T, com_T = self.kin.measured_frames(s.q)
+        lam = self.measured_wrenches(s, tcp_T, ft_T)
+
+        # Balance control (1) and force distribution.
+        F_id, T_id = pat.ideal_wrench(k)
+        dT = balance_torque(p, s.incl, s.incl_rate)
+        tcp_xy = pat.foot_pos[k, :, :2]
+        dist = distribute(p, F_id, T_id + dT, pat.com[k], tcp_xy, pat.rho[k], pat.contact[k], self.sole_half)
+        lam_d = dist.lambda_d_torso
+        # The plan's own share of λ_f,d (no balance feedback), differentiated for λ̇_f,d in (8).
+        lam_ff = distribute(p, F_id, T_id, pat.com[k], tcp_xy, pat.rho[k], pat.contact[k],
+                            self.sole_half).lambda_d_torso
+
+        # Hybrid position/force control (2)-(10) with the static full-contact model (13).
+        b = self.planned_blend(k)
+        Vf = v_full(self.layout, p["hybrid.c_z"])
+        V = np.stack([Vf, Vf])
+        dw = self.hybrid.step(p, lam_d, lam, b, V, lam_ff)
+        dw_dot = self.hybrid.dw_dot
+
+        # w_mod -> task-space targets -> velocity IK.
+        foot_pos = pat.foot_pos[k].copy()
+        foot_vel = pat.foot_vel[k].copy()
+        foot_pos[:, 2] += dw[:, 2]
+        foot_vel[:, 2] += dw_dot[:, 2]
+        foot_R = np.stack([foot_rotation(dw[f, 0], dw[f, 1]) for f in range(2)])
+        omega = np.zeros((2, 3))
+        omega[:, :2] = dw_dot[:, :2]
+        self.q_ik, qd = self.kin.ik_step(self.q_ik, pat.com[k], pat.com_vel[k], foot_pos, foot_vel, foot_R, omega,
+                                         self.dt, p["ik.gain"])
+
+        stop = self._fall_check(s, tcp_T, com_T, pat.contact[k])
+        self.signals = {
+            "t": s.t, "k": k, "incl": s.incl, "incl_rate": s.incl_rate, "lambda_d": lam_d, "lambda": lam,
+            "rho": dist.rho, "b": b, "dw": dw.copy(), "dw_dot": dw_dot.copy(), "delta_T_com": dT,
+            "cop_desired": dist.cop_desired, "V": V, "pads_raw": s.pads, "step": int(pat.step[k]),
+            "swing": int(pat.swing[k]), "ds": bool(pat.ds[k]), "status": self.status,
+        }
+        return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
+
+    def _fall_check(self, s: SensorFrame, tcp_T, com_T: np.ndarray, contact_planned: np.ndarray) -> bool:
+        if self.status == "fell":
+            return True
+        p = self.params.values
+        incl_deg = np.degrees(np.abs(s.incl)).max()
+        cx, cy = np.cos(s.incl[0]), np.cos(s.incl[1])
+        # CoM height above the lowest TCP, with the torso frame tilted by the IMU inclination (small angles).
+        heights = [-(tcp_T[f].translation - com_T)[2] * cx * cy for f in range(2)]
+        height = max(heights)
+        reason = ""
+        if incl_deg > p["safety.max_incl_deg"]:
+            reason = f"torso inclination {incl_deg:.1f} deg > {p['safety.max_incl_deg']:g} deg"
+        elif height < p["safety.min_com_height"]:
+            reason = f"CoM height {height:.3f} m < {p['safety.min_com_height']:g} m"
+        if reason:
+            self.status, self.fall_time, self.fall_reason = "fell", s.t, reason
+            return True
+        return False

@@ -1,0 +1,93 @@
+"""LOLA kinematics on pinocchio: velocity-level inverse kinematics and measured foot frames.
+
+Section "Control structure" of Sygulla & Rixen (2020): the modified task-space trajectories w_mod, ẇ_mod are
+"passed to a velocity-level inverse kinematics". Our IK tracks 18 task coordinates with the 18 DoF of the
+floating-base model (6 virtual base + 12 joints): CoM position (3, world), torso orientation (3, upright),
+and both TCP poses (6 each, world). The square system is solved exactly, with a feedback term on the task
+error to stop numerical drift:  J(q) q̇ = ẇ_mod + K_ik (w_mod − w(q)),  q ← q ⊕ q̇ dt.
+Only the 12 joint angles of q are sent to the robot; the base of q is the planned ("virtual") torso pose.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from controllers.types import LOLA_JOINTS
+
+TCP_FRAMES = ("l_tcp", "r_tcp")
+FT_FRAMES = ("l_ft", "r_ft")
+
+
+class LolaKinematics:
+    """Pinocchio model of LOLA plus two data buffers: one for the IK, one for the measured configuration."""
+
+    def __init__(self, robot_path: str):
+        self.model = pin.buildModelFromMJCF(str(robot_path))
+        self.data_ik = self.model.createData()
+        self.data_meas = self.model.createData()
+        names = [self.model.names[i] for i in range(2, self.model.njoints)]
+        if tuple(names) != LOLA_JOINTS:
+            raise ValueError(f"joint order {names} differs from {LOLA_JOINTS}")
+        self.tcp_ids = [self.model.getFrameId(n) for n in TCP_FRAMES]
+        self.ft_ids = [self.model.getFrameId(n) for n in FT_FRAMES]
+        self.torso_id = self.model.getFrameId("torso")
+        self.mass = float(sum(i.mass for i in self.model.inertias))
+        self._J = np.zeros((18, 18))
+        self._v = np.zeros(18)
+
+    def full_q(self, joints: np.ndarray, base_pos=(0.0, 0.0, 0.0), base_quat_xyzw=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:
+        return np.concatenate([np.asarray(base_pos, float), np.asarray(base_quat_xyzw, float), joints])
+
+    # ----- inverse kinematics -------------------------------------------------------------------------
+    def task_state(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[pin.SE3]]:
+        """FK for the IK buffer: returns (com_world (3,), R_torso (3,3), [SE3 of l_tcp, r_tcp])."""
+        m, d = self.model, self.data_ik
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        pin.jacobianCenterOfMass(m, d, q, False)
+        return d.com[0].copy(), d.oMf[self.torso_id].rotation.copy(), [d.oMf[i] for i in self.tcp_ids]
+
+    def ik_step(self, q: np.ndarray, com_d: np.ndarray, com_vel_d: np.ndarray, foot_pos_d: np.ndarray,
+                foot_vel_d: np.ndarray, foot_R_d: np.ndarray, foot_omega_d: np.ndarray, dt: float,
+                gain: float) -> tuple[np.ndarray, np.ndarray]:
+        """One IK tick. Shapes: com (3,), foot_pos/vel/omega (2,3), foot_R (2,3,3); torso held upright.
+
+        Returns (q_next (19,), q̇ (18,)).
+        """
+        m, d = self.model, self.data_ik
+        com, R_torso, tcp = self.task_state(q)
+        J, v = self._J, self._v
+        J[0:3] = d.Jcom
+        J[3:6] = pin.getFrameJacobian(m, d, self.torso_id, pin.LOCAL_WORLD_ALIGNED)[3:]
+        v[0:3] = com_vel_d + gain * (com_d - com)
+        v[3:6] = gain * (R_torso @ pin.log3(R_torso.T))  # upright torso: R_d = I
+        for f in range(2):
+            r = 6 + 6 * f
+            J[r:r + 6] = pin.getFrameJacobian(m, d, self.tcp_ids[f], pin.LOCAL_WORLD_ALIGNED)
+            v[r:r + 3] = foot_vel_d[f] + gain * (foot_pos_d[f] - tcp[f].translation)
+            R = tcp[f].rotation
+            v[r + 3:r + 6] = foot_omega_d[f] + gain * (R @ pin.log3(R.T @ foot_R_d[f]))
+        qd = np.linalg.solve(J, v)
+        return pin.integrate(m, q, qd * dt), qd
+
+    def solve_pose(self, q0: np.ndarray, com_d: np.ndarray, foot_pos_d: np.ndarray, iters: int = 200) -> np.ndarray:
+        """Static IK by Newton iterations (for the initial standing pose)."""
+        q = q0.copy()
+        R = np.repeat(np.eye(3)[None], 2, axis=0)
+        zero = np.zeros((2, 3))
+        for _ in range(iters):
+            q, _ = self.ik_step(q, com_d, np.zeros(3), foot_pos_d, zero, R, zero, 1.0, 1.0)
+        return q
+
+    # ----- measured kinematics (torso frame) ---------------------------------------------------------
+    def measured_frames(self, joints: np.ndarray) -> tuple[list[pin.SE3], list[pin.SE3], np.ndarray]:
+        """Foot frames from the encoder angles with the torso at the origin, upright (torso frame T).
+
+        Returns ([TCP placements], [FT site placements], com_torso (3,)).
+        """
+        m, d = self.model, self.data_meas
+        q = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], joints])
+        com = pin.centerOfMass(m, d, q, False)
+        for i in self.tcp_ids + self.ft_ids:
+            pin.updateFramePlacement(m, d, i)
+        return ([d.oMf[i] for i in self.tcp_ids], [d.oMf[i] for i in self.ft_ids], com.copy())

@@ -1,0 +1,71 @@
+"""Second-order low-pass filter lpf(T, u) of the paper's Appendix 1 (Sygulla & Rixen 2020).
+
+The continuous prototype is F(s) = 1 / (T^2 s^2 + 2 T s + 1) (critically damped, double pole at
+-1/T), discretised with the bilinear (Tustin) transform s = (2/dt) (z - 1)/(z + 1). The filter works
+element-wise on arrays of any shape, which eq. (20) needs for the 3x3 matrix V_f.
+
+Used by: eq. (12) (T = 0.003 s, early-contact feed-forward) and eq. (20) (T = 0.005 s, V_f).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def bilinear_coefficients(T: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return (b, a) of the discrete filter, a[0] == 1.
+
+    Args:
+        T: time constant in [s], > 0.
+        dt: sample time in [s], > 0.
+    """
+    if T <= 0.0 or dt <= 0.0:
+        raise ValueError(f"lpf needs T > 0 and dt > 0, got T={T}, dt={dt}")
+    k = 2.0 / dt
+    # Denominator T^2 s^2 + 2 T s + 1 with s = k (z-1)/(z+1), multiplied by (z+1)^2.
+    c2 = (T * k) ** 2
+    c1 = 2.0 * T * k
+    a0 = c2 + c1 + 1.0
+    a1 = 2.0 - 2.0 * c2
+    a2 = c2 - c1 + 1.0
+    b = np.array([1.0, 2.0, 1.0]) / a0
+    a = np.array([1.0, a1 / a0, a2 / a0])
+    return b, a
+
+
+class LowPass2:
+    """lpf(T, u) as a stateful filter (direct form II transposed), element-wise over `shape`.
+
+    Attributes:
+        T: time constant in [s].
+        dt: sample time in [s].
+    """
+
+    def __init__(self, T: float, dt: float, shape: tuple[int, ...] = (), initial: float | np.ndarray = 0.0):
+        self.T = float(T)
+        self.dt = float(dt)
+        self._b, self._a = bilinear_coefficients(self.T, self.dt)
+        self._z1 = np.zeros(shape)
+        self._z2 = np.zeros(shape)
+        self.y = np.zeros(shape)
+        self.reset(initial)
+
+    def reset(self, value: float | np.ndarray = 0.0) -> None:
+        """Set the filter to steady state at `value` (output == input == value)."""
+        v = np.broadcast_to(np.asarray(value, dtype=float), self._z1.shape)
+        b0, b1, b2 = self._b
+        _, a1, a2 = self._a
+        # Steady state of DF-II transposed: y = v, z1 = (b1 - a1) v + z2, z2 = (b2 - a2) v.
+        self._z2 = (b2 - a2) * v
+        self._z1 = (b1 - a1) * v + self._z2
+        self.y = v.copy()
+
+    def __call__(self, u: float | np.ndarray) -> np.ndarray:
+        """Advance one sample with input `u`; return the new output."""
+        u = np.asarray(u, dtype=float)
+        b0, b1, b2 = self._b
+        _, a1, a2 = self._a
+        y = b0 * u + self._z1
+        self._z1 = b1 * u - a1 * y + self._z2
+        self._z2 = b2 * u - a2 * y
+        self.y = y
+        return y

@@ -1,0 +1,263 @@
+"""Ideal walking pattern for flat ground: footsteps, CoM, feet and the ideal ground reaction wrench Λ_id.
+
+Sygulla & Rixen (2020) take the pattern as given ("Control structure", module 1 in Fig. 3) and do not say
+how it is made. Our choice, documented here: ZMP preview control on the cart-table model (Kajita et al.,
+ICRA 2003), with the integral-action preview controller of Katayama et al. It is the standard sound generator
+for a constant-height CoM, it handles start and stop by the ZMP reference alone, and it is computed once for
+the whole plan, so a control tick only indexes arrays. The pattern always plans for flat ground (the paper's
+validation setup: the vision system is off).
+
+Gait (paper "Validation setup"): T_step = 0.8 s, h_step = 0.07 m, d_step = 0.4 m ("half the distance the swing
+foot travels"), v = d_step / T_step = 0.5 m/s. The first step is a half step, the last one closes the feet.
+Choices the paper leaves open: double support 20 % of T_step, the swing height profile (quintic rise, flat top,
+quintic descent of 35 % of single support each, which gives ~0.6 m/s foot speed 4 cm above ground, the impact
+speed of the paper's Fig. 6 experiment), a 1.0 s start and a 1.0 s stop.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from controllers.params import Param
+
+GRAVITY = 9.81
+
+SECTION = "Walking pattern (ideal, flat ground)"
+PARAMS = [
+    Param("pattern.T_step", 0.8, 0.6, 1.2, "s", "T_step", "Validation setup", SECTION, "step time"),
+    Param("pattern.d_step", 0.4, 0.0, 0.45, "m", "d_step", "Validation setup", SECTION,
+          "step length, half the swing foot's travel"),
+    Param("pattern.h_step", 0.07, 0.03, 0.10, "m", "h_step", "Validation setup", SECTION, "swing height"),
+    Param("pattern.ds_frac", 0.2, 0.1, 0.4, "1", "", "our choice", SECTION, "double-support share of T_step"),
+    Param("pattern.fall_frac", 0.35, 0.2, 0.5, "1", "", "our choice", SECTION,
+          "share of single support for the swing descent (sets the impact speed)"),
+    Param("pattern.z_com", 0.92, 0.88, 0.95, "m", "z_c", "cart-table", SECTION, "planned CoM height"),
+    Param("pattern.step_width", 0.18, 0.16, 0.24, "m", "", "our choice", SECTION, "lateral foot distance"),
+    Param("pattern.n_steps", 20, 1, 400, "1", "", "our choice", SECTION, "walking steps before the closing step",
+          kind="int"),
+    Param("pattern.t_start", 1.0, 0.6, 3.0, "s", "", "our choice", SECTION, "standing time before the first step"),
+    Param("pattern.t_stop", 1.0, 0.5, 3.0, "s", "", "our choice", SECTION, "standing time after the last step"),
+]
+
+
+def _quintic(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Smooth step 0 -> 1 with zero velocity and acceleration at both ends; returns (value, d/ds)."""
+    s = np.clip(s, 0.0, 1.0)
+    return 10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4
+
+
+def preview_gains(z_c: float, dt: float, horizon_s: float, q_e: float = 1.0, r: float = 1e-6):
+    """Katayama/Kajita preview-control gains for the cart-table model.
+
+    Returns (A, B, C, K_i, K_x, G_d) where u = -K_i Σe - K_x x - Σ_j G_d[j] p_ref[k+j], x = [c, ċ, c̈].
+    """
+    A = np.array([[1.0, dt, dt**2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    B = np.array([[dt**3 / 6], [dt**2 / 2], [dt]])
+    C = np.array([[1.0, 0.0, -z_c / GRAVITY]])
+    Aa = np.block([[np.eye(1), C @ A], [np.zeros((3, 1)), A]])
+    Ba = np.vstack([C @ B, B])
+    Q = np.diag([q_e, 0.0, 0.0, 0.0])
+    P = scipy.linalg.solve_discrete_are(Aa, Ba, Q, np.array([[r]]))
+    S = r + (Ba.T @ P @ Ba).item()
+    K = (Ba.T @ P @ Aa) / S
+    Ac = Aa - Ba @ K
+    n = int(round(horizon_s / dt))
+    G = np.zeros(n)
+    X = -Ac.T @ P @ np.array([[1.0], [0.0], [0.0], [0.0]])
+    for j in range(n):
+        G[j] = (Ba.T @ X).item() / S
+        X = Ac.T @ X
+    return A, B, C, K[0, 0], K[0, 1:], G
+
+
+@dataclass
+class WalkingPattern:
+    """The sampled ideal pattern, index k = round(t / dt). Feet: 0 left, 1 right; world frame, flat ground z = 0.
+
+    Attributes (n samples):
+        com, com_vel, com_acc: (n, 3) planned CoM [m, m/s, m/s²].
+        zmp: (n, 2) planned ZMP [m].
+        foot_pos, foot_vel: (n, 2, 3) planned TCP positions/velocities [m, m/s].
+        contact: (n, 2) bool, foot planned on the ground.
+        rho: (n, 2) planned relative loads, sum 1.
+        ds: (n,) bool, planned double support; swing: (n,) int, swinging foot or -1.
+        step: (n,) int, index of the step the sample belongs to (-1 before the first).
+        footsteps: (m, 3) planned touchdown points, with the foot index in column 3 of `footstep_foot`.
+        mass: total mass [kg]; Λ_id follows from `ideal_wrench`.
+        since_touchdown, to_liftoff: (n, 2) planned contact clocks [s] (inf where none).
+    """
+
+    dt: float
+    mass: float
+    com: np.ndarray
+    com_vel: np.ndarray
+    com_acc: np.ndarray
+    zmp: np.ndarray
+    foot_pos: np.ndarray
+    foot_vel: np.ndarray
+    contact: np.ndarray
+    rho: np.ndarray
+    ds: np.ndarray
+    swing: np.ndarray
+    swing_s: np.ndarray
+    step: np.ndarray
+    footsteps: np.ndarray
+    footstep_foot: np.ndarray
+    t_end_walk: float
+    since_touchdown: np.ndarray
+    to_liftoff: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.com)
+
+    @property
+    def duration(self) -> float:
+        return self.n * self.dt
+
+    def index(self, t: float) -> int:
+        return min(max(int(round(t / self.dt)), 0), self.n - 1)
+
+    def ideal_wrench(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Λ_id = [F_id, T_id]: total ground reaction force [N] and its torque about the CoM [N m], world frame."""
+        F = self.mass * (self.com_acc[k] + np.array([0.0, 0.0, GRAVITY]))
+        p = np.array([self.zmp[k, 0], self.zmp[k, 1], 0.0])
+        return F, np.cross(p - self.com[k], F)
+
+
+def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> WalkingPattern:
+    """Plan `pattern.n_steps` steps straight ahead plus a closing step (see module docstring)."""
+    T_step, d, h = p["pattern.T_step"], p["pattern.d_step"], p["pattern.h_step"]
+    T_ds = p["pattern.ds_frac"] * T_step
+    T_ss = T_step - T_ds
+    n_steps = int(p["pattern.n_steps"])
+    t_start, t_stop, z_c = p["pattern.t_start"], p["pattern.t_stop"], p["pattern.z_com"]
+    half_w = 0.5 * p["pattern.step_width"]
+    t_end_walk = t_start + (n_steps + 1) * T_step
+    horizon = 1.6
+    n = int(round((t_end_walk + t_stop) / dt))
+    t = np.arange(n) * dt
+
+    feet = np.zeros((n, 2, 3))
+    feet[:, 0, 1], feet[:, 1, 1] = half_w, -half_w
+    feet[:, :, 0] = x0
+    foot_vel = np.zeros((n, 2, 3))
+    contact = np.ones((n, 2), bool)
+    ds = np.ones(n, bool)
+    swing = -np.ones(n, int)
+    swing_s = np.zeros(n)
+    step = -np.ones(n, int)
+    zmp = np.zeros((n, 2))
+    zmp[:, 0] = x0
+    pos = np.array([[x0, half_w], [x0, -half_w]])  # current xy of each foot
+    mid = pos.mean(axis=0)
+    # Start: ZMP from the midpoint to the first stance foot (left) over the last 0.5 s of the start phase.
+    k_s = t < t_start
+    s, _ = _quintic((t[k_s] - (t_start - 0.5)) / 0.5)
+    zmp[k_s] = mid + s[:, None] * (pos[0] - mid)
+    footsteps, footstep_foot = [], []
+    n_step, n_ss = int(round(T_step / dt)), int(round(T_ss / dt))
+    k_start = int(round(t_start / dt))
+    for i in range(n_steps + 1):
+        sw = 1 if i % 2 == 0 else 0
+        st = 1 - sw
+        start = pos[sw].copy()
+        target = np.array([x0 + (i + 1) * d if i < n_steps else pos[st, 0], pos[sw, 1]])
+        k0 = k_start + i * n_step
+        k_ss = slice(k0, k0 + n_ss)
+        s = np.arange(n_ss) / n_ss
+        sx, dsx = _quintic(s)
+        f = p["pattern.fall_frac"]
+        zr, dzr = _quintic(s / f)
+        zf, dzf = _quintic((s - (1 - f)) / f)
+        feet[k_ss, sw, :2] = start + sx[:, None] * (target - start)
+        feet[k_ss, sw, 2] = h * (zr - zf)
+        foot_vel[k_ss, sw, :2] = (dsx / T_ss)[:, None] * (target - start)
+        foot_vel[k_ss, sw, 2] = h * (dzr / f - dzf / f) / T_ss
+        contact[k_ss, sw] = False
+        ds[k_ss] = False
+        swing[k_ss] = sw
+        swing_s[k_ss] = s
+        step[k0:] = i
+        zmp[k_ss] = pos[st]
+        feet[k0 + n_ss:, sw, :2] = target
+        pos[sw] = target
+        footsteps.append([target[0], target[1], 0.0])
+        footstep_foot.append(sw)
+        k_ds = slice(k0 + n_ss, k0 + n_step)
+        s_ds, _ = _quintic(np.arange(n_step - n_ss) / (n_step - n_ss))
+        goal = pos[sw] if i < n_steps else pos.mean(axis=0)
+        zmp[k_ds] = pos[st] + s_ds[:, None] * (goal - pos[st])
+    k_end = k_start + (n_steps + 1) * n_step
+    zmp[k_end:] = pos.mean(axis=0)
+
+    # Planned relative loads: the ZMP's projection onto the foot-to-foot line (sum 1); 0/1 in single support.
+    rho = np.zeros((n, 2))
+    seg = feet[:, 1, :2] - feet[:, 0, :2]
+    lam = np.einsum("ij,ij->i", zmp - feet[:, 0, :2], seg) / np.einsum("ij,ij->i", seg, seg)
+    rho[:, 1] = np.clip(lam, 0.0, 1.0)
+    rho[:, 0] = 1.0 - rho[:, 1]
+    rho[~contact[:, 0]] = [0.0, 1.0]
+    rho[~contact[:, 1]] = [1.0, 0.0]
+
+    com, com_vel, com_acc = _preview_com(zmp, z_c, dt, horizon)
+    since_td, to_lo = _contact_clocks(contact, dt)
+    return WalkingPattern(dt, mass, com, com_vel, com_acc, zmp, feet, foot_vel, contact, rho, ds, swing, swing_s,
+                          step, np.array(footsteps), np.array(footstep_foot), t_end_walk, since_td, to_lo)
+
+
+def _contact_clocks(contact: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample and foot: time since the planned touchdown and time to the planned lift-off, in [s]
+    (inf where there is none), for the blending factors b_f."""
+    n = len(contact)
+    since = np.full((n, 2), np.inf)
+    to_lo = np.full((n, 2), np.inf)
+    for f in range(2):
+        c = contact[:, f]
+        last = None
+        for k in range(n):
+            if c[k] and (k == 0 or not c[k - 1]) and k > 0:
+                last = k
+            if c[k] and last is not None:
+                since[k, f] = (k - last) * dt
+        nxt = None
+        for k in range(n - 1, -1, -1):
+            if c[k] and k + 1 < n and not c[k + 1]:
+                nxt = k + 1
+            if c[k] and nxt is not None:
+                to_lo[k, f] = (nxt - k) * dt
+    return since, to_lo
+
+
+def _preview_com(zmp: np.ndarray, z_c: float, dt: float, horizon: float):
+    """Run the preview controller over the whole ZMP reference; returns CoM pos/vel/acc (n, 3)."""
+    A, B, C, Ki, Kx, G = preview_gains(z_c, dt, horizon)
+    n = len(zmp)
+    nG = len(G)
+    # Settle the preview: run it over `nG` extra samples of standing before t = 0, then drop them,
+    # so that the plan's own start does not see a step in the initial state.
+    zmp = np.vstack([np.repeat(zmp[:1], nG, axis=0), zmp])
+    n_pre, n = nG, n + nG
+    ref = np.vstack([zmp, np.repeat(zmp[-1:], nG, axis=0)])
+    # preview[k] = Σ_j G[j] ref[k + 1 + j]
+    preview = np.stack([np.correlate(ref[1:, a], G, mode="valid")[:n] for a in range(2)], axis=1)
+    x = np.zeros((3, 2))
+    x[0] = zmp[0]
+    err = np.zeros(2)
+    out = np.zeros((n, 3, 2))
+    Ab, Bb, Cb = A, B[:, 0], C[0]
+    for k in range(n):
+        out[k] = x
+        err += Cb @ x - zmp[k]
+        u = -Ki * err - Kx @ x - preview[k]
+        x = Ab @ x + np.outer(Bb, u)
+    out = out[n_pre:]
+    n -= n_pre
+    com = np.zeros((n, 3))
+    com_vel = np.zeros((n, 3))
+    com_acc = np.zeros((n, 3))
+    com[:, :2], com_vel[:, :2], com_acc[:, :2] = out[:, 0], out[:, 1], out[:, 2]
+    com[:, 2] = z_c
+    return com, com_vel, com_acc

@@ -1,0 +1,124 @@
+<!-- LOLA-like humanoid for Footlab: the bare robot file that pinocchio loads (no include, robot first).
+     Follows "System overview" of Sygulla & Rixen 2020: about 60 kg, 1.8 m, 6-DoF legs, rigid torso and arms,
+     position-controlled joints at 1 kHz, four pads with contact switches per foot, a 6-axis FT sensor between
+     each ankle and foot (site *_ft), an IMU on the torso (site imu). The TCP (site *_tcp) is the sole centre.
+     Every body carries an explicit <inertial>: pinocchio drops the mass of non-colliding geoms (STACK.md).
+     Joint armature 0.1 and the pad solref/solimp set the ground stiffness, calibrated to ~326 kN/m per foot
+     (the paper's 652 kN/m total); c_z is measured on this model by tests/test_model.py::test_ground_stiffness. -->
+<mujoco model="lola">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.001" integrator="implicitfast"/>
+  <default>
+    <joint type="hinge" armature="0.1" damping="0.5"/>
+    <geom contype="0" conaffinity="0" density="0"/>
+    <default class="visual">
+      <geom contype="0" conaffinity="0" group="1" mass="0"/>
+    </default>
+    <default class="pad">
+      <geom type="box" size="0.025 0.02 0.005" contype="1" conaffinity="2" priority="1" friction="1 0.005 0.0001"
+            solref="-416.5 -4" solimp="0.9 0.9 0.001 0.5 2" rgba="0.1 0.1 0.1 1" group="2" mass="0"/>
+    </default>
+    <default class="touch">
+      <site type="box" size="0.026 0.021 0.0065" group="4"/>
+    </default>
+    <position kp="20000" kv="110" forcerange="-2000 2000"/>
+  </default>
+  <worldbody>
+    <body name="torso" pos="0 0 1.065">
+      <freejoint name="root"/>
+      <inertial pos="0 0 0.25" mass="32" diaginertia="2.2 1.9 0.6"/>
+      <site name="imu" pos="0 0 0.25" size="0.01"/>
+      <geom class="visual" type="box" size="0.09 0.15 0.07" pos="0 0 0" rgba="0.3 0.3 0.35 1"/>
+      <geom class="visual" type="box" size="0.11 0.17 0.22" pos="0 0 0.33" rgba="0.85 0.85 0.88 1"/>
+      <geom class="visual" type="sphere" size="0.1" pos="0 0 0.64" rgba="0.85 0.85 0.88 1"/>
+      <geom class="visual" type="capsule" fromto="0 0.22 0.5 0 0.22 0.05" size="0.04" rgba="0.75 0.75 0.78 1"/>
+      <geom class="visual" type="capsule" fromto="0 -0.22 0.5 0 -0.22 0.05" size="0.04" rgba="0.75 0.75 0.78 1"/>
+      <body name="l_hip_yaw_link" pos="0 0.09 -0.05">
+        <inertial pos="0 0 -0.02" mass="1.5" diaginertia="0.004 0.004 0.003"/>
+        <joint name="l_hip_yaw" axis="0 0 1"/>
+        <geom class="visual" type="cylinder" size="0.05 0.03" pos="0 0 -0.02" rgba="0.35 0.35 0.4 1"/>
+        <body name="l_hip_roll_link" pos="0 0 -0.05">
+          <inertial pos="0 0 0" mass="2.0" diaginertia="0.006 0.006 0.004"/>
+          <joint name="l_hip_roll" axis="1 0 0"/>
+          <geom class="visual" type="box" size="0.05 0.045 0.04" rgba="0.35 0.35 0.4 1"/>
+          <body name="l_thigh" pos="0 0 0">
+            <inertial pos="0 0 -0.15" mass="5.0" diaginertia="0.09 0.09 0.012"/>
+            <joint name="l_hip_pitch" axis="0 1 0"/>
+            <geom class="visual" type="capsule" fromto="0 0 0 0 0 -0.44" size="0.055" rgba="0.75 0.75 0.78 1"/>
+            <body name="l_shank" pos="0 0 -0.44">
+              <inertial pos="0 0 -0.15" mass="3.5" diaginertia="0.06 0.06 0.008"/>
+              <joint name="l_knee" axis="0 1 0"/>
+              <geom class="visual" type="capsule" fromto="0 0 0 0 0 -0.44" size="0.045" rgba="0.75 0.75 0.78 1"/>
+              <body name="l_ankle_link" pos="0 0 -0.44">
+                <inertial pos="0 0 0" mass="0.5" diaginertia="0.0008 0.0008 0.0008"/>
+                <joint name="l_ankle_pitch" axis="0 1 0"/>
+                <geom class="visual" type="box" size="0.03 0.03 0.02" rgba="0.35 0.35 0.4 1"/>
+                <body name="l_ankle_roll_link" pos="0 0 0">
+                  <inertial pos="0 0 -0.01" mass="0.3" diaginertia="0.0004 0.0004 0.0004"/>
+                  <joint name="l_ankle_roll" axis="1 0 0"/>
+                  <body name="l_foot" pos="0 0 -0.02">
+                    <inertial pos="0 0 -0.045" mass="1.2" diaginertia="0.002 0.006 0.007"/>
+                    <site name="l_ft" pos="0 0 0" size="0.01"/>
+                    <site name="l_tcp" pos="0 0 -0.065" size="0.01"/>
+                    <geom class="visual" type="box" size="0.11 0.065 0.0125" pos="0 0 -0.0425" rgba="0.2 0.2 0.25 1"/>
+              <geom name="l_pad0" class="pad" pos="0.085 0.045 -0.06"/>
+              <site name="l_pad0_touch" class="touch" pos="0.085 0.045 -0.06"/>
+              <geom name="l_pad1" class="pad" pos="0.085 -0.045 -0.06"/>
+              <site name="l_pad1_touch" class="touch" pos="0.085 -0.045 -0.06"/>
+              <geom name="l_pad2" class="pad" pos="-0.085 0.045 -0.06"/>
+              <site name="l_pad2_touch" class="touch" pos="-0.085 0.045 -0.06"/>
+              <geom name="l_pad3" class="pad" pos="-0.085 -0.045 -0.06"/>
+              <site name="l_pad3_touch" class="touch" pos="-0.085 -0.045 -0.06"/>
+                  </body>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+      <body name="r_hip_yaw_link" pos="0 -0.09 -0.05">
+        <inertial pos="0 0 -0.02" mass="1.5" diaginertia="0.004 0.004 0.003"/>
+        <joint name="r_hip_yaw" axis="0 0 1"/>
+        <geom class="visual" type="cylinder" size="0.05 0.03" pos="0 0 -0.02" rgba="0.35 0.35 0.4 1"/>
+        <body name="r_hip_roll_link" pos="0 0 -0.05">
+          <inertial pos="0 0 0" mass="2.0" diaginertia="0.006 0.006 0.004"/>
+          <joint name="r_hip_roll" axis="1 0 0"/>
+          <geom class="visual" type="box" size="0.05 0.045 0.04" rgba="0.35 0.35 0.4 1"/>
+          <body name="r_thigh" pos="0 0 0">
+            <inertial pos="0 0 -0.15" mass="5.0" diaginertia="0.09 0.09 0.012"/>
+            <joint name="r_hip_pitch" axis="0 1 0"/>
+            <geom class="visual" type="capsule" fromto="0 0 0 0 0 -0.44" size="0.055" rgba="0.75 0.75 0.78 1"/>
+            <body name="r_shank" pos="0 0 -0.44">
+              <inertial pos="0 0 -0.15" mass="3.5" diaginertia="0.06 0.06 0.008"/>
+              <joint name="r_knee" axis="0 1 0"/>
+              <geom class="visual" type="capsule" fromto="0 0 0 0 0 -0.44" size="0.045" rgba="0.75 0.75 0.78 1"/>
+              <body name="r_ankle_link" pos="0 0 -0.44">
+                <inertial pos="0 0 0" mass="0.5" diaginertia="0.0008 0.0008 0.0008"/>
+                <joint name="r_ankle_pitch" axis="0 1 0"/>
+                <geom class="visual" type="box" size="0.03 0.03 0.02" rgba="0.35 0.35 0.4 1"/>
+                <body name="r_ankle_roll_link" pos="0 0 0">
+                  <inertial pos="0 0 -0.01" mass="0.3" diaginertia="0.0004 0.0004 0.0004"/>
+                  <joint name="r_ankle_roll" axis="1 0 0"/>
+                  <body name="r_foot" pos="0 0 -0.02">
+                    <inertial pos="0 0 -0.045" mass="1.2" diaginertia="0.002 0.006 0.007"/>
+                    <site name="r_ft" pos="0 0 0" size="0.01"/>
+                    <site name="r_tcp" pos="0 0 -0.065" size="0.01"/>
+                    <geom class="visual" type="box" size="0.11 0.065 0.0125" pos="0 0 -0.0425" rgba="0.2 0.2 0.25 1"/>
+              <geom name="r_pad0" class="pad" pos="0.085 0.045 -0.06"/>
+              <site name="r_pad0_touch" class="touch" pos="0.085 0.045 -0.06"/>
+              <geom name="r_pad1" class="pad" pos="0.085 -0.045 -0.06"/>
+              <site name="r_pad1_touch" class="touch" pos="0.085 -0.045 -0.06"/>
+              <geom name="r_pad2" class="pad" pos="-0.085 0.045 -0.06"/>
+              <site name="r_pad2_touch" class="touch" pos="-0.085 0.045 -0.06"/>
+              <geom name="r_pad3" class="pad" pos="-0.085 -0.045 -0.06"/>
+              <site name="r_pad3_touch" class="touch" pos="-0.085 -0.045 -0.06"/>
+                  </body>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>

@@ -1,0 +1,155 @@
+"""Tests of controllers/early_contact.py against closed-form timings and an independent filter reference.
+
+The feed-forward is checked against scipy's bilinear discretisation of F(s) = 1/(T^2 s^2 + 2 T s + 1)
+and against the continuous step response 1 - (1 + t/T) e^(-t/T). Not tested here: LowPass2 itself
+(its own tests), the force controller (8) that consumes b_f, ρ_f and Δẇ_ec.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from controllers.early_contact import PARAMS, EarlyContact, other_foot_rho
+from controllers.params import InvalidParam, ParamSet
+
+DT = 0.001
+W_ID = np.array([0.1, -0.2, -0.6])  # planned [γ̇x, γ̇y, ż] of the swing foot, ż = -0.6 m/s (downwards)
+F_TOTAL = 600.0  # [N]
+
+
+def run(ec: EarlyContact, n: int, k0: int = 0, *, window=True, ds=False, pads=(True, False, False, False),
+        F_z=150.0, b=0.0, rho=0.0, w=W_ID):
+    """Step `n` ticks from tick k0 with constant inputs; return the outputs and the next tick."""
+    outs = [ec.step((k0 + k) * DT, window, ds, pads, F_z, w, b, rho, F_TOTAL) for k in range(n)]
+    return outs, k0 + n
+
+
+def test_params_declared_once_with_ranges():
+    ps = ParamSet.from_decls(PARAMS)
+    assert ps["early_contact.F_th"] == 100.0 and ps["early_contact.dt_a"] == 0.1
+    assert ps["early_contact.T_ff"] == 0.003 and ps["early_contact.dt_b"] == 0.05
+    assert ps["early_contact.F_z_ec"] == 30.0 and ps["early_contact.enabled"] == 1.0
+    assert all(p.unit and p.section and p.equation for p in PARAMS)
+    with pytest.raises(InvalidParam):
+        EarlyContact({"early_contact.F_th": 1e4})
+    EarlyContact(ps)  # a ParamSet is a valid mapping
+
+
+@pytest.mark.parametrize("window,pads,F_z,expected", [
+    (True, (False, False, True, False), 101.0, True),
+    (True, (False, False, False, False), 500.0, False),  # force alone (foot accelerated in the air)
+    (True, (True, True, True, True), 99.0, False),  # pads alone (minor timing imperfection)
+    (True, (True, False, False, False), 100.0, False),  # strictly above the threshold
+    (False, (True, True, True, True), 500.0, False),  # outside the window (stance or double support)
+])
+def test_detection_needs_pad_force_and_window(window, pads, F_z, expected):
+    ec = EarlyContact()
+    run(ec, 3, window=window, pads=pads, F_z=F_z)
+    assert ec.detected is expected
+    assert ec.a_ec == (1.0 if expected else 0.0)
+
+
+def test_t_ec_recorded_and_one_contact_per_swing():
+    ec = EarlyContact()
+    run(ec, 10, pads=(False,) * 4)
+    _, k = run(ec, 5, 10)
+    assert ec.t_ec == pytest.approx(10 * DT)
+    run(ec, 5, k, pads=(False,) * 4, F_z=0.0)  # foot bounces off: no second event
+    assert ec.t_ec == pytest.approx(10 * DT) and ec.detected
+    run(ec, 5, k + 5, window=False, ds=True)
+    run(ec, 1, k + 10, window=True, pads=(False,) * 4, F_z=0.0)  # next swing starts: reset
+    assert not ec.detected and math.isnan(ec.t_ec) and ec.a_ec == 0.0
+
+
+def test_a_ec_fades_out_exactly_dt_a_after_ds_start():
+    ec = EarlyContact()
+    _, k = run(ec, 50)  # contact at tick 0, a_ec stays 1 while the window is open
+    assert ec.a_ec == 1.0
+    k_ds = k
+    a = []
+    for j in range(k_ds, k_ds + 150):  # planned double support begins at tick k_ds
+        ec.step(j * DT, False, True, (True,) * 4, 300.0, W_ID, 1.0, 0.3, F_TOTAL)
+        a.append(ec.a_ec)
+    a = np.array(a)
+    expected = np.clip(1.0 - np.arange(150) * DT / 0.1, 0.0, 1.0)
+    np.testing.assert_allclose(a, expected, atol=1e-9)
+    assert a[99] > 0.0 and a[100] == 0.0 and np.all(a[100:] == 0.0)
+
+
+def test_b_f_and_rho_fade_in_over_dt_b():
+    ec = EarlyContact()
+    run(ec, 5, pads=(False,) * 4)
+    outs, _ = run(ec, 80, 5)
+    b = np.array([o.b_f for o in outs])
+    rho = np.array([o.rho_f for o in outs])
+    ramp = np.clip(np.arange(80) * DT / 0.05, 0.0, 1.0)
+    np.testing.assert_allclose(b, ramp, atol=1e-9)
+    np.testing.assert_allclose(rho, ramp * 30.0 / F_TOTAL, atol=1e-12)
+    assert b[50] == 1.0 and b[49] < 1.0
+    assert rho[-1] * F_TOTAL == pytest.approx(30.0)  # F_z,ec on the impacting foot
+    assert other_foot_rho(rho[-1]) * F_TOTAL == pytest.approx(570.0)
+
+
+def test_planned_stance_takes_over_without_jump():
+    ec = EarlyContact()
+    _, k = run(ec, 100)  # modified: b = 1, rho = 0.05
+    rho_plan = np.concatenate([np.linspace(0.0, 0.5, 100), np.linspace(0.5, 0.0, 100)])  # load, unload
+    outs = [ec.step((k + j) * DT, False, j < 100, (True,) * 4, 300.0, np.zeros(3), 1.0 if j < 150 else 0.0,
+                    r, F_TOTAL) for j, r in enumerate(rho_plan)]
+    rho = np.array([o.rho_f for o in outs])
+    b = np.array([o.b_f for o in outs])
+    assert np.max(np.abs(np.diff(rho))) <= 0.5 / 99 + 1e-12  # no step larger than the plan's own
+    np.testing.assert_allclose(rho[20:], rho_plan[20:])  # planned values win after the handover
+    assert rho[-1] == 0.0 and b[-1] == 0.0  # the foot can be unloaded and lifted as planned
+
+
+def test_feedforward_matches_bilinear_filter_and_buildup():
+    ec = EarlyContact()
+    run(ec, 5, pads=(False,) * 4)
+    outs, _ = run(ec, 40, 5, ds=False)
+    y = np.array([o.dw_ec for o in outs])  # (40, 3)
+    T = 0.003
+    num, den, _ = signal.cont2discrete(([1.0], [T * T, 2 * T, 1.0]), DT, method="bilinear")
+    ref = signal.lfilter(np.ravel(num), den, np.ones(40))  # unit step response, sample k at t = k dt
+    np.testing.assert_allclose(y, -np.outer(ref, W_ID), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ec.dw_ec_raw, -W_ID)
+    frac = y[:, 2] / -W_ID[2]
+    t = (np.arange(40) + 0.5) * DT  # Tustin sample k matches the continuous response half a tick later
+    analytic = 1.0 - (1.0 + t / T) * np.exp(-t / T)
+    np.testing.assert_allclose(frac, analytic, atol=0.01)
+    # Paper: "99 % in 5T". The second-order lpf gives 1 - 6 e^-5 = 96.0 % at 5T and 99 % at 6.64T.
+    assert 1.0 - 6.0 * math.exp(-5.0) == pytest.approx(0.9596, abs=1e-4)
+    assert 0.95 < frac[15] < 0.99
+    assert frac[20] >= 0.99  # 99 % reached within 20 ms (6.64T = 19.9 ms)
+    assert np.all(np.diff(frac) > 0) and np.all(frac < 1.0)  # critically damped: no overshoot
+
+
+def test_feedforward_returns_to_zero_after_fade():
+    ec = EarlyContact()
+    _, k = run(ec, 30)
+    _, k = run(ec, 200, k, window=False, ds=True)
+    np.testing.assert_allclose(ec.dw_ec, 0.0, atol=1e-12)
+
+
+def test_switch_off_equals_reference():
+    ec = EarlyContact({"early_contact.enabled": 0})
+    rng = np.random.default_rng(0)
+    for k in range(300):
+        b, rho = rng.uniform(), rng.uniform()
+        o = ec.step(k * DT, k < 150, k >= 150, (True,) * 4, 400.0, W_ID, b, rho, F_TOTAL)
+        assert (o.b_f, o.rho_f) == (b, rho)
+        assert np.all(o.dw_ec == 0.0)
+    assert not ec.detected
+
+
+def test_live_param_edit_applies_next_tick():
+    ec = EarlyContact()
+    run(ec, 3, F_z=150.0, pads=(False,) * 4)
+    ec.update_params({"early_contact.F_th": 160.0, "early_contact.T_ff": 0.005})
+    run(ec, 1, 3, F_z=150.0)
+    assert not ec.detected
+    run(ec, 1, 4, F_z=161.0)
+    assert ec.detected and ec.t_ec == pytest.approx(4 * DT)

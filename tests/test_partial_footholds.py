@@ -1,0 +1,211 @@
+"""Tests for controllers/partial_footholds.py: CoP calculator, contact estimator (closing delay, latching,
+Fig. 10 CoP rules for every class and direction), V_f filter (eq. 20), control matrix (eq. 21), parameters.
+
+The Fig. 10 boundary positions are written out by hand from the default layout (front pads x in [0.06, 0.11],
+rear [-0.11, -0.06], left pads y in [0.025, 0.065], right [-0.065, -0.025]) and d = 0.01 m, not taken from the
+module. Not tested here: the closed form (1A) itself (tests/test_contact_model.py).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.contact_model import PadLayout, code_to_pads, contact_geometry, stiffness_matrix
+from controllers.params import ParamSet
+from controllers.partial_footholds import (
+    PARAMS, ContactEstimator, ContactModelFilter, CopCalculator, PartialFootholdPipeline, boundaries,
+    control_matrix, cop_foot_xy, enhance_by_cop,
+)
+
+LAYOUT = PadLayout.default()
+D, E = 0.01, 1e-4  # margin d [m], small step across a boundary [m]
+C_Z = 4.1e7
+HEEL, ALL = [False, False, True, True], [True] * 4
+
+
+def test_cop_of_integrated_pressure() -> None:
+    """CoP from U w equals the pressure centroid, computed on a grid over the pads."""
+    w = np.array([0.004, -0.006, -0.002])
+    lam = stiffness_matrix(contact_geometry(ALL, LAYOUT), C_Z) @ w
+    xs, ys, ps = [], [], []
+    for (cx, cy), (hx, hy) in zip(LAYOUT.centres, LAYOUT.half_sizes):
+        gx, gy = np.meshgrid(cx + hx * (np.arange(200) + 0.5) / 100 - hx, cy + hy * (np.arange(200) + 0.5) / 100 - hy)
+        xs.append(gx.ravel()), ys.append(gy.ravel()), ps.append(-C_Z * (w[2] + gy * w[0] - gx * w[1]).ravel())
+    x, y, p = map(np.concatenate, (xs, ys, ps))
+    np.testing.assert_allclose(cop_foot_xy(lam), [x @ p / p.sum(), y @ p / p.sum()], rtol=1e-4)
+
+
+def test_cop_calculator_threshold() -> None:
+    cc = CopCalculator(body_weight_n=600.0)
+    out = cc.step([1.0, -2.0, 179.0])  # below 30 % of 600 N
+    assert not out.active and np.all(np.isnan(out.cop_foot_xy))
+    out = cc.step([1.0, -2.0, 200.0])
+    assert out.active and np.allclose(out.cop_foot_xy, [0.01, 0.005])
+    assert cc.out is out and out.threshold_n == pytest.approx(180.0)
+
+
+def _run(est: ContactEstimator, pads, n: int, cop=None) -> list[int]:
+    return [est.step(pads, False, cop).enhanced_code for _ in range(n)]
+
+
+def test_closing_delay_on_first_contact_then_immediate() -> None:
+    est = ContactEstimator(LAYOUT, dt_c=0.02, margin_d=D, dt=0.001)
+    est.step(ALL, True)
+    codes = _run(est, HEEL, 25)
+    assert codes[:20] == [0] * 20 and codes[20:] == [12] * 5  # persisted 20 ms at tick 20
+    assert est.out.first_contact
+    assert _run(est, [True, False, True, True], 1) == [13]  # new pad enters at once
+
+
+def test_closing_delay_restarts_when_raw_opens() -> None:
+    est = ContactEstimator(LAYOUT, dt_c=0.02, dt=0.001)
+    _run(est, HEEL, 15)
+    _run(est, [False] * 4, 1)
+    codes = _run(est, HEEL, 21)
+    assert codes[:20] == [0] * 20 and codes[20] == 12
+
+
+def test_zero_delay_is_immediate() -> None:
+    est = ContactEstimator(LAYOUT, dt_c=0.0)
+    assert _run(est, HEEL, 1) == [12]
+
+
+def test_latch_and_reset_in_swing() -> None:
+    est = ContactEstimator(LAYOUT, dt_c=0.005)
+    _run(est, HEEL, 10)
+    assert _run(est, [False, False, True, False], 5) == [12] * 5  # pad 3 opens in raw: stays closed
+    assert _run(est, [False] * 4, 5) == [12] * 5
+    out = est.step(HEEL, True)  # swing
+    assert out.enhanced_code == 0 and out.raw_code == 12 and not out.first_contact
+    assert _run(est, HEEL, 3) == [0] * 3  # the delay applies again on the next first contact
+
+
+# (closed code, CoP [m], expected code); each rule is crossed by E, and approached to within E without effect.
+FIG10 = [
+    # (a) one pad: x-line closes the pad at the other end, y-line the pad on the other side.
+    (1, (0.05 - E, 0.045), 5), (1, (0.05 + E, 0.045), 1), (1, (0.085, 0.015 - E), 3), (1, (0.085, 0.015 + E), 1),
+    (2, (0.05 - E, -0.045), 10), (2, (0.05 + E, -0.045), 2), (2, (0.085, -0.015 + E), 3), (2, (0.085, -0.015 - E), 2),
+    (4, (-0.05 + E, 0.045), 5), (4, (-0.05 - E, 0.045), 4), (4, (-0.085, 0.015 - E), 12), (4, (-0.085, 0.015 + E), 4),
+    (8, (-0.05 + E, -0.045), 10), (8, (-0.05 - E, -0.045), 8), (8, (-0.085, -0.015 + E), 12),
+    (8, (-0.085, -0.015 - E), 8),
+    (4, (0.0, -0.03), 15),  # both lines of (a), then the (c) corner toward pad 1
+    # (b) edge pairs: only the dimension across the edge.
+    (12, (-0.05 + E, 0.0), 15), (12, (-0.05 - E, 0.0), 12), (12, (-0.085, 0.064), 12),
+    (3, (0.05 - E, 0.0), 15), (3, (0.05 + E, 0.0), 3), (3, (0.085, -0.064), 3),
+    (5, (0.0, 0.015 - E), 15), (5, (0.0, 0.015 + E), 5), (5, (0.1, 0.045), 5),
+    (10, (0.0, -0.015 + E), 15), (10, (0.0, -0.015 - E), 10), (10, (-0.1, -0.045), 10),
+    # (c) three pads: the L-corner toward the open pad, both lines crossed.
+    (14, (-0.05 + E, -0.015 + E), 15), (14, (-0.05 - E, 0.06), 14), (14, (0.1, -0.015 - E), 14),
+    (13, (-0.05 + E, 0.015 - E), 15), (13, (-0.05 - E, -0.06), 13), (13, (0.1, 0.015 + E), 13),
+    (11, (0.05 - E, -0.015 + E), 15), (11, (0.05 + E, 0.06), 11), (11, (-0.1, -0.015 - E), 11),
+    (7, (0.05 - E, 0.015 - E), 15), (7, (0.05 + E, -0.06), 7), (7, (-0.1, 0.015 + E), 7),
+]
+
+
+@pytest.mark.parametrize("code, cop, expected", FIG10)
+def test_fig10_rules(code: int, cop, expected: int) -> None:
+    assert enhance_by_cop(code, np.array(cop), LAYOUT, D) == expected
+
+
+# Diagonal pairs: the hull edge of the two pads runs through the two corners facing the open pad.
+DIAGONAL = [(9, 1, (0.11, 0.025), (-0.06, -0.065)), (9, 2, (0.06, 0.065), (-0.11, -0.025)),
+            (6, 0, (0.11, -0.025), (-0.06, 0.065)), (6, 3, (0.06, -0.065), (-0.11, 0.025))]
+
+
+@pytest.mark.parametrize("code, open_pad, c1, c2", DIAGONAL)
+def test_diagonal_pairs(code: int, open_pad: int, c1, c2) -> None:
+    c1, c2 = np.array(c1), np.array(c2)
+    t = (c2 - c1) / np.linalg.norm(c2 - c1)
+    n = np.array([-t[1], t[0]])
+    n = n if n @ (LAYOUT.centres[open_pad] - c1) > 0 else -n
+    mid = (c1 + c2) / 2
+    assert enhance_by_cop(code, mid + (D + E) * n, LAYOUT, D) == code | 1 << open_pad
+    assert enhance_by_cop(code, mid + (D - E) * n, LAYOUT, D) == code
+
+
+@pytest.mark.parametrize("code", range(1, 16))
+def test_cop_on_a_closed_pad_changes_nothing(code: int) -> None:
+    for i, closed in enumerate(code_to_pads(code)):
+        if closed:
+            assert enhance_by_cop(code, LAYOUT.centres[i], LAYOUT, D) == code
+
+
+@pytest.mark.parametrize("code", range(0, 16))
+def test_boundaries_for_every_state(code: int) -> None:
+    n_pads = bin(code).count("1")
+    bs = boundaries(code, LAYOUT, D)
+    assert len(bs) == {0: 0, 1: 2, 2: 1 if code not in (6, 9) else 2, 3: 1, 4: 0}[n_pads]
+    assert sum(b.closes for b in bs) == np.bitwise_or.reduce([b.closes for b in bs] or [0])  # disjoint
+    x0, x1, y0, y1 = LAYOUT.foot_box()
+    for b in bs:
+        assert b.closes & code == 0 and b.closes != 0
+        assert len(b.segments) == len(b.normals)
+        for seg in b.segments:  # on one of the rule's lines, inside the foot box
+            assert np.any(np.all(np.abs(seg @ b.normals.T - b.offsets) < 1e-12, axis=0))
+            assert np.all((seg[:, 0] >= x0 - 1e-12) & (seg[:, 0] <= x1 + 1e-12))
+            assert np.all((seg[:, 1] >= y0 - 1e-12) & (seg[:, 1] <= y1 + 1e-12))
+
+
+def test_no_enhancement_without_closed_pad_or_cop() -> None:
+    assert enhance_by_cop(0, np.array([0.1, 0.06]), LAYOUT, D) == 0
+    assert enhance_by_cop(12, np.array([np.nan, np.nan]), LAYOUT, D) == 12
+    est = ContactEstimator(LAYOUT, dt_c=0.02)
+    assert _run(est, HEEL, 10, cop=np.array([0.1, 0.0])) == [0] * 10  # still in the closing delay
+    assert _run(est, [False] * 4, 30, cop=np.array([0.1, 0.0])) == [0] * 30  # no pad ever closed
+
+
+def test_heel_strike_then_toe_by_cop() -> None:
+    """The Fig. 12 scenario: heel contact closes after the delay; the toe is found by the CoP alone."""
+    est = ContactEstimator(LAYOUT, dt_c=0.02)
+    rng = np.random.default_rng(3)
+    for _ in range(60):  # noisy heel switches
+        est.step([False, False, True, bool(rng.random() < 0.7)], False, np.array([-0.085, 0.0]))
+    assert est.out.enhanced_code == 12 and len(est.out.boundary_segments) == 1
+    out = est.step([False, False, True, False], False, np.array([-0.03, 0.0]))
+    assert out.enhanced_code == 15 and out.cop_closed_code == 3 and out.raw_code == 4
+
+
+def test_filter_converges_to_raw_matrix() -> None:
+    f = ContactModelFilter(C_Z, LAYOUT, T=0.005, dt=0.001)
+    v_heel = np.linalg.inv(stiffness_matrix(contact_geometry(HEEL, LAYOUT), C_Z))
+    np.testing.assert_allclose(f.out.v_f, f.v_full)
+    np.testing.assert_allclose(f.v_full, np.linalg.inv(stiffness_matrix(contact_geometry(ALL, LAYOUT), C_Z)))
+    first = f.step(12)
+    np.testing.assert_allclose(first.v_f_raw, v_heel, rtol=1e-9, atol=1e-9 * np.abs(v_heel).max())
+    assert np.abs(first.v_f - f.v_full).max() < 0.05 * np.abs(v_heel - f.v_full).max()  # smooth start
+    step = np.abs(v_heel - f.v_full).max()
+    for _ in range(100):  # 20 T: residual (1 + 20) e^-20 ~ 4e-8 of the step
+        out = f.step(12)
+    np.testing.assert_allclose(out.v_f, v_heel, rtol=0.0, atol=1e-7 * step)
+    assert out.geometry == contact_geometry(HEEL, LAYOUT)
+    for _ in range(100):
+        out = f.step(0)  # no pad closed: full contact
+    np.testing.assert_allclose(out.v_f, f.v_full, rtol=0.0, atol=1e-7 * step)
+
+
+def test_control_matrix() -> None:
+    vf, vfull = np.full((3, 3), 2.0), np.eye(3)
+    np.testing.assert_allclose(control_matrix(vf, vfull, 0.0), vfull)
+    np.testing.assert_allclose(control_matrix(vf, vfull, 1.0), vf)
+    np.testing.assert_allclose(control_matrix(vf, vfull, 0.1), 0.9 * vfull + 0.1 * vf)
+    with pytest.raises(ValueError):
+        control_matrix(vf, vfull, 1.5)
+
+
+def test_params_declared_once_in_section() -> None:
+    ps = ParamSet.from_decls(PARAMS)
+    for name in ("partial.enabled", "partial.dt_c", "partial.margin_d", "partial.cop_load_frac",
+                 "partial.T_V", "partial.g_p"):
+        assert name in ps and ps.decl(name).section == "Unplanned partial footholds"
+    assert ps["partial.g_p"] == 0.1 and ps["partial.T_V"] == 0.005 and ps["partial.cop_load_frac"] == 0.3
+    assert ps.decl("partial.enabled").kind == "bool" and ps["partial.enabled"] == 1.0
+
+
+@pytest.mark.parametrize("enabled", [0.0, 1.0])
+def test_pipeline_switch(enabled: float) -> None:
+    pipe = PartialFootholdPipeline(600.0, C_Z, LAYOUT, params={"partial.enabled": enabled})
+    for _ in range(200):
+        v = pipe.step([0.0, 0.085 * 400.0, 400.0], HEEL, in_swing=False)  # CoP at the heel
+    assert pipe.estimator.out.enhanced_code == 12
+    target = pipe.model.v_full if enabled == 0.0 else pipe.model.out.v_f_raw
+    np.testing.assert_allclose(v, target, rtol=1e-6, atol=1e-9 * np.abs(target).max())
