@@ -29,6 +29,10 @@ PARAMS = [
     Param("balance.kd_x", 150.0, 50.0, 300.0, "N m s/rad", "K (φ̇x)", "(1)", SECTION, "frontal rate gain"),
     Param("balance.kp_y", 1500.0, 500.0, 3000.0, "N m/rad", "K (φy)", "(1)", SECTION, "sagittal inclination gain"),
     Param("balance.kd_y", 150.0, 50.0, 300.0, "N m s/rad", "K (φ̇y)", "(1)", SECTION, "sagittal rate gain"),
+    Param("balance.k_height", 3000.0, 1000.0, 6000.0, "N/m", "", "Balance control (original design)", SECTION,
+          "CoM height feedback on the desired normal force; used only while the CoM-acceleration method is off"),
+    Param("balance.d_height", 300.0, 100.0, 600.0, "N s/m", "", "Balance control (original design)", SECTION,
+          "CoM height rate feedback on the desired normal force (same condition)"),
     Param("balance.cop_margin", 0.02, 0.0, 0.04, "m", "", "distribution", SECTION,
           "distance kept between a foot's desired CoP and the sole edge"),
 ]
@@ -50,6 +54,14 @@ def balance_torque(p: dict, incl: np.ndarray, incl_rate: np.ndarray) -> np.ndarr
         -p["balance.kp_y"] * incl[1] - p["balance.kd_y"] * incl_rate[1],
         0.0,
     ])
+
+
+def height_force(p: dict, z_err: float, zd_err: float) -> float:
+    """The original balance controller's CoM height law ("Balance control and force distribution": an extra
+    feedback "to indirectly control the CoM height by modifying the desired normal forces F_z", needed
+    against drift of the force-controlled feet). The paper gives no form or gains; ours is a PD law:
+    ΔF_z = k (z_c,ref − z_c) + d (ż_c,ref − ż_c) in [N]. The CoM-acceleration method (25)-(26) replaces it."""
+    return p["balance.k_height"] * z_err + p["balance.d_height"] * zd_err
 
 
 def desired_cop(F: np.ndarray, T_com: np.ndarray, com: np.ndarray) -> np.ndarray:

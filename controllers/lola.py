@@ -13,10 +13,11 @@ from typing import Iterable
 import numpy as np
 
 from controllers import balance, hybrid_control, walking_pattern
-from controllers.balance import balance_torque, distribute
+from controllers.balance import balance_torque, distribute, height_force
 from controllers.contact_model import PadLayout, v_full
 from controllers.hybrid_control import HybridControl
 from controllers.lola_kinematics import LolaKinematics
+from controllers.lowpass import LowPass2
 from controllers.params import Param, ParamSet
 from controllers.types import JointCommand, SensorFrame
 
@@ -44,6 +45,11 @@ def lola_param_decls() -> list[Param]:
     for mod in (walking_pattern, balance, hybrid_control, early_contact, partial_footholds, com_acceleration):
         decls += mod.PARAMS
     return decls + CORE_PARAMS
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b for 3-vectors (np.cross costs ~40 us a call, this ~1 us)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def foot_rotation(sin_gx: float, sin_gy: float) -> np.ndarray:
@@ -81,6 +87,10 @@ class LolaController:
         self.q_ik = self.kin.solve_pose(q0, self.pattern.com[0], self.pattern.foot_pos[0], iters=60)
         self.hybrid.reset()
         self.status, self.fall_time, self.fall_reason = "walking", None, ""
+        self._z_prev: float | None = None
+        self._zd_filter = LowPass2(0.02, self.dt)
+        self.com_height = float(self.pattern.com[0, 2])
+
 
     def initial_configuration(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(base position, base quaternion w-x-y-z, joints) of the planned start pose, for the simulator."""
@@ -97,8 +107,8 @@ class LolaController:
             R = ft_T[f].rotation
             f_grf = -(R @ s.ft_force_foot[f]) - FOOT_MASS_BELOW_FT * g_T
             r_c = R @ FOOT_COM_BELOW_FT
-            tau_site = -(R @ s.ft_torque_foot[f]) - np.cross(r_c, FOOT_MASS_BELOW_FT * g_T)
-            tau_tcp = tau_site + np.cross(ft_T[f].translation - tcp_T[f].translation, f_grf)
+            tau_site = -(R @ s.ft_torque_foot[f]) - cross3(r_c, FOOT_MASS_BELOW_FT * g_T)
+            tau_tcp = tau_site + cross3(ft_T[f].translation - tcp_T[f].translation, f_grf)
             lam[f] = [tau_tcp[0], tau_tcp[1], f_grf[2]]
         return lam
 
@@ -107,6 +117,13 @@ class LolaController:
         pat, tb = self.pattern, self.params["hybrid.t_blend"]
         b = np.minimum(pat.since_touchdown[k] / tb, pat.to_liftoff[k] / tb)
         return np.where(pat.contact[k], np.clip(b, 0.0, 1.0), 0.0)
+
+    def _v_full_both(self, c_z: float) -> np.ndarray:
+        """(2, 3, 3) static full-contact V = U^-1 (13) for both feet, cached per c_z."""
+        if getattr(self, "_v_full_cz", None) != c_z:
+            Vf = v_full(self.layout, c_z)
+            self._v_full_cache, self._v_full_cz = np.stack([Vf, Vf]), c_z
+        return self._v_full_cache
 
     # ----- the control tick -------------------------------------------------------------------------
     def step(self, s: SensorFrame) -> JointCommand:
@@ -119,8 +136,12 @@ class LolaController:
         # Balance control (1) and force distribution.
         F_id, T_id = pat.ideal_wrench(k)
         dT = balance_torque(p, s.incl, s.incl_rate)
+        z_err, zd_err = self._com_height_error(s, tcp_T, com_T, pat.rho[k], pat.com[k, 2])
+        F_mod = F_id.copy()
+        if not p["com_accel.enabled"]:
+            F_mod[2] += height_force(p, z_err, zd_err)
         tcp_xy = pat.foot_pos[k, :, :2]
-        dist = distribute(p, F_id, T_id + dT, pat.com[k], tcp_xy, pat.rho[k], pat.contact[k], self.sole_half)
+        dist = distribute(p, F_mod, T_id + dT, pat.com[k], tcp_xy, pat.rho[k], pat.contact[k], self.sole_half)
         lam_d = dist.lambda_d_torso
         # The plan's own share of λ_f,d (no balance feedback), differentiated for λ̇_f,d in (8).
         lam_ff = distribute(p, F_id, T_id, pat.com[k], tcp_xy, pat.rho[k], pat.contact[k],
@@ -128,8 +149,7 @@ class LolaController:
 
         # Hybrid position/force control (2)-(10) with the static full-contact model (13).
         b = self.planned_blend(k)
-        Vf = v_full(self.layout, p["hybrid.c_z"])
-        V = np.stack([Vf, Vf])
+        V = self._v_full_both(p["hybrid.c_z"])
         dw = self.hybrid.step(p, lam_d, lam, b, V, lam_ff)
         dw_dot = self.hybrid.dw_dot
 
@@ -152,6 +172,17 @@ class LolaController:
             "swing": int(pat.swing[k]), "ds": bool(pat.ds[k]), "status": self.status,
         }
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
+
+    def _com_height_error(self, s: SensorFrame, tcp_T, com_T: np.ndarray, rho: np.ndarray,
+                          z_ref: float) -> tuple[float, float]:
+        """z_c,ref − z_c and its rate, z_c the CoM height over the loaded feet (kinematics + IMU tilt)."""
+        cx, cy = np.cos(s.incl[0]), np.cos(s.incl[1])
+        z = sum(rho[f] * -(tcp_T[f].translation[2] - com_T[2]) for f in range(2)) * cx * cy
+        zd_raw = 0.0 if self._z_prev is None else (z - self._z_prev) / self.dt
+        self._z_prev = z
+        zd = float(self._zd_filter(zd_raw))
+        self.com_height = z
+        return z_ref - z, -zd
 
     def _fall_check(self, s: SensorFrame, tcp_T, com_T: np.ndarray, contact_planned: np.ndarray) -> bool:
         if self.status == "fell":

@@ -12,6 +12,12 @@ foot travels"), v = d_step / T_step = 0.5 m/s. The first step is a half step, th
 Choices the paper leaves open: double support 20 % of T_step, the swing height profile (quintic rise, flat top,
 quintic descent of 35 % of single support each, which gives ~0.6 m/s foot speed 4 cm above ground, the impact
 speed of the paper's Fig. 6 experiment), a 1.0 s start and a 1.0 s stop.
+
+Λ_id is the cart-table wrench: F_id = m (c̈ + g), T_id = (p_zmp − c) × F_id about the CoM. It ignores the swing
+leg's angular momentum (up to ±40 N m of L̇_y on our model). We tried adding L̇ of the IK's planned motion
+(LOLA's own generator is multi-body, Buschmann 2010): computed online from the closed-loop IK it is
+contaminated by the force-control modifications and made the robot fall within two steps, so it is left out;
+balance control (1) absorbs that momentum as a disturbance.
 """
 from __future__ import annotations
 
@@ -124,7 +130,8 @@ class WalkingPattern:
         """Λ_id = [F_id, T_id]: total ground reaction force [N] and its torque about the CoM [N m], world frame."""
         F = self.mass * (self.com_acc[k] + np.array([0.0, 0.0, GRAVITY]))
         p = np.array([self.zmp[k, 0], self.zmp[k, 1], 0.0])
-        return F, np.cross(p - self.com[k], F)
+        r = p - self.com[k]
+        return F, np.array([r[1] * F[2] - r[2] * F[1], r[2] * F[0] - r[0] * F[2], r[0] * F[1] - r[1] * F[0]])
 
 
 def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> WalkingPattern:

@@ -26,7 +26,7 @@
   <worldbody>
     <body name="torso" pos="0 0 1.065">
       <freejoint name="root"/>
-      <inertial pos="0 0 0.25" mass="32" diaginertia="2.2 1.9 0.6"/>
+      <inertial pos="0 0 0.25" mass="40" diaginertia="2.6 2.3 0.7"/>
       <site name="imu" pos="0 0 0.25" size="0.01"/>
       <geom class="visual" type="box" size="0.09 0.15 0.07" pos="0 0 0" rgba="0.3 0.3 0.35 1"/>
       <geom class="visual" type="box" size="0.11 0.17 0.22" pos="0 0 0.33" rgba="0.85 0.85 0.88 1"/>
@@ -42,15 +42,15 @@
           <joint name="l_hip_roll" axis="1 0 0"/>
           <geom class="visual" type="box" size="0.05 0.045 0.04" rgba="0.35 0.35 0.4 1"/>
           <body name="l_thigh" pos="0 0 0">
-            <inertial pos="0 0 -0.15" mass="5.0" diaginertia="0.09 0.09 0.012"/>
+            <inertial pos="0 0 -0.10" mass="3.0" diaginertia="0.04 0.04 0.006"/>
             <joint name="l_hip_pitch" axis="0 1 0"/>
             <geom class="visual" type="capsule" fromto="0 0 0 0 0 -0.44" size="0.055" rgba="0.75 0.75 0.78 1"/>
             <body name="l_shank" pos="0 0 -0.44">
-              <inertial pos="0 0 -0.15" mass="3.5" diaginertia="0.06 0.06 0.008"/>
+              <inertial pos="0 0 -0.12" mass="1.6" diaginertia="0.025 0.025 0.003"/>
               <joint name="l_knee" axis="0 1 0"/>
               <geom class="visual" type="capsule" fromto="0 0 0 0 0 -0.44" size="0.045" rgba="0.75 0.75 0.78 1"/>
               <body name="l_ankle_link" pos="0 0 -0.44">
-                <inertial pos="0 0 0" mass="0.5" diaginertia="0.0008 0.0008 0.0008"/>
+                <inertial pos="0 0 0" mass="0.4" diaginertia="0.0006 0.0006 0.0006"/>
                 <joint name="l_ankle_pitch" axis="0 1 0"/>
                 <geom class="visual" type="box" size="0.03 0.03 0.02" rgba="0.35 0.35 0.4 1"/>
                 <body name="l_ankle_roll_link" pos="0 0 0">
@@ -85,15 +85,15 @@
           <joint name="r_hip_roll" axis="1 0 0"/>
           <geom class="visual" type="box" size="0.05 0.045 0.04" rgba="0.35 0.35 0.4 1"/>
           <body name="r_thigh" pos="0 0 0">
-            <inertial pos="0 0 -0.15" mass="5.0" diaginertia="0.09 0.09 0.012"/>
+            <inertial pos="0 0 -0.10" mass="3.0" diaginertia="0.04 0.04 0.006"/>
             <joint name="r_hip_pitch" axis="0 1 0"/>
             <geom class="visual" type="capsule" fromto="0 0 0 0 0 -0.44" size="0.055" rgba="0.75 0.75 0.78 1"/>
             <body name="r_shank" pos="0 0 -0.44">
-              <inertial pos="0 0 -0.15" mass="3.5" diaginertia="0.06 0.06 0.008"/>
+              <inertial pos="0 0 -0.12" mass="1.6" diaginertia="0.025 0.025 0.003"/>
               <joint name="r_knee" axis="0 1 0"/>
               <geom class="visual" type="capsule" fromto="0 0 0 0 0 -0.44" size="0.045" rgba="0.75 0.75 0.78 1"/>
               <body name="r_ankle_link" pos="0 0 -0.44">
-                <inertial pos="0 0 0" mass="0.5" diaginertia="0.0008 0.0008 0.0008"/>
+                <inertial pos="0 0 0" mass="0.4" diaginertia="0.0006 0.0006 0.0006"/>
                 <joint name="r_ankle_pitch" axis="0 1 0"/>
                 <geom class="visual" type="box" size="0.03 0.03 0.02" rgba="0.35 0.35 0.4 1"/>
                 <body name="r_ankle_roll_link" pos="0 0 0">
