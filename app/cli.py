@@ -1,0 +1,165 @@
+"""`footlab`: the command line, built with tyro. Subcommands: run, params, scenarios, bench, serve, reproduce,
+replay. Bad input (unknown key, value out of range, corrupt file) exits non-zero with one line on stderr."""
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass, field
+from typing import Annotated, Literal, Union
+
+import tyro
+
+from controllers.params import InvalidParam
+
+Robot = Literal["lola", "hume"]
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit code 2."""
+
+
+def parse_sets(items: list[str]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for it in items:
+        if "=" not in it:
+            raise CliError(f"--set expects KEY=VALUE, got {it!r}")
+        k, v = it.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+@dataclass
+class Run:
+    """Run one scenario headless and report its metrics."""
+
+    robot: Robot = "lola"
+    scenario: str = "flat"
+    variant: str | None = None
+    """ref or new (default: the scenario's own)."""
+    duration: float | None = None
+    """simulated seconds (default: the whole scenario)."""
+    set: list[str] = field(default_factory=list)
+    """KEY=VALUE overrides of robot or scenario parameters."""
+    json: bool = False
+    """print one JSON object as the last line of stdout."""
+    seed: int = 0
+    no_record: bool = False
+    """do not write a recording under recordings/."""
+    mcap: bool = False
+    """also write an MCAP file of the same signals."""
+    from_recording: str | None = None
+    """rerun the scenario, variant, seed and parameters stored in this recording."""
+
+
+@dataclass
+class Params:
+    """List every tunable parameter: name, value, range, unit, paper symbol and equation."""
+
+    robot: Robot = "lola"
+    scenario: str | None = None
+    """also list this scenario's own parameters."""
+    json: bool = False
+
+
+@dataclass
+class Scenarios:
+    """List the scenarios with their own parameters."""
+
+    robot: Robot | None = None
+    json: bool = False
+
+
+@dataclass
+class Bench:
+    """Measure mj_step, the full loop, the controller step and the real-time factor."""
+
+    robot: Robot = "lola"
+    seconds: float = 10.0
+    """simulated seconds of walking to time."""
+    json: bool = False
+    live: bool = False
+    """measure the live workbench loop with one headless page connected."""
+    telemetry: bool = False
+    """compare the loop with full telemetry and recording on against off."""
+
+
+@dataclass
+class Serve:
+    """Start the browser workbench (viser) with the robot walking live."""
+
+    robot: Robot = "lola"
+    scenario: str | None = None
+    host: str = "127.0.0.1"
+    port: int = 8080
+    no_record: bool = False
+
+
+@dataclass
+class Reproduce:
+    """Run every scenario in both variants; write DIR/table.md and figures."""
+
+    robot: Robot = "lola"
+    out: str = "recordings/reproduce"
+    json: bool = False
+    quick: bool = False
+    """shorter runs (for a smoke test)."""
+
+
+@dataclass
+class Replay:
+    """Open a recording for scrubbing."""
+
+    file: str
+    port: int = 8080
+
+
+Command = Union[
+    Annotated[Run, tyro.conf.subcommand("run")],
+    Annotated[Params, tyro.conf.subcommand("params")],
+    Annotated[Scenarios, tyro.conf.subcommand("scenarios")],
+    Annotated[Bench, tyro.conf.subcommand("bench")],
+    Annotated[Serve, tyro.conf.subcommand("serve")],
+    Annotated[Reproduce, tyro.conf.subcommand("reproduce")],
+    Annotated[Replay, tyro.conf.subcommand("replay")],
+]
+
+
+def _merge_repeated_sets(argv: list[str]) -> list[str]:
+    """Accept both `--set a=1 b=2` and `--set a=1 --set b=2`."""
+    out, vals, i = [], [], 0
+    while i < len(argv):
+        if argv[i] == "--set":
+            i += 1
+            while i < len(argv) and not argv[i].startswith("--"):
+                vals.append(argv[i])
+                i += 1
+            continue
+        out.append(argv[i])
+        i += 1
+    return out + (["--set", *vals] if vals else [])
+
+
+def emit(obj: dict, as_json: bool, text: str) -> None:
+    print(text)
+    if as_json:
+        print(json.dumps(obj, default=float))
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = _merge_repeated_sets(list(sys.argv[1:] if argv is None else argv))
+    cmd = tyro.cli(Command, args=argv, prog="footlab")
+    from app import commands
+
+    try:
+        return int(commands.dispatch(cmd) or 0)
+    except (InvalidParam, CliError, KeyError, ValueError, FileNotFoundError) as e:
+        msg = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
+        print(f"footlab: error: {msg}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("footlab: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
