@@ -3,8 +3,13 @@
      position-controlled joints at 1 kHz, four pads with contact switches per foot, a 6-axis FT sensor between
      each ankle and foot (site *_ft), an IMU on the torso (site imu). The TCP (site *_tcp) is the sole centre.
      Every body carries an explicit <inertial>: pinocchio drops the mass of non-colliding geoms (STACK.md).
-     Joint armature 0.1 and the pad solref/solimp set the ground stiffness, calibrated to ~326 kN/m per foot
-     (the paper's 652 kN/m total); c_z is measured on this model by tests/test_model.py::test_ground_stiffness. -->
+     Ground contact: pad solref="-588 -5.6" (direct stiffness/damping form) with solimp d = 0.9 gives a measured
+     327 kN/m per foot, the paper's 652 kN/m total (app/calibration.py; tests/test_lola_model.py checks it and
+     c_z = k / A = 4.09e7 N/m^3, the default of hybrid.c_z). The damping is light (B/K ~ 0.01 s): with the
+     critically damped default contact the contact force followed the foot velocity, not its position, and the
+     static-contact force controller (8) went unstable.
+     Joint servos: kp = 2e4 N m/rad, kv = 110 N m s/rad, armature 0.1: the servo mode (~430 rad/s) is resolved
+     by the 1 kHz target updates; with kp = 5e5 each 1 ms target step rang the servo and shook the feet. -->
 <mujoco model="lola">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.001" integrator="implicitfast"/>
@@ -16,7 +21,7 @@
     </default>
     <default class="pad">
       <geom type="box" size="0.025 0.02 0.005" contype="1" conaffinity="2" priority="1" friction="1 0.005 0.0001"
-            solref="-416.5 -4" solimp="0.9 0.9 0.001 0.5 2" rgba="0.1 0.1 0.1 1" group="2" mass="0"/>
+            solref="-588 -5.6" solimp="0.9 0.9 0.001 0.5 2" rgba="0.1 0.1 0.1 1" group="2" mass="0"/>
     </default>
     <default class="touch">
       <site type="box" size="0.026 0.021 0.0065" group="4"/>
