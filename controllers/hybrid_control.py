@@ -49,7 +49,8 @@ class HybridControl:
         self._lam_d_prev = None
 
     def step(self, p: dict, lam_d: np.ndarray, lam: np.ndarray, b: np.ndarray, V: np.ndarray,
-             lam_d_ff: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
+             lam_d_ff: np.ndarray, extra: np.ndarray | None = None,
+             extra_lambda: np.ndarray | None = None) -> np.ndarray:
         """Advance one tick. Returns Δw (2, 3).
 
         Args:
@@ -59,14 +60,18 @@ class HybridControl:
                 Our choice: differentiating the full λ_f,d would differentiate the balance feedback (1) too, a
                 D-term on measured inclination rates, which shook the stiff position-controlled feet in
                 simulation; the paper does not say how λ̇_f,d is obtained.
-            extra: (2, 3) velocity terms of the other methods, added to Δẇ.
+            extra: (2, 3) velocity terms added to Δẇ outside the blend: the early-contact feed-forward (11).
+            extra_lambda: (2, 3) terms added to the force-control output ẇ_f,λ before the blend (5): the CoM
+                acceleration term (26) ("added to the force-control output (8)").
         """
         lam_d_dot = np.zeros((2, 3)) if self._lam_d_prev is None else (lam_d_ff - self._lam_d_prev) / self.dt
         self._lam_d_prev = lam_d_ff.copy()
         self.lambda_d_dot = lam_d_dot
         self.force_error = lam_d - lam
         target_rate = lam_d_dot + self.force_error / p["hybrid.delta"]
-        self.w_dot_lambda = np.einsum("fij,fj->fi", V, target_rate)  # (8)
+        self.w_dot_lambda = np.einsum("fij,fj->fi", V, target_rate)  # (8), or (21) with V = V_f-blend
+        if extra_lambda is not None:
+            self.w_dot_lambda += extra_lambda  # (26)
         kx = p["hybrid.K_x"]
         w_dot_x = -kx * self.dw  # (9): w_id − w_mod = −Δw
         w_dot_x[0, 2] += kx * self.dw[1, 2]  # (10): follow the other foot's height modification

@@ -14,7 +14,10 @@ import numpy as np
 
 from controllers import balance, hybrid_control, walking_pattern
 from controllers.balance import balance_torque, distribute, height_force
+from controllers.com_acceleration import ComAcceleration
 from controllers.contact_model import PadLayout, v_full
+from controllers.early_contact import EarlyContact
+from controllers.partial_footholds import PartialFootholdPipeline, control_matrix
 from controllers.hybrid_control import HybridControl
 from controllers.lola_kinematics import LolaKinematics
 from controllers.lowpass import LowPass2
@@ -86,6 +89,11 @@ class LolaController:
         q0 = self.kin.full_q(j0, (0.0, 0.0, 1.0))
         self.q_ik = self.kin.solve_pose(q0, self.pattern.com[0], self.pattern.foot_pos[0], iters=60)
         self.hybrid.reset()
+        self.early = [EarlyContact(p, self.dt) for _ in range(2)]
+        self.partial = [PartialFootholdPipeline(self.kin.mass * walking_pattern.GRAVITY, p["hybrid.c_z"],
+                                                self.layout, self.dt, p) for _ in range(2)]
+        self.com_accel = ComAcceleration(p, self.dt)
+        self._params_seen = len(self.params.history)
         self.status, self.fall_time, self.fall_reason = "walking", None, ""
         self._z_prev: float | None = None
         self._zd_filter = LowPass2(0.02, self.dt)
@@ -126,31 +134,76 @@ class LolaController:
         return self._v_full_cache
 
     # ----- the control tick -------------------------------------------------------------------------
+    def _sync_params(self) -> None:
+        """Live edits reach the method modules at the next tick (the ParamSet history grows on every edit)."""
+        if len(self.params.history) == self._params_seen:
+            return
+        self._params_seen = len(self.params.history)
+        p = self.params.values
+        for ec in self.early:
+            ec.update_params(p)
+        self.com_accel.update_params(p)
+        for pipe in self.partial:
+            pipe.enabled = bool(p["partial.enabled"])
+            pipe.cop.load_frac = p["partial.cop_load_frac"]
+            pipe.estimator.dt_c, pipe.estimator.margin_d = p["partial.dt_c"], p["partial.margin_d"]
+            if pipe.model.c_z != p["hybrid.c_z"]:
+                pipe.model.c_z = p["hybrid.c_z"]
+                pipe.model.v_full = v_full(self.layout, p["hybrid.c_z"])
+
     def step(self, s: SensorFrame) -> JointCommand:
+        """One control tick (1 ms): sensors in, joint position targets out."""
+        self._sync_params()
         p = self.params.values
         pat = self.pattern
         k = pat.index(s.t)
         tcp_T, ft_T, com_T = self.kin.measured_frames(s.q)
         lam = self.measured_wrenches(s, tcp_T, ft_T)
+        pads_any = s.pads.any(axis=1)
+
+        # Early contacts (section "Early contacts"): detection, a_ec, b_f and load modification, (12).
+        b_plan = self.planned_blend(k)
+        F_id, T_id = pat.ideal_wrench(k)
+        b, rho, contact_plan, dw_ec = b_plan.copy(), pat.rho[k].copy(), pat.contact[k].copy(), np.zeros((2, 3))
+        for f in range(2):
+            in_window = pat.swing[k] == f and pat.swing_s[k] > 0.1  # swing foot in the air, DS not begun
+            w_dot_id = np.array([0.0, 0.0, pat.foot_vel[k, f, 2] - pat.com_vel[k, 2]])
+            out = self.early[f].step(s.t, in_window, bool(pat.contact[k, f]), s.pads[f], lam[f, 2], w_dot_id,
+                                     b_plan[f], pat.rho[k, f], F_id[2])
+            if self.early[f].detected and not pat.contact[k, f]:
+                b[f] = out.b_f
+                rho[f], rho[1 - f] = out.rho_f, 1.0 - out.rho_f
+            dw_ec[f] = out.dw_ec
 
         # Balance control (1) and force distribution.
-        F_id, T_id = pat.ideal_wrench(k)
         dT = balance_torque(p, s.incl, s.incl_rate)
-        z_err, zd_err = self._com_height_error(s, tcp_T, com_T, pat.rho[k], pat.com[k, 2])
+        z_err, zd_err = self._com_height_error(s, tcp_T, com_T, rho, pat.com[k, 2])
         F_mod = F_id.copy()
         if not p["com_accel.enabled"]:
             F_mod[2] += height_force(p, z_err, zd_err)
         tcp_xy = pat.foot_pos[k, :, :2]
-        dist = distribute(p, F_mod, T_id + dT, pat.com[k], tcp_xy, pat.rho[k], pat.contact[k], self.sole_half)
+        dist = distribute(p, F_mod, T_id + dT, pat.com[k], tcp_xy, rho, contact_plan, self.sole_half)
         lam_d = dist.lambda_d_torso
-        # The plan's own share of λ_f,d (no balance feedback), differentiated for λ̇_f,d in (8).
-        lam_ff = distribute(p, F_id, T_id, pat.com[k], tcp_xy, pat.rho[k], pat.contact[k],
-                            self.sole_half).lambda_d_torso
+        # The plan's own share of λ_f,d (no feedback), differentiated for λ̇_f,d in (8).
+        lam_ff = distribute(p, F_id, T_id, pat.com[k], tcp_xy, rho, contact_plan, self.sole_half).lambda_d_torso
 
-        # Hybrid position/force control (2)-(10) with the static full-contact model (13).
-        b = self.planned_blend(k)
-        V = self._v_full_both(p["hybrid.c_z"])
-        dw = self.hybrid.step(p, lam_d, lam, b, V, lam_ff)
+        # Contact model: static V_full (13), or V_f(t) of the partial-foothold pipeline (Fig. 9) in (21).
+        V_full = self._v_full_both(p["hybrid.c_z"])
+        V = V_full.copy()
+        for f in range(2):
+            in_swing = bool(pat.swing[k] == f) and not self.early[f].detected
+            V_f = self.partial[f].step(lam[f], s.pads[f], in_swing)
+            if self.partial[f].enabled:
+                V[f] = control_matrix(V_f, V_full[f], p["partial.g_p"])
+
+        # Contact forces through CoM acceleration (23)-(26), added to ẇ_f,λ of (8).
+        e = lam_d[:, 2] - lam[:, 2]
+        ca = self.com_accel.step(e[0], e[1], bool(pads_any[0]), bool(pads_any[1]), z_err, zd_err)
+        extra_lambda = np.zeros((2, 3))
+        extra_lambda[:, 2] = [ca.dw_l3, ca.dw_r3]
+
+        # Hybrid position/force control (2)-(10); early-contact feed-forward (11) outside the blend.
+        dw = self.hybrid.step(p, lam_d, lam, b, V, lam_ff, extra=dw_ec, extra_lambda=extra_lambda)
         dw_dot = self.hybrid.dw_dot
 
         # w_mod -> task-space targets -> velocity IK.
@@ -165,11 +218,22 @@ class LolaController:
                                          self.dt, p["ik.gain"])
 
         stop = self._fall_check(s, tcp_T, com_T, pat.contact[k])
+        est = [pp.estimator.out for pp in self.partial]
         self.signals = {
-            "t": s.t, "k": k, "incl": s.incl, "incl_rate": s.incl_rate, "lambda_d": lam_d, "lambda": lam,
-            "rho": dist.rho, "b": b, "dw": dw.copy(), "dw_dot": dw_dot.copy(), "delta_T_com": dT,
-            "cop_desired": dist.cop_desired, "V": V, "pads_raw": s.pads, "step": int(pat.step[k]),
-            "swing": int(pat.swing[k]), "ds": bool(pat.ds[k]), "status": self.status,
+            "t": s.t, "k": k, "incl": s.incl, "incl_rate": s.incl_rate, "incl_desired": np.zeros(2),
+            "lambda_d": lam_d, "lambda": lam, "force_error": self.hybrid.force_error, "rho": dist.rho, "b": b,
+            "dw": dw.copy(), "dw_dot": dw_dot.copy(), "dw_ec": dw_ec, "delta_T_com": dT,
+            "cop_desired": dist.cop_desired, "V": V, "V_raw": np.stack([pp.model.out.v_f_raw for pp in self.partial]),
+            "pads_raw": s.pads, "code_raw": np.array([e_.raw_code for e_ in est]),
+            "code_enh": np.array([e_.enhanced_code for e_ in est]),
+            "cop_foot": np.stack([pp.cop.out.cop_foot_xy for pp in self.partial]),
+            "boundaries": [e_.boundary_segments for e_ in est],
+            "a_ec": np.array([ec.a_ec for ec in self.early]),
+            "ec_detected": np.array([ec.detected for ec in self.early]),
+            "a_contact": np.array([self.com_accel.a_l, self.com_accel.a_r]),
+            "ddz_c": self.com_accel.ddz_c, "ddz_c_h": self.com_accel.ddz_c_h,
+            "com_height": self.com_height, "com_height_ref": float(pat.com[k, 2]),
+            "step": int(pat.step[k]), "swing": int(pat.swing[k]), "ds": bool(pat.ds[k]), "status": self.status,
         }
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
 

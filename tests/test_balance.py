@@ -1,0 +1,42 @@
+"""Balance control (1) and the force distribution: signs and that the distributed foot wrenches realise the
+modified total wrench. Does not test the closed loop."""
+import numpy as np
+import pytest
+
+from controllers.balance import PARAMS, balance_torque, desired_cop, distribute
+
+P = {p.name: p.default for p in PARAMS}
+
+
+def test_balance_torque_opposes_inclination():
+    dT = balance_torque(P, np.array([0.01, 0.02]), np.zeros(2))
+    assert dT[0] < 0 and dT[1] < 0 and dT[2] == 0.0
+    assert dT[1] == pytest.approx(-P["balance.kp_y"] * 0.02)
+
+
+def test_desired_cop_inverts_torque_about_com():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        c = np.array([*rng.uniform(-0.2, 0.2, 2), 0.92])
+        p = np.array([*rng.uniform(-0.3, 0.3, 2), 0.0])
+        F = np.array([*rng.uniform(-50, 50, 2), 600.0])
+        T = np.cross(p - c, F)
+        np.testing.assert_allclose(desired_cop(F, T, c), p[:2], atol=1e-12)
+
+
+def test_distribution_realises_wrench_in_double_support():
+    c = np.array([0.0, 0.0, 0.92])
+    tcp = np.array([[0.0, 0.09], [0.2, -0.09]])
+    F = np.array([0.0, 0.0, 589.0])
+    p_d = np.array([0.12, -0.04])
+    T = np.cross(np.array([*p_d, 0.0]) - c, F)
+    out = distribute(P, F, T, c, tcp, np.array([0.5, 0.5]), np.array([True, True]), (0.11, 0.065))
+    assert out.lambda_d_torso[:, 2].sum() == pytest.approx(589.0)
+    # moments of the foot forces and torques about the desired CoP vanish
+    M = np.zeros(2)
+    for f in range(2):
+        Tx, Ty, Fz = out.lambda_d_torso[f]
+        r = tcp[f] - p_d
+        M += [r[1] * Fz + Tx, -r[0] * Fz + Ty]
+    np.testing.assert_allclose(M, 0.0, atol=1e-9)
+    assert out.rho[1] > 0.5  # load moved toward the foot nearer the desired CoP

@@ -1,0 +1,58 @@
+"""Velocity IK: the task Jacobian against finite differences of the task map, and one IK tick realising the
+commanded task velocity. Does not test the walking behaviour."""
+import numpy as np
+import pinocchio as pin
+
+from controllers.lola_kinematics import LolaKinematics
+from models import LOLA_ROBOT
+
+
+def task_vector(kin, q):
+    com, R_t, tcp = kin.task_state(q)
+    return com, R_t, [(t.translation.copy(), t.rotation.copy()) for t in tcp]
+
+
+def test_task_jacobian_against_finite_differences():
+    kin = LolaKinematics(str(LOLA_ROBOT))
+    rng = np.random.default_rng(0)
+    q = kin.full_q(np.array([0, 0, -0.5, 1.0, -0.5, 0] * 2) + rng.uniform(-0.2, 0.2, 12), (0.1, -0.05, 0.95),
+                   pin.Quaternion(pin.rpy.rpyToMatrix(0.05, -0.03, 0.1)).coeffs())
+    kin.ik_step(q, np.zeros(3), np.zeros(3), np.zeros((2, 3)), np.zeros((2, 3)),
+                np.repeat(np.eye(3)[None], 2, 0), np.zeros((2, 3)), 0.0, 0.0)
+    J = kin._J.copy()
+    eps = 1e-6
+    com0, R0, feet0 = task_vector(kin, q)
+    for i in range(18):
+        dv = np.zeros(18)
+        dv[i] = eps
+        com1, R1, feet1 = task_vector(kin, pin.integrate(kin.model, q, dv))
+        col = np.zeros(18)
+        col[0:3] = (com1 - com0) / eps
+        col[3:6] = pin.log3(R1 @ R0.T) / eps  # world-frame angular velocity
+        for f in range(2):
+            col[6 + 6 * f:9 + 6 * f] = (feet1[f][0] - feet0[f][0]) / eps
+            col[9 + 6 * f:12 + 6 * f] = pin.log3(feet1[f][1] @ feet0[f][1].T) / eps
+        np.testing.assert_allclose(J[:, i], col, atol=2e-5)
+
+
+def test_ik_step_realises_commanded_velocity():
+    kin = LolaKinematics(str(LOLA_ROBOT))
+    q0 = kin.full_q(np.array([0, 0, -0.5, 1.0, -0.5, 0] * 2), (0, 0, 0.98))
+    feet = np.array([[0, 0.09, 0.0], [0, -0.09, 0.0]])
+    q = kin.solve_pose(q0, np.array([0.0, 0.0, 0.92]), feet, iters=60)
+    com, _, tcp = task_vector(kin, q)
+    np.testing.assert_allclose(com, [0, 0, 0.92], atol=1e-9)
+    np.testing.assert_allclose(tcp[0][0], feet[0], atol=1e-9)
+    v_com = np.array([0.1, -0.05, 0.02])
+    v_feet = np.array([[0.3, 0.0, 0.2], [0.0, 0.0, 0.0]])
+    w_feet = np.array([[0.0, 0.4, 0.0], [0.2, 0.0, 0.0]])
+    dt = 1e-4
+    R = np.repeat(np.eye(3)[None], 2, 0)
+    q1, _ = kin.ik_step(q, com + v_com * dt, v_com, feet + v_feet * dt, v_feet,
+                        np.stack([pin.exp3(w_feet[f] * dt) for f in range(2)]), w_feet, dt, 0.0)
+    com1, R1, tcp1 = task_vector(kin, q1)
+    np.testing.assert_allclose((com1 - com) / dt, v_com, atol=1e-3)
+    for f in range(2):
+        np.testing.assert_allclose((tcp1[f][0] - tcp[f][0]) / dt, v_feet[f], atol=1e-3)
+        np.testing.assert_allclose(pin.log3(tcp1[f][1] @ tcp[f][1].T) / dt, w_feet[f], atol=1e-3)
+    np.testing.assert_allclose(pin.log3(R1), 0.0, atol=1e-7)  # torso stays upright

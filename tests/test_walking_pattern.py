@@ -1,0 +1,54 @@
+"""Walking pattern: the planned CoM realises the planned ZMP (cart-table), the gait matches the paper's
+parameters, and Λ_id is consistent. Does not test tracking on the robot."""
+import numpy as np
+import pytest
+
+from controllers.walking_pattern import GRAVITY, PARAMS, plan_walk
+
+
+@pytest.fixture(scope="module")
+def pattern():
+    p = {q.name: q.default for q in PARAMS}
+    p["pattern.n_steps"] = 6
+    return p, plan_walk(p, 60.0)
+
+
+def test_cart_table_zmp_tracks_reference(pattern):
+    p, w = pattern
+    zmp_cart = w.com[:, :2] - w.com_acc[:, :2] * p["pattern.z_com"] / GRAVITY
+    assert np.abs(zmp_cart - w.zmp).max() < 0.012  # preview control tracks within ~1 cm
+
+
+def test_gait_parameters(pattern):
+    p, w = pattern
+    steps = w.footsteps
+    assert len(steps) == 7  # 6 steps + closing step
+    np.testing.assert_allclose(np.diff(steps[:6, 0]), 0.4)  # d_step
+    assert w.foot_pos[:, :, 2].max() == pytest.approx(0.07, abs=1e-4)  # h_step
+    # average CoM speed over the steady steps = d_step / T_step = 0.5 m/s
+    k0, k1 = w.index(1.0 + 2 * 0.8), w.index(1.0 + 5 * 0.8)
+    assert (w.com[k1, 0] - w.com[k0, 0]) / (3 * 0.8) == pytest.approx(0.5, rel=0.03)
+    assert w.com[-1, 0] == pytest.approx(6 * 0.4, abs=0.01)  # stops over the last footsteps
+    np.testing.assert_allclose(w.rho.sum(axis=1), 1.0)
+    assert np.all(w.rho[~w.contact[:, 0], 0] == 0)
+
+
+def test_ideal_wrench_is_consistent_with_zmp(pattern):
+    _, w = pattern
+    for k in range(0, w.n, 997):
+        F, T = w.ideal_wrench(k)
+        np.testing.assert_allclose(F, 60.0 * (w.com_acc[k] + [0, 0, GRAVITY]))
+        # Torque about the CoM of F acting at the ZMP: recover the ZMP from it.
+        c = w.com[k]
+        p_x = c[0] + (-c[2] * F[0] - T[1]) / F[2]
+        p_y = c[1] + (T[0] - c[2] * F[1]) / F[2]
+        np.testing.assert_allclose([p_x, p_y], w.zmp[k], atol=1e-12)
+
+
+def test_swing_descent_speed_near_paper_impact_speed(pattern):
+    _, w = pattern
+    sw = w.swing >= 0
+    z = w.foot_pos[np.arange(w.n), np.maximum(w.swing, 0), 2]
+    vz = w.foot_vel[np.arange(w.n), np.maximum(w.swing, 0), 2]
+    descending = sw & (vz < 0) & (np.abs(z - 0.04) < 0.002)
+    assert -vz[descending].mean() == pytest.approx(0.6, abs=0.1)  # Fig. 6: ~0.6 m/s at 4 cm
