@@ -61,6 +61,9 @@ class LolaSim:
         self.s_force = [sl("l_ft_force"), sl("r_ft_force")]
         self.s_torque = [sl("l_ft_torque"), sl("r_ft_torque")]
         self.s_pads = [[sl(f"{f}_pad{i}").start for i in range(4)] for f in ("l", "r")]
+        self.pad_idx = np.array(self.s_pads)  # (2, 4) sensordata addresses
+        self.force_idx = np.array([range(s.start, s.stop) for s in self.s_force])  # (2, 3)
+        self.torque_idx = np.array([range(s.start, s.stop) for s in self.s_torque])
         self.s_quat = sl("imu_quat")
         self.s_gyro = sl("imu_gyro")
         self.torso_id = m.body("torso").id
@@ -86,22 +89,21 @@ class LolaSim:
 
     def pad_forces(self) -> np.ndarray:
         """(2, 4) summed normal force per pad [N] (touch sensors): ground truth, not for the controller."""
-        sd = self.data.sensordata
-        return np.array([[sd[a] for a in row] for row in self.s_pads])
+        return self.data.sensordata[self.pad_idx].copy()
 
     def read(self) -> SensorFrame:
         """The sensor frame at the current time (one bulk copy of sensordata)."""
         d = self.data
         sd = d.sensordata.copy()
-        pads = np.array([[sd[a] > self.config.switch_threshold for a in row] for row in self.s_pads])
+        pads = sd[self.pad_idx] > self.config.switch_threshold
         quat = sd[self.s_quat]
         gyro = sd[self.s_gyro]
         return SensorFrame(
             t=float(d.time),
-            q=d.qpos[self.qadr].copy(),
-            qd=d.qvel[self.vadr].copy(),
-            ft_force_foot=np.stack([sd[s] for s in self.s_force]),
-            ft_torque_foot=np.stack([sd[s] for s in self.s_torque]),
+            q=d.qpos[self.qadr],
+            qd=d.qvel[self.vadr],
+            ft_force_foot=sd[self.force_idx],
+            ft_torque_foot=sd[self.torque_idx],
             pads=pads,
             incl=inclination_from_quat(quat),
             incl_rate=gyro[:2].copy(),

@@ -88,14 +88,14 @@ def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_x
         L2 = float(seg @ seg)
         p_plan = rho[0] * tcp_xy[0] + rho[1] * tcp_xy[1]
         if L2 > 1e-6:
-            rho[1] = np.clip(rho[1] + float((p_d - p_plan) @ seg) / L2, 0.0, 1.0)
+            rho[1] = min(max(rho[1] + float((p_d - p_plan) @ seg) / L2, 0.0), 1.0)
             rho[0] = 1.0 - rho[1]
     offset = p_d - (rho[0] * tcp_xy[0] + rho[1] * tcp_xy[1])
     m = p["balance.cop_margin"]
-    lim = np.array([sole_half[0] - m, sole_half[1] - m])
-    lam = np.zeros((2, 3))
+    lx, ly = sole_half[0] - m, sole_half[1] - m
+    rx, ry = min(max(float(offset[0]), -lx), lx), min(max(float(offset[1]), -ly), ly)
+    lam = np.empty((2, 3))
     for f in range(2):
-        r = np.clip(offset, -lim, lim)
         Fz = rho[f] * F[2]
-        lam[f] = [r[1] * Fz, -r[0] * Fz, Fz]
+        lam[f] = (ry * Fz, -rx * Fz, Fz)
     return Distribution(lam, rho, np.zeros(3), p_d)

@@ -114,6 +114,7 @@ class EarlyContact:
         self._p = resolve_params(params, PARAMS)
         self._lpf = LowPass2(self._p["early_contact.T_ff"], self.dt, shape=(3,))
         self._prev_window = False
+        self._idle = True
         self._new_swing()
         self.b_f = 0.0
         self.rho_f = 0.0
@@ -171,11 +172,21 @@ class EarlyContact:
             return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec.copy())
         if rising:
             self._new_swing()
+        if not self.detected and not in_window and self._idle:
+            # Fast path, behaviour-preserving: nothing detected, filter at rest at 0 -> planned values.
+            self.b_f, self.rho_f = float(b_planned), float(rho_planned)
+            return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec)
         self._detect(t, in_window, pads_closed, F_z)
         self._activation(t, ds_started)
         # (12): unfiltered -a_ec S_i ẇ_id, filtered with lpf(T, .) every tick (decays to 0 when a_ec = 0).
         self.dw_ec_raw = -self.a_ec * w_id
         self.dw_ec = np.asarray(self._lpf(self.dw_ec_raw), dtype=float).copy()
+        if not self.detected and float(np.abs(self.dw_ec).max()) < 1e-12:
+            self._lpf.reset(0.0)  # decayed: put the filter exactly at rest
+            self.dw_ec = np.zeros(3)
+            self._idle = True
+        else:
+            self._idle = False
         self._transition(t, float(b_planned), float(rho_planned), float(F_z_total))
         return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec.copy())
 

@@ -64,24 +64,26 @@ class HybridControl:
             extra_lambda: (2, 3) terms added to the force-control output ẇ_f,λ before the blend (5): the CoM
                 acceleration term (26) ("added to the force-control output (8)").
         """
-        lam_d_dot = np.zeros((2, 3)) if self._lam_d_prev is None else (lam_d_ff - self._lam_d_prev) / self.dt
+        prev = lam_d_ff if self._lam_d_prev is None else self._lam_d_prev
+        self.lambda_d_dot = (lam_d_ff - prev) * (1.0 / self.dt)
         self._lam_d_prev = lam_d_ff.copy()
-        self.lambda_d_dot = lam_d_dot
         self.force_error = lam_d - lam
-        target_rate = lam_d_dot + self.force_error / p["hybrid.delta"]
-        self.w_dot_lambda = np.einsum("fij,fj->fi", V, target_rate)  # (8), or (21) with V = V_f-blend
+        target_rate = self.lambda_d_dot + self.force_error * (1.0 / p["hybrid.delta"])
+        wdl = np.matmul(V, target_rate[:, :, None])[:, :, 0]  # (8), or (21) with the blended V
         if extra_lambda is not None:
-            self.w_dot_lambda += extra_lambda  # (26)
+            wdl += extra_lambda  # (26)
+        self.w_dot_lambda = wdl
         kx = p["hybrid.K_x"]
-        w_dot_x = -kx * self.dw  # (9): w_id − w_mod = −Δw
+        w_dot_x = self.dw * -kx  # (9): w_id − w_mod = −Δw
         w_dot_x[0, 2] += kx * self.dw[1, 2]  # (10): follow the other foot's height modification
         w_dot_x[1, 2] += kx * self.dw[0, 2]
-        bb = b[:, None]
-        self.dw_dot = bb * self.w_dot_lambda + (1.0 - bb) * w_dot_x  # (5)
+        self.dw_dot = w_dot_x + b[:, None] * (wdl - w_dot_x)  # (5): b ẇ_λ + (1 − b) ẇ_x
         if extra is not None:
             self.dw_dot += extra
         self.dw += self.dw_dot * self.dt
         lim_t, lim_z = p["hybrid.max_tilt"], p["hybrid.max_dz"]
-        np.clip(self.dw[:, :2], -lim_t, lim_t, out=self.dw[:, :2])
-        np.clip(self.dw[:, 2], -lim_z, lim_z, out=self.dw[:, 2])
+        dw = self.dw
+        if abs(dw[:, :2]).max() > lim_t or abs(dw[:, 2]).max() > lim_z:
+            np.clip(dw[:, :2], -lim_t, lim_t, out=dw[:, :2])
+            np.clip(dw[:, 2], -lim_z, lim_z, out=dw[:, 2])
         return self.dw

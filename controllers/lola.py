@@ -8,9 +8,11 @@ the joints down like LOLA's safety stop. Imports numpy and pinocchio only: it co
 """
 from __future__ import annotations
 
+import math
 from typing import Iterable
 
 import numpy as np
+import pinocchio as pin
 
 from controllers import balance, hybrid_control, walking_pattern
 from controllers.balance import balance_torque, distribute, height_force
@@ -56,12 +58,10 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def foot_rotation(sin_gx: float, sin_gy: float) -> np.ndarray:
-    """Foot orientation for tilt coordinates [sin γx, sin γy] (4): rotations about the torso x and y axes."""
-    gx, gy = np.arcsin(sin_gx), np.arcsin(sin_gy)
-    cx, sx, cy, sy = np.cos(gx), np.sin(gx), np.cos(gy), np.sin(gy)
-    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    return Rx @ Ry
+    """Foot orientation for tilt coordinates [sin γx, sin γy] (4): R = R_x(γx) R_y(γy), torso axes."""
+    sx, sy = float(sin_gx), float(sin_gy)
+    cx, cy = math.sqrt(1.0 - sx * sx), math.sqrt(1.0 - sy * sy)
+    return np.array([[cy, 0.0, sy], [sx * sy, cx, -sx * cy], [-cx * sy, sx, cx * cy]])
 
 
 class LolaController:
@@ -94,11 +94,24 @@ class LolaController:
                                                 self.layout, self.dt, p) for _ in range(2)]
         self.com_accel = ComAcceleration(p, self.dt)
         self._params_seen = len(self.params.history)
+        self._dw_ec, self._extra_lambda, self._omega = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
+        self._w_dot_id, self._zero2, self._lam = np.zeros(3), np.zeros(2), np.zeros((2, 3))
+        self._lam_ff_plan = self._planned_feedforward()
         self.status, self.fall_time, self.fall_reason = "walking", None, ""
         self._z_prev: float | None = None
         self._zd_filter = LowPass2(0.02, self.dt)
         self.com_height = float(self.pattern.com[0, 2])
 
+
+    def _planned_feedforward(self) -> np.ndarray:
+        """λ_f,d of the ideal wrench with the planned loads, for every sample of the plan: (n, 2, 3)."""
+        pat, p = self.pattern, self.params.values
+        out = np.empty((pat.n, 2, 3))
+        for k in range(pat.n):
+            F, T = pat.ideal_wrench(k)
+            out[k] = distribute(p, F, T, pat.com[k], pat.foot_pos[k, :, :2], pat.rho[k], pat.contact[k],
+                                self.sole_half).lambda_d_torso
+        return out
 
     def initial_configuration(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(base position, base quaternion w-x-y-z, joints) of the planned start pose, for the simulator."""
@@ -108,23 +121,31 @@ class LolaController:
 
     # ----- sensing ----------------------------------------------------------------------------------
     def measured_wrenches(self, s: SensorFrame, tcp_T, ft_T) -> np.ndarray:
-        """λ_f = A_TF λ_f,m (7): [T_x, T_y, F_z] of the ground on each foot about its TCP, torso frame. (2, 3)"""
-        lam = np.zeros((2, 3))
-        g_T = np.array([0.0, 0.0, -GRAVITY])
+        """λ_f = A_TF λ_f,m (7): [T_x, T_y, F_z] of the ground on each foot about its TCP, torso frame. (2, 3)
+
+        The FT sensor measures the ankle's wrench on the foot; the ground's wrench on the foot is its negative
+        minus the static weight of the foot below the sensor. The wrench is then moved to the TCP and rotated
+        into the torso frame by the measured kinematics (pinocchio SE3.act on a Force).
+        """
+        lam = self._lam
+        w, rc = FOOT_MASS_BELOW_FT * GRAVITY, FOOT_COM_BELOW_FT[2]
         for f in range(2):
-            R = ft_T[f].rotation
-            f_grf = -(R @ s.ft_force_foot[f]) - FOOT_MASS_BELOW_FT * g_T
-            r_c = R @ FOOT_COM_BELOW_FT
-            tau_site = -(R @ s.ft_torque_foot[f]) - cross3(r_c, FOOT_MASS_BELOW_FT * g_T)
-            tau_tcp = tau_site + cross3(ft_T[f].translation - tcp_T[f].translation, f_grf)
-            lam[f] = [tau_tcp[0], tau_tcp[1], f_grf[2]]
-        return lam
+            ft = ft_T[f]
+            R = ft.rotation
+            mg = -w * R[2]  # m g_T in the site frame (g_T = (0, 0, -g) in the torso frame)
+            f_site = -s.ft_force_foot[f] - mg
+            tau_site = -s.ft_torque_foot[f]
+            tau_site[0] += rc * mg[1]  # − r_c × m g with r_c = (0, 0, rc)
+            tau_site[1] -= rc * mg[0]
+            v = pin.SE3(R, ft.translation - tcp_T[f].translation).act(pin.Force(f_site, tau_site)).vector
+            lam[f, 0], lam[f, 1], lam[f, 2] = v[3], v[4], v[2]
+        return lam.copy()
 
     def planned_blend(self, k: int) -> np.ndarray:
         """Planned b_f: 1 in planned contact, ramped over hybrid.t_blend after touchdown and before lift-off."""
-        pat, tb = self.pattern, self.params["hybrid.t_blend"]
-        b = np.minimum(pat.since_touchdown[k] / tb, pat.to_liftoff[k] / tb)
-        return np.where(pat.contact[k], np.clip(b, 0.0, 1.0), 0.0)
+        pat, tb = self.pattern, self.params.values["hybrid.t_blend"]
+        since, to_lo, contact = pat.since_touchdown[k], pat.to_liftoff[k], pat.contact[k]
+        return np.array([min(1.0, since[f] / tb, to_lo[f] / tb) if contact[f] else 0.0 for f in range(2)])
 
     def _v_full_both(self, c_z: float) -> np.ndarray:
         """(2, 3, 3) static full-contact V = U^-1 (13) for both feet, cached per c_z."""
@@ -159,48 +180,62 @@ class LolaController:
         k = pat.index(s.t)
         tcp_T, ft_T, com_T = self.kin.measured_frames(s.q)
         lam = self.measured_wrenches(s, tcp_T, ft_T)
-        pads_any = s.pads.any(axis=1)
+        tilt = math.cos(s.incl[0]) * math.cos(s.incl[1])
+        heights = [(com_T[2] - tcp_T[f].translation[2]) * tilt for f in range(2)]  # CoM over each TCP [m]
+        contact_plan = pat.contact[k]
+        swing = int(pat.swing[k])
 
         # Early contacts (section "Early contacts"): detection, a_ec, b_f and load modification, (12).
-        b_plan = self.planned_blend(k)
+        b = self.planned_blend(k)
+        rho = pat.rho[k].copy()
         F_id, T_id = pat.ideal_wrench(k)
-        b, rho, contact_plan, dw_ec = b_plan.copy(), pat.rho[k].copy(), pat.contact[k].copy(), np.zeros((2, 3))
+        dw_ec = self._dw_ec
         for f in range(2):
-            in_window = pat.swing[k] == f and pat.swing_s[k] > 0.1  # swing foot in the air, DS not begun
-            w_dot_id = np.array([0.0, 0.0, pat.foot_vel[k, f, 2] - pat.com_vel[k, 2]])
-            out = self.early[f].step(s.t, in_window, bool(pat.contact[k, f]), s.pads[f], lam[f, 2], w_dot_id,
-                                     b_plan[f], pat.rho[k, f], F_id[2])
-            if self.early[f].detected and not pat.contact[k, f]:
+            ec = self.early[f]
+            in_window = swing == f and pat.swing_s[k] > 0.1  # swing foot in the air, DS not begun
+            self._w_dot_id[2] = pat.foot_vel[k, f, 2] - pat.com_vel[k, 2]
+            out = ec.step(s.t, in_window, bool(contact_plan[f]), s.pads[f], lam[f, 2], self._w_dot_id,
+                          b[f], rho[f], F_id[2])
+            if ec.detected:  # the module hands back to the plan once the plan catches up
                 b[f] = out.b_f
                 rho[f], rho[1 - f] = out.rho_f, 1.0 - out.rho_f
             dw_ec[f] = out.dw_ec
 
         # Balance control (1) and force distribution.
         dT = balance_torque(p, s.incl, s.incl_rate)
-        z_err, zd_err = self._com_height_error(s, tcp_T, com_T, rho, pat.com[k, 2])
-        F_mod = F_id.copy()
+        z_err, zd_err = self._com_height_error(heights, rho, pat.com[k, 2])
+        F_mod = F_id
         if not p["com_accel.enabled"]:
+            F_mod = F_id.copy()
             F_mod[2] += height_force(p, z_err, zd_err)
         tcp_xy = pat.foot_pos[k, :, :2]
-        dist = distribute(p, F_mod, T_id + dT, pat.com[k], tcp_xy, rho, contact_plan, self.sole_half)
+        com_plan = pat.com[k]
+        dist = distribute(p, F_mod, T_id + dT, com_plan, tcp_xy, rho, contact_plan, self.sole_half)
         lam_d = dist.lambda_d_torso
-        # The plan's own share of λ_f,d (no feedback), differentiated for λ̇_f,d in (8).
-        lam_ff = distribute(p, F_id, T_id, pat.com[k], tcp_xy, rho, contact_plan, self.sole_half).lambda_d_torso
+        # The plan's own share of λ_f,d (no feedback), differentiated for λ̇_f,d in (8): precomputed, or
+        # online while an early contact modifies the loads.
+        if rho[0] == pat.rho[k, 0]:
+            lam_ff = self._lam_ff_plan[k]
+        else:
+            lam_ff = distribute(p, F_id, T_id, com_plan, tcp_xy, rho, contact_plan, self.sole_half).lambda_d_torso
 
         # Contact model: static V_full (13), or V_f(t) of the partial-foothold pipeline (Fig. 9) in (21).
         V_full = self._v_full_both(p["hybrid.c_z"])
-        V = V_full.copy()
+        V = V_full
         for f in range(2):
-            in_swing = bool(pat.swing[k] == f) and not self.early[f].detected
-            V_f = self.partial[f].step(lam[f], s.pads[f], in_swing)
-            if self.partial[f].enabled:
+            pipe = self.partial[f]
+            V_f = pipe.step(lam[f], s.pads[f], swing == f and not self.early[f].detected)
+            if pipe.enabled and V_f is not pipe.model.v_full:
+                if V is V_full:
+                    V = V_full.copy()
                 V[f] = control_matrix(V_f, V_full[f], p["partial.g_p"])
 
         # Contact forces through CoM acceleration (23)-(26), added to ẇ_f,λ of (8).
-        e = lam_d[:, 2] - lam[:, 2]
-        ca = self.com_accel.step(e[0], e[1], bool(pads_any[0]), bool(pads_any[1]), z_err, zd_err)
-        extra_lambda = np.zeros((2, 3))
-        extra_lambda[:, 2] = [ca.dw_l3, ca.dw_r3]
+        pads_any = s.pads.any(axis=1)
+        ca = self.com_accel.step(lam_d[0, 2] - lam[0, 2], lam_d[1, 2] - lam[1, 2], bool(pads_any[0]),
+                                 bool(pads_any[1]), z_err, zd_err)
+        extra_lambda = self._extra_lambda
+        extra_lambda[0, 2], extra_lambda[1, 2] = ca.dw_l3, ca.dw_r3
 
         # Hybrid position/force control (2)-(10); early-contact feed-forward (11) outside the blend.
         dw = self.hybrid.step(p, lam_d, lam, b, V, lam_ff, extra=dw_ec, extra_lambda=extra_lambda)
@@ -211,52 +246,52 @@ class LolaController:
         foot_vel = pat.foot_vel[k].copy()
         foot_pos[:, 2] += dw[:, 2]
         foot_vel[:, 2] += dw_dot[:, 2]
-        foot_R = np.stack([foot_rotation(dw[f, 0], dw[f, 1]) for f in range(2)])
-        omega = np.zeros((2, 3))
+        foot_R = np.array([foot_rotation(dw[0, 0], dw[0, 1]), foot_rotation(dw[1, 0], dw[1, 1])])
+        omega = self._omega
         omega[:, :2] = dw_dot[:, :2]
-        self.q_ik, qd = self.kin.ik_step(self.q_ik, pat.com[k], pat.com_vel[k], foot_pos, foot_vel, foot_R, omega,
+        self.q_ik, qd = self.kin.ik_step(self.q_ik, com_plan, pat.com_vel[k], foot_pos, foot_vel, foot_R, omega,
                                          self.dt, p["ik.gain"])
 
-        stop = self._fall_check(s, tcp_T, com_T, pat.contact[k])
-        est = [pp.estimator.out for pp in self.partial]
-        self.signals = {
-            "t": s.t, "k": k, "incl": s.incl, "incl_rate": s.incl_rate, "incl_desired": np.zeros(2),
-            "lambda_d": lam_d, "lambda": lam, "force_error": self.hybrid.force_error, "rho": dist.rho, "b": b,
-            "dw": dw.copy(), "dw_dot": dw_dot.copy(), "dw_ec": dw_ec, "delta_T_com": dT,
-            "cop_desired": dist.cop_desired, "V": V, "V_raw": np.stack([pp.model.out.v_f_raw for pp in self.partial]),
-            "pads_raw": s.pads, "code_raw": np.array([e_.raw_code for e_ in est]),
-            "code_enh": np.array([e_.enhanced_code for e_ in est]),
-            "cop_foot": np.stack([pp.cop.out.cop_foot_xy for pp in self.partial]),
-            "boundaries": [e_.boundary_segments for e_ in est],
-            "a_ec": np.array([ec.a_ec for ec in self.early]),
-            "ec_detected": np.array([ec.detected for ec in self.early]),
-            "a_contact": np.array([self.com_accel.a_l, self.com_accel.a_r]),
-            "ddz_c": self.com_accel.ddz_c, "ddz_c_h": self.com_accel.ddz_c_h,
-            "com_height": self.com_height, "com_height_ref": float(pat.com[k, 2]),
-            "step": int(pat.step[k]), "swing": int(pat.swing[k]), "ds": bool(pat.ds[k]), "status": self.status,
-        }
+        stop = self._fall_check(s, max(heights))
+        self._record(s, k, lam_d, lam, dist, b, dw, dw_dot, dw_ec, dT, V, swing)
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
 
-    def _com_height_error(self, s: SensorFrame, tcp_T, com_T: np.ndarray, rho: np.ndarray,
-                          z_ref: float) -> tuple[float, float]:
+    def _record(self, s, k, lam_d, lam, dist, b, dw, dw_dot, dw_ec, dT, V, swing) -> None:
+        """Expose this tick's intermediate values as named signals (references, no copies of big data)."""
+        pat, est = self.pattern, (self.partial[0].estimator.out, self.partial[1].estimator.out)
+        self.signals = {
+            "t": s.t, "k": k, "incl": s.incl, "incl_rate": s.incl_rate, "incl_desired": self._zero2,
+            "lambda_d": lam_d, "lambda": lam, "force_error": self.hybrid.force_error, "rho": dist.rho, "b": b,
+            "dw": dw.copy(), "dw_dot": dw_dot.copy(), "dw_ec": dw_ec.copy(), "delta_T_com": dT,
+            "cop_desired": dist.cop_desired, "V": V,
+            "V_raw": (self.partial[0].model.out.v_f_raw, self.partial[1].model.out.v_f_raw),
+            "pads_raw": s.pads, "code_raw": (est[0].raw_code, est[1].raw_code),
+            "code_enh": (est[0].enhanced_code, est[1].enhanced_code),
+            "cop_foot": (self.partial[0].cop.out.cop_foot_xy, self.partial[1].cop.out.cop_foot_xy),
+            "boundaries": (est[0].boundary_segments, est[1].boundary_segments),
+            "a_ec": (self.early[0].a_ec, self.early[1].a_ec),
+            "ec_detected": (self.early[0].detected, self.early[1].detected),
+            "a_contact": (self.com_accel.a_l, self.com_accel.a_r),
+            "ddz_c": self.com_accel.ddz_c, "ddz_c_h": self.com_accel.ddz_c_h,
+            "com_height": self.com_height, "com_height_ref": float(pat.com[k, 2]),
+            "step": int(pat.step[k]), "swing": swing, "ds": bool(pat.ds[k]), "status": self.status,
+        }
+
+    def _com_height_error(self, heights: list[float], rho: np.ndarray, z_ref: float) -> tuple[float, float]:
         """z_c,ref − z_c and its rate, z_c the CoM height over the loaded feet (kinematics + IMU tilt)."""
-        cx, cy = np.cos(s.incl[0]), np.cos(s.incl[1])
-        z = sum(rho[f] * -(tcp_T[f].translation[2] - com_T[2]) for f in range(2)) * cx * cy
+        z = rho[0] * heights[0] + rho[1] * heights[1]
         zd_raw = 0.0 if self._z_prev is None else (z - self._z_prev) / self.dt
         self._z_prev = z
         zd = float(self._zd_filter(zd_raw))
         self.com_height = z
         return z_ref - z, -zd
 
-    def _fall_check(self, s: SensorFrame, tcp_T, com_T: np.ndarray, contact_planned: np.ndarray) -> bool:
+    def _fall_check(self, s: SensorFrame, height: float) -> bool:
+        """Stop like LOLA's safety shutdown: torso inclination, or CoM height over the lowest foot, past a limit."""
         if self.status == "fell":
             return True
         p = self.params.values
-        incl_deg = np.degrees(np.abs(s.incl)).max()
-        cx, cy = np.cos(s.incl[0]), np.cos(s.incl[1])
-        # CoM height above the lowest TCP, with the torso frame tilted by the IMU inclination (small angles).
-        heights = [-(tcp_T[f].translation - com_T)[2] * cx * cy for f in range(2)]
-        height = max(heights)
+        incl_deg = math.degrees(max(abs(s.incl[0]), abs(s.incl[1])))
         reason = ""
         if incl_deg > p["safety.max_incl_deg"]:
             reason = f"torso inclination {incl_deg:.1f} deg > {p['safety.max_incl_deg']:g} deg"

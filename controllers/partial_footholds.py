@@ -134,8 +134,21 @@ def _edge_plane(pads: Sequence[int], toward: np.ndarray, layout: PadLayout, d: f
     return toward, float(max(support) + d)
 
 
+_BOUNDARY_CACHE: dict[tuple[int, int, float], list[Boundary]] = {}
+
+
 def boundaries(code: int, layout: PadLayout, margin_d: float) -> list[Boundary]:
-    """The Fig. 10 rules for the closed-pad bit code (empty for 0 and 15); see the module docstring."""
+    """The Fig. 10 rules for the closed-pad bit code (empty for 0 and 15); see the module docstring.
+
+    Cached per (code, layout, d): the rules depend on nothing else, and the estimator asks every tick."""
+    key = (int(code), id(layout), float(margin_d))
+    hit = _BOUNDARY_CACHE.get(key)
+    if hit is None:
+        hit = _BOUNDARY_CACHE[key] = _boundaries(code, layout, margin_d)
+    return hit
+
+
+def _boundaries(code: int, layout: PadLayout, margin_d: float) -> list[Boundary]:
     closed = [i for i, c in enumerate(code_to_pads(code)) if c]
     cen, ex, ey = layout.centres, np.array([1.0, 0.0]), np.array([0.0, 1.0])
 
@@ -169,8 +182,10 @@ def boundaries(code: int, layout: PadLayout, margin_d: float) -> list[Boundary]:
 
 def enhance_by_cop(code: int, cop: np.ndarray, layout: PadLayout, margin_d: float) -> int:
     """Strategy (iii): apply the Fig. 10 rules until the state stops changing; 0 and NaN CoP stay as they are."""
+    if code == 0 or code == 15:
+        return code
     cop = np.asarray(cop, dtype=float)
-    if code == 0 or not np.all(np.isfinite(cop)):
+    if not np.all(np.isfinite(cop)):
         return code
     # The rules of one state close disjoint pads, so their sum is the union of their bits.
     while (new := code | sum(b.closes for b in boundaries(code, layout, margin_d) if b.crossed(cop))) != code:
@@ -221,13 +236,22 @@ class ContactEstimator:
             raw_closed: four raw pad switch states. in_swing: the foot is in its planned swing phase.
             cop_xy: foot CoP in [m] from the CopCalculator; None or NaN when inactive.
         """
-        raw = np.array([bool(c) for c in raw_closed])
-        raw_code = pads_to_code(raw)  # raises unless 4 states
-        cop = np.full(2, np.nan) if cop_xy is None else np.asarray(cop_xy, dtype=float)
+        raw = np.asarray(raw_closed, dtype=bool)
+        if raw.shape != (4,):
+            raise ValueError(f"expected 4 pad states, got {raw.shape}")
+        raw_code = int(raw[0]) | int(raw[1]) << 1 | int(raw[2]) << 2 | int(raw[3]) << 3
         if in_swing:
-            self.reset()
-            self.out = self.out._replace(raw_code=raw_code, cop_foot_xy=cop)
+            if self._first_contact or self._enhanced or self._ticks_closed.any():
+                self.reset()
+            if self.out.raw_code != raw_code:
+                self.out = self.out._replace(raw_code=raw_code)
             return self.out
+        if self._enhanced == 15 and self._first_contact:
+            # Latched full contact: nothing can change until the next swing (fast path, same result).
+            if self.out.raw_code != raw_code or self.out.cop_foot_xy is not cop_xy:
+                self.out = self.out._replace(raw_code=raw_code, cop_foot_xy=cop_xy)
+            return self.out
+        cop = np.full(2, np.nan) if cop_xy is None else np.asarray(cop_xy, dtype=float)
         self._ticks_closed = np.where(raw, self._ticks_closed + 1, 0)
         self._first_contact |= bool(np.any(self._ticks_closed - 1 >= round(self.dt_c / self.dt)))
         if self._first_contact:
@@ -256,17 +280,35 @@ class ContactModelFilter:
         self.layout, self.c_z = layout or PadLayout.default(), float(c_z)
         self.v_full = v_full(self.layout, self.c_z)
         self._lpf = LowPass2(T, dt, shape=(3, 3), initial=self.v_full)
+        self._cache: dict[tuple[int, float], tuple[ContactGeometry, np.ndarray]] = {}
+        self._settled_code: tuple[int, float] | None = None
         self.reset()
 
     def reset(self) -> None:
         """Steady state at full contact."""
         self._lpf.reset(self.v_full)
+        self._settled_code = None
         self.out = ContactModelOutput(contact_geometry([True] * 4, self.layout), self.v_full.copy(), self.v_full.copy())
 
     def step(self, enhanced_code: int) -> ContactModelOutput:
-        g = contact_geometry(code_to_pads(enhanced_code), self.layout)  # 0 -> full contact
-        v_raw = inverse_stiffness_closed_form(g, self.c_z)
-        self.out = ContactModelOutput(g, v_raw, self._lpf(v_raw).copy())
+        key = (int(enhanced_code), self.c_z)
+        hit = self._cache.get(key)
+        if hit is None:
+            g = contact_geometry(code_to_pads(enhanced_code), self.layout)  # 0 -> full contact
+            v_raw = self.v_full if enhanced_code in (0, 15) else inverse_stiffness_closed_form(g, self.c_z)
+            hit = self._cache[key] = (g, v_raw)
+        g, v_raw = hit
+        if self._settled_code == key:  # input unchanged and the filter at rest on it: output is v_raw
+            if self.out.v_f is not v_raw:
+                self.out = ContactModelOutput(g, v_raw, v_raw)
+            return self.out
+        y = self._lpf(v_raw).copy()
+        if float(np.abs(y - v_raw).max()) <= 1e-12 * float(np.abs(v_raw).max()):
+            self._lpf.reset(v_raw)
+            self._settled_code = key
+        else:
+            self._settled_code = None
+        self.out = ContactModelOutput(g, v_raw, y)
         return self.out
 
 
@@ -293,8 +335,8 @@ class PartialFootholdPipeline:
         self.v_f = self.model.v_full.copy()
 
     def step(self, wrench_tcp: Sequence[float], raw_closed: Sequence[bool], in_swing: bool) -> np.ndarray:
-        """One tick; returns V_f (3, 3)."""
+        """One tick; returns V_f (3, 3). The returned array is `model.v_full` itself when V_f equals it."""
         e = self.estimator.step(raw_closed, in_swing, self.cop.step(wrench_tcp).cop_foot_xy)
         m = self.model.step(e.enhanced_code)
-        self.v_f = m.v_f if self.enabled else self.model.v_full.copy()
+        self.v_f = m.v_f if self.enabled else self.model.v_full
         return self.v_f

@@ -1,0 +1,690 @@
+"""Telemetry: the controller's named signals, batched into rerun (and MCAP) off the control path.
+
+`Telemetry` is a session observer. Each servo tick it copies the signals that the robot's signal table names
+from `session.controller.signals` into preallocated numpy buffers (one setitem per key, about 10 us a tick), and
+every `flush_period_s` of wall time (50-100 ms, STACK.md) it hands the full batch to a flush thread, which sends
+one `rr.send_columns` per entity (and the MCAP messages). The control loop never waits for rerun.
+
+Also logged: the 3D robot (link transforms from `sim.data`, meshes once), boards (added or moved), events
+(falls, early contacts, gain edits with old and new value, boards), and the controller step time.
+
+The signal table is declared per robot (`SIGNAL_TABLES`): one `Signal` row per controller key. Keys a table
+names but the controller does not expose are skipped; keys it exposes but no table names are ignored. Rows
+that share an entity path become the series of one plot (e.g. F_z desired and measured).
+
+See also: app.recording (files, metadata, reading back), app.mcap_writer, layouts (the blueprints).
+"""
+from __future__ import annotations
+
+import queue
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from typing import Literal, NamedTuple
+
+import numpy as np
+import rerun as rr
+
+Kind = Literal["series", "step", "tensor", "points2d", "lines2d", "pads2d"]
+FEET = ("left", "right")
+SCALAR_KINDS = ("series", "step")
+TIMELINE = "t"
+
+
+@dataclass(frozen=True)
+class Signal:
+    """One row of a robot's signal table.
+
+    Attributes:
+        key: name in `controller.signals`, or in `SESSION_SOURCES` (read from the session).
+        shape: value shape per tick, () for a scalar; None for a variable-size object (kind "lines2d").
+        path: entity path. "{foot}" splits axis 0 into left/right; "{comp}" splits the next axis by `comps`.
+        kind: "series" (lines), "step" (step-shaped lines, for codes and switches), "tensor" (a heat map per
+            foot), "points2d" (a point in the 2D foot view), "lines2d" (a list of (2, 2) segments), "pads2d"
+            (the (4,) pad switches of a foot, drawn as filled pads).
+        series: the series name inside the entity (str), or one name per remaining element (tuple).
+        comps: names for the "{comp}" axis.
+        every: log every n-th tick only (2D views and tensors: the plots keep the full rate).
+        default: value used while the key is absent (None: the signal is skipped until it appears).
+        unit: SI unit, for the reader.
+    """
+
+    key: str
+    shape: tuple[int, ...] | None
+    path: str
+    kind: Kind = "series"
+    series: str | tuple[str, ...] = ""
+    comps: tuple[str, ...] = ()
+    every: int = 1
+    default: float | None = None
+    unit: str = ""
+
+
+# Foot-frame 2D views are drawn toe up: view u = -y_foot, v = -x_foot (rerun's 2D y axis points down).
+_COMP_TXY = ("T_x", "T_y", "F_z")
+_PADS = ("pad0_FL", "pad1_FR", "pad2_RL", "pad3_RR")
+_V = tuple(f"V{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3))
+_PLANES = ("frontal", "sagittal")
+
+COMMON_SIGNALS: tuple[Signal, ...] = (
+    Signal("controller_step_us", (), "timing/controller_step", unit="us"),
+)
+
+LOLA_SIGNALS: tuple[Signal, ...] = (
+    # Torso inclination, measured and desired (eq. 1: φ_d = 0); Figs 7, 13, 16, 17.
+    Signal("incl", (2,), "torso/incl/{comp}", comps=_PLANES, series="measured", unit="rad"),
+    Signal("incl_desired", (2,), "torso/incl/{comp}", comps=_PLANES, series="desired", default=0.0, unit="rad"),
+    Signal("incl_rate", (2,), "torso/incl_rate", series=_PLANES, unit="rad/s"),
+    Signal("delta_T_com", (3,), "torso/delta_T_com", series=("T_x", "T_y", "T_z"), unit="N m"),
+    # Per foot: desired and measured wrench λ = [T_x, T_y, F_z] (torso frame), loads, blending, early contact.
+    Signal("lambda_d", (2, 3), "feet/{foot}/{comp}", comps=_COMP_TXY, series="desired"),
+    Signal("lambda", (2, 3), "feet/{foot}/{comp}", comps=_COMP_TXY, series="measured"),
+    Signal("force_error", (2, 3), "feet/{foot}/force_error", series=_COMP_TXY),
+    Signal("rho", (2,), "feet/{foot}/rho", series="rho"),
+    Signal("b", (2,), "feet/{foot}/b", series="b_f"),
+    Signal("a_ec", (2,), "feet/{foot}/a_ec", series="a_ec"),
+    Signal("ec_detected", (2,), "feet/{foot}/ec_detected", "step", series="ec_detected"),
+    Signal("dw", (2, 3), "feet/{foot}/dw", series=("sin_gamma_x", "sin_gamma_y", "z"), unit="1, 1, m"),
+    Signal("dw_dot", (2, 3), "feet/{foot}/dw_dot", series=("gamma_x", "gamma_y", "z"), unit="1/s, 1/s, m/s"),
+    # Contact states (Fig. 12): bit codes 0-15 and the raw pad switches.
+    Signal("code_raw", (2,), "feet/{foot}/code", "step", series="raw"),
+    Signal("code_enh", (2,), "feet/{foot}/code", "step", series="enhanced"),
+    Signal("pads_raw", (2, 4), "feet/{foot}/pads", "step", series=_PADS),
+    # V_f (13), (20): element series at full rate and a heat map.
+    Signal("V", (2, 3, 3), "feet/{foot}/V/elements", series=_V),
+    Signal("V", (2, 3, 3), "feet/{foot}/V/matrix", "tensor", every=20),
+    # CoP in the foot frame with the Fig. 10 boundaries and the closed pads (2D foot view).
+    Signal("cop_foot", (2, 2), "feet/{foot}/cop", series=("x", "y"), unit="m"),
+    Signal("cop_foot", (2, 2), "feet/{foot}/sole/cop", "points2d", every=10),
+    Signal("boundaries", None, "feet/{foot}/sole/boundaries", "lines2d", every=10),
+    Signal("pads_raw", (2, 4), "feet/{foot}/sole/pads", "pads2d", every=10),
+    # CoM (Figs 16; eqs 23-26).
+    Signal("ddz_c", (), "com/ddz_c", series="ddz_c", unit="m/s^2"),
+    Signal("com_height", (), "com/height", series="measured", unit="m"),
+    Signal("com_height_ref", (), "com/height", series="reference", unit="m"),
+    Signal("cop_desired", (2,), "com/cop_desired", series=("x", "y"), unit="m"),
+    # Gait phase of the plan.
+    Signal("step", (), "gait/phase", "step", series="step"),
+    Signal("swing", (), "gait/phase", "step", series="swing"),
+    Signal("ds", (), "gait/phase", "step", series="double_support"),
+) + COMMON_SIGNALS
+
+# Hume rows (keys per the Hume controller; shapes are checked on first sight and mismatches skipped with a
+# warning, so rows can be added before the controller exposes them).
+HUME_SIGNALS: tuple[Signal, ...] = (
+    Signal("incl", (2,), "torso/incl/{comp}", comps=_PLANES, series="measured", unit="rad"),
+    Signal("incl_desired", (2,), "torso/incl/{comp}", comps=_PLANES, series="desired", default=0.0, unit="rad"),
+    Signal("f_int_ref", (), "hume/f_int", series="reference", unit="N"),
+    Signal("f_int_act", (), "hume/f_int", series="actual", unit="N"),
+    Signal("pip_pred_x", (2,), "hume/phase/x", series=("predicted_x", "predicted_xd")),
+    Signal("pip_act_x", (2,), "hume/phase/x", series=("actual_x", "actual_xd")),
+    Signal("pip_pred_y", (2,), "hume/phase/y", series=("predicted_y", "predicted_yd")),
+    Signal("pip_act_y", (2,), "hume/phase/y", series=("actual_y", "actual_yd")),
+    Signal("footstep", (3,), "hume/planner/footstep", series=("x", "y", "z"), unit="m"),
+    Signal("phase", (), "hume/state_machine", "step", series="phase"),
+    Signal("tau_cmd", (6,), "hume/torque/commanded", series=tuple(f"j{i}" for i in range(6)), unit="N m"),
+    Signal("tau_meas", (6,), "hume/torque/measured", series=tuple(f"j{i}" for i in range(6)), unit="N m"),
+) + COMMON_SIGNALS
+
+SIGNAL_TABLES: dict[str, tuple[Signal, ...]] = {"lola": LOLA_SIGNALS, "hume": HUME_SIGNALS}
+
+
+def _controller_step_us(session) -> float:
+    tt = getattr(session, "times", None)
+    if tt is None or tt.n == 0:
+        return float("nan")
+    return float(tt.buf[min(tt.n, len(tt.buf)) - 1])
+
+
+# Signals the session (not the controller) provides: key -> f(session).
+SESSION_SOURCES = {"controller_step_us": _controller_step_us}
+
+
+class Column(NamedTuple):
+    """One series of an entity: element `flat` of the flattened value of `key`."""
+
+    key: str
+    flat: int
+    name: str
+
+
+@dataclass
+class Entity:
+    """One rerun entity: a plot (scalar kinds: several columns) or a 2D/tensor item (one foot of one key)."""
+
+    path: str
+    kind: Kind
+    every: int
+    columns: list[Column]
+    foot: int | None = None
+
+
+def expand(table: tuple[Signal, ...]) -> tuple[list[Entity], dict[str, tuple[int, ...] | None]]:
+    """Entities (rows with the same path merged) and the capture shape of every key. Raises ValueError."""
+    ents: dict[str, Entity] = {}
+    shapes: dict[str, tuple[int, ...] | None] = {}
+    for s in table:
+        if s.key in shapes and shapes[s.key] != s.shape:
+            raise ValueError(f"signal {s.key}: declared with shapes {shapes[s.key]} and {s.shape}")
+        shapes[s.key] = s.shape
+        for path, cols, foot in _expand_row(s):
+            e = ents.get(path)
+            if e is None:
+                ents[path] = Entity(path, s.kind, s.every, list(cols), foot)
+            elif e.kind != s.kind or e.every != s.every or s.kind not in SCALAR_KINDS:
+                raise ValueError(f"entity {path}: rows of different kinds or rates, or a non-scalar kind twice")
+            else:
+                e.columns += cols
+    return list(ents.values()), shapes
+
+
+def _expand_row(s: Signal) -> list[tuple[str, list[Column], int | None]]:
+    shape = s.shape or ()
+    per_foot = "{foot}" in s.path
+    if per_foot and (not shape or shape[0] != 2) and s.shape is not None:
+        raise ValueError(f"signal {s.key}: path has {{foot}} but shape {s.shape} does not start with 2")
+    if s.kind not in SCALAR_KINDS:
+        return [(s.path.format(foot=FEET[f]), [Column(s.key, f, "")], f if per_foot else None)
+                for f in (range(2) if per_foot else [0])]
+    axes = list(shape)
+    feet = [(FEET[f], f) for f in range(2)] if per_foot else [("", 0)]
+    if per_foot:
+        axes.pop(0)
+    comps = [("", 0)]
+    if "{comp}" in s.path:
+        if not axes or axes[0] != len(s.comps):
+            raise ValueError(f"signal {s.key}: {len(s.comps)} comps for shape {s.shape}")
+        comps = [(c, i) for i, c in enumerate(s.comps)]
+        axes.pop(0)
+    rest = int(np.prod(axes)) if axes else 1
+    names = (s.series,) if isinstance(s.series, str) else tuple(s.series)
+    if names == ("",):
+        names = (s.key,) if rest == 1 else tuple(f"{s.key}{i}" for i in range(rest))
+    if len(names) != rest:
+        raise ValueError(f"signal {s.key}: {len(names)} series names for {rest} elements")
+    n_comp = len(comps) if "{comp}" in s.path else 1
+    out = []
+    for fname, f in feet:
+        for cname, c in comps:
+            base = (f * n_comp + c) * rest
+            cols = [Column(s.key, base + r, names[r]) for r in range(rest)]
+            out.append((s.path.format(foot=fname, comp=cname), cols, f if per_foot else None))
+    return out
+
+
+def signal_table(robot: str) -> tuple[Signal, ...]:
+    if robot not in SIGNAL_TABLES:
+        raise ValueError(f"no signal table for robot {robot!r}; known: {', '.join(SIGNAL_TABLES)}")
+    return SIGNAL_TABLES[robot]
+
+
+# ----- capture ---------------------------------------------------------------------------------------------
+class Batch:
+    """Preallocated buffers for up to `cap` ticks (numeric keys float64, object keys at their decimated ticks)."""
+
+    def __init__(self, cap: int, shapes: dict, n_bodies: int, every3d: int):
+        self.cap = cap
+        self.t = np.zeros(cap)  # (cap,) [s], the tick's sensor time
+        self.tick = np.zeros(cap, np.int64)
+        self.num = {k: np.full((cap, *s), np.nan) for k, s in shapes.items() if s is not None}
+        self.obj = {k: np.empty(cap, dtype=object) for k, s in shapes.items() if s is None}
+        n3 = cap // every3d + 2
+        self.t3d = np.zeros(n3)
+        self.xpos = np.zeros((n3, n_bodies, 3))  # world frame [m]
+        self.xquat = np.zeros((n3, n_bodies, 4))  # w, x, y, z
+        self.reset()
+
+    def reset(self) -> None:
+        self.n = self.n3d = 0
+        self.events: list[tuple[float, str, str]] = []
+        self.params: list[tuple[float, str, float, float]] = []
+        self.boards: list[tuple[float, list[dict]]] = []
+        for a in self.obj.values():
+            a[:] = None
+
+    @property
+    def empty(self) -> bool:
+        return not (self.n or self.n3d or self.events or self.params or self.boards)
+
+
+def _snapshot(v):
+    """A deep copy of nested lists/arrays (object signals may be mutated by the controller)."""
+    if isinstance(v, np.ndarray):
+        return v.copy()
+    if isinstance(v, (list, tuple)):
+        return [_snapshot(x) for x in v]
+    return v
+
+
+def foot_view(xy: np.ndarray) -> np.ndarray:
+    """Foot-frame (x forward, y left) -> 2D view coordinates, toe up: (u, v) = (-y, -x). (..., 2)"""
+    xy = np.asarray(xy, dtype=float)
+    return np.stack([-xy[..., 1], -xy[..., 0]], axis=-1)
+
+
+class Telemetry:
+    """Session observer that streams the signal table, the 3D robot, boards and events to a RecordingStream.
+
+    Call `close()` from the ticking thread (or after the loop has stopped): it sends the last partial batch
+    and waits for the flush thread.
+
+    Args:
+        session: a LolaSession/HumeSession (controller.signals, sim, terrain, events, params).
+        rec: the rerun recording (its sinks decide where the data goes).
+        table: signal table; default `SIGNAL_TABLES[session.robot]`.
+        mcap: an `app.mcap_writer.McapWriter` fed from the same batches, or None.
+        flush_period_s: wall time between flushes in [s].
+        capacity: ticks per batch (a full batch is flushed at once).
+        every3d: log the link transforms every n-th tick.
+    """
+
+    def __init__(self, session, rec: rr.RecordingStream, table: tuple[Signal, ...] | None = None, mcap=None,
+                 flush_period_s: float = 0.075, capacity: int = 512, every3d: int = 10):
+        self.rec, self.mcap = rec, mcap
+        self.entities, self.shapes = expand(table if table is not None else signal_table(session.robot))
+        self.scalar_entities = [e for e in self.entities if e.kind in SCALAR_KINDS]
+        self.other_entities = [e for e in self.entities if e.kind not in SCALAR_KINDS]
+        self.defaults = {s.key: s.default for s in (table or signal_table(session.robot)) if s.default is not None}
+        self.obj_every = {k: min(e.every for e in self.other_entities if e.columns[0].key == k)
+                          for k, s in self.shapes.items() if s is None}
+        self.period, self.capacity, self.every3d = flush_period_s, capacity, every3d
+        self.geometry = RobotGeometry(session.sim.model)
+        self.seen: set[str] = set(self.defaults)
+        self.warned: set[str] = set()
+        self.pending = [k for k in self.shapes if k not in self.seen]
+        self.errors: list[str] = []
+        self.flush_wall_s = 0.0
+        self.flushes = 0
+        self._named: dict[str, tuple] = {}
+        self._boards_logged: dict[str, dict] = {}
+        self._tick = 0
+        self._n_events = len(session.events)
+        self._n_hist = len(session.params.history)
+        self._free: queue.SimpleQueue = queue.SimpleQueue()
+        self._todo: queue.SimpleQueue = queue.SimpleQueue()
+        self._bind(self._new_batch())
+        self._batch.boards.append((session.t, [b.as_dict() for b in session.terrain.boards]))
+        self._boards_last = self._batch.boards[-1][1]
+        self._last_flush = time.perf_counter()
+        self._closed = False
+        self.log_static(session)
+        self._thread = threading.Thread(target=self._flush_loop, name="telemetry-flush", daemon=True)
+        self._thread.start()
+
+    # ----- per tick (control thread) ------------------------------------------------------------------
+    def _new_batch(self) -> Batch:
+        return Batch(self.capacity, self.shapes, len(self.geometry.body_ids), self.every3d)
+
+    def _bind(self, b: Batch) -> None:
+        self._batch = b
+        self._fast = [(k, b.num[k], self.defaults.get(k, np.nan)) for k in self.shapes
+                      if k in self.seen and k in b.num and k not in SESSION_SOURCES]
+        self._sess = [(k, b.num[k], SESSION_SOURCES[k]) for k in self.shapes if k in SESSION_SOURCES]
+        self._obj = [(k, b.obj[k], self.obj_every[k]) for k in b.obj if k in self.seen]
+
+    def _adopt(self, key: str, value, i: int) -> None:
+        """First sight of a key: check its shape, then capture it from now on."""
+        shape = self.shapes[key]
+        if shape is not None:
+            arr = np.asarray(value)
+            if arr.shape != shape or arr.dtype.kind not in "biuf":
+                if key not in self.warned:
+                    self.warned.add(key)
+                    print(f"footlab: telemetry: signal {key!r} has shape {arr.shape} dtype {arr.dtype}, the table "
+                          f"declares {shape}; not logged", file=sys.stderr)
+                self.pending.remove(key)
+                return
+            self._batch.num[key][:i] = np.nan
+        self.pending.remove(key)
+        self.seen.add(key)
+        self._bind(self._batch)
+
+    def __call__(self, session) -> None:
+        sig = session.controller.signals
+        b, i, tick = self._batch, self._batch.n, self._tick
+        for key in self.pending:
+            if key in sig or key in SESSION_SOURCES:
+                self._adopt(key, sig[key] if key in sig else 0.0, i)
+                b = self._batch
+        b.t[i] = sig.get("t", session.t)
+        b.tick[i] = tick
+        for key, buf, fill in self._fast:
+            buf[i] = sig.get(key, fill)
+        for key, buf, fn in self._sess:
+            buf[i] = fn(session)
+        for key, arr, every in self._obj:
+            if tick % every == 0:
+                arr[i] = _snapshot(sig.get(key))
+        if tick % self.every3d == 0:
+            self._capture_3d(session, b)
+        self._capture_events(session, b, tick)
+        b.n = i + 1
+        self._tick = tick + 1
+        now = time.perf_counter()
+        if b.n >= b.cap or now - self._last_flush >= self.period:
+            self._submit(now)
+
+    def _capture_3d(self, session, b: Batch) -> None:
+        d, j = session.sim.data, b.n3d
+        if j >= len(b.t3d):
+            return
+        np.take(d.xpos, self.geometry.body_ids, axis=0, out=b.xpos[j])
+        np.take(d.xquat, self.geometry.body_ids, axis=0, out=b.xquat[j])
+        b.t3d[j] = d.time
+        b.n3d = j + 1
+
+    def _capture_events(self, session, b: Batch, tick: int) -> None:
+        ev = session.events
+        board_changed = False
+        if len(ev) != self._n_events:
+            new = ev[self._n_events:]
+            b.events.extend(new)
+            self._n_events = len(ev)
+            board_changed = any(k == "board" for _, k, _ in new)
+        hist = session.params.history
+        if len(hist) != self._n_hist:
+            b.params.extend(hist[self._n_hist:])
+            self._n_hist = len(hist)
+        if board_changed or tick % 100 == 0:
+            snap = [bd.as_dict() for bd in session.terrain.boards]
+            if snap != self._boards_last:
+                b.boards.append((session.t, snap))
+                self._boards_last = snap
+
+    def _submit(self, now: float) -> None:
+        self._todo.put(self._batch)
+        try:
+            b = self._free.get_nowait()
+        except queue.Empty:
+            b = self._new_batch()
+        self._bind(b)
+        self._last_flush = now
+
+    def close(self, timeout_s: float = 60.0) -> None:
+        """Send what is buffered, stop the flush thread, finish the MCAP file."""
+        if self._closed:
+            return
+        self._closed = True
+        if not self._batch.empty:
+            self._todo.put(self._batch)
+        self._todo.put(None)
+        self._thread.join(timeout_s)
+        if self.mcap is not None:
+            self.mcap.close()
+        for e in self.errors[:3]:
+            print(f"footlab: telemetry: {e}", file=sys.stderr)
+
+    # ----- flush thread ----------------------------------------------------------------------------------
+    def _flush_loop(self) -> None:
+        while True:
+            b = self._todo.get()
+            if b is None:
+                return
+            t0 = time.perf_counter()
+            try:
+                self._write(b)
+                if self.mcap is not None:
+                    self.mcap.write_batch(self, b)
+            except Exception as e:  # keep the control loop alive; report at close
+                self.errors.append(f"flush failed: {type(e).__name__}: {e}")
+            self.flush_wall_s += time.perf_counter() - t0
+            self.flushes += 1
+            b.reset()
+            self._free.put(b)
+
+    def _write(self, b: Batch) -> None:
+        n, rec = b.n, self.rec
+        if n:
+            idx = [rr.TimeColumn(TIMELINE, duration=b.t[:n])]
+            for e in self.scalar_entities:
+                data, names = self.columns(e, b)
+                if data is None:
+                    continue
+                if self._named.get(e.path) != names:
+                    mode = "StepAfter" if e.kind == "step" else "Linear"
+                    rec.log(e.path, rr.SeriesLines(names=list(names), interpolation_mode=mode), static=True)
+                    self._named[e.path] = names
+                rec.send_columns(e.path, indexes=idx, columns=rr.Scalars.columns(scalars=data))
+            for e in self.other_entities:
+                if e.columns[0].key in self.seen:
+                    self._write_other(e, b)
+        if b.n3d:
+            idx3 = [rr.TimeColumn(TIMELINE, duration=b.t3d[:b.n3d])]
+            for j, path in enumerate(self.geometry.body_paths):
+                q = b.xquat[:b.n3d, j]
+                rec.send_columns(path, indexes=idx3, columns=rr.Transform3D.columns(
+                    translation=b.xpos[:b.n3d, j], quaternion=q[:, [1, 2, 3, 0]]))
+        self._write_events(b)
+
+    def columns(self, e: Entity, b: Batch) -> tuple[np.ndarray | None, tuple[str, ...]]:
+        """(n, k) values of the entity's present columns and their names (None when none is present)."""
+        cols = [c for c in e.columns if c.key in self.seen]
+        if not cols:
+            return None, ()
+        data = np.empty((b.n, len(cols)))
+        for j, c in enumerate(cols):
+            data[:, j] = b.num[c.key].reshape(b.cap, -1)[:b.n, c.flat]
+        return data, tuple(c.name for c in cols)
+
+    def _write_other(self, e: Entity, b: Batch) -> None:
+        key, f = e.columns[0].key, e.columns[0].flat
+        rows = np.flatnonzero(b.tick[:b.n] % e.every == 0)
+        if not len(rows):
+            return
+        idx = [rr.TimeColumn(TIMELINE, duration=b.t[rows])]
+        if e.kind == "tensor":
+            for r in rows:
+                self.rec.set_time(TIMELINE, duration=float(b.t[r]))
+                self.rec.log(e.path, rr.Tensor(b.num[key][r, f], dim_names=["row", "col"]))
+        elif e.kind == "points2d":
+            p = b.num[key][rows, f]
+            ok = np.isfinite(p).all(axis=1)
+            self.rec.send_columns(e.path, indexes=idx, columns=rr.Points2D.columns(
+                positions=foot_view(p[ok]).reshape(-1, 2)).partition(ok.astype(np.int64)))
+        elif e.kind == "pads2d":
+            closed = b.num[key][rows, f] > 0.5  # (m, 4)
+            colors = np.where(closed, 0x2CA02CFF, 0xD9D9D9FF).astype(np.uint32).ravel()
+            self.rec.send_columns(e.path, indexes=idx, columns=rr.Boxes2D.columns(colors=colors).partition(
+                np.full(len(rows), closed.shape[1], np.int64)))
+        elif e.kind == "lines2d":
+            strips, lengths = [], []
+            for r in rows:
+                v = b.obj[key][r]
+                segs = [] if v is None or len(v) <= f else [np.asarray(s, float).reshape(-1, 2) for s in v[f]]
+                strips += [foot_view(s) for s in segs]
+                lengths.append(len(segs))
+            if strips:
+                self.rec.send_columns(e.path, indexes=idx, columns=rr.LineStrips2D.columns(
+                    strips=strips).partition(np.array(lengths, np.int64)))
+
+    def _write_events(self, b: Batch) -> None:
+        import json
+
+        rec = self.rec
+        for t, kind, text in b.events:
+            if kind == "param":
+                continue  # logged from the parameter history, with the old value
+            rec.set_time(TIMELINE, duration=float(t))
+            level = "ERROR" if kind in ("fall", "sim_diverged") else "INFO"
+            rec.log(f"events/{kind}", rr.TextLog(f"{kind}: {text}", level=level))
+        for t, name, old, new in b.params:
+            rec.set_time(TIMELINE, duration=float(t))
+            rec.log("events/param", rr.TextLog(f"{name}: {old:g} -> {new:g}", level="INFO"))
+            rec.log("meta/param_change", rr.TextDocument(json.dumps(
+                {"t": t, "name": name, "old": old, "new": new})))
+        for t, boards in b.boards:
+            rec.set_time(TIMELINE, duration=float(t))
+            names = {d["name"] for d in boards}
+            for d in boards:
+                if self._boards_logged.get(d["name"]) != d:
+                    self._boards_logged[d["name"]] = d
+                    self.log_board(d)
+                    rec.log("meta/board", rr.TextDocument(json.dumps({"t": t, **d})))
+            for gone in set(self._boards_logged) - names:
+                rec.log(f"world/boards/{gone}", rr.Clear(recursive=True))
+                del self._boards_logged[gone]
+
+    # ----- static content -------------------------------------------------------------------------------
+    def log_static(self, session) -> None:
+        """The robot meshes, the floor and the 2D foot outlines: once, static."""
+        rec = self.rec
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for m in self.geometry.meshes:
+            rec.log(m.path, rr.Mesh3D(vertex_positions=m.vertices, triangle_indices=m.faces,
+                                      vertex_normals=m.normals, albedo_factor=m.rgba), static=True)
+        fv, ff, fn = box_mesh(np.array([20.0, 4.0, 0.0005]))
+        rec.log("world/floor", rr.Mesh3D(vertex_positions=fv + [15.0, 0.0, -0.0005], triangle_indices=ff,
+                                         vertex_normals=fn, albedo_factor=[0.55, 0.6, 0.65, 1.0]), static=True)
+        ctrl = session.controller
+        layout, sole = getattr(ctrl, "layout", None), getattr(ctrl, "sole_half", None)
+        for foot in FEET:
+            if sole is not None:
+                hx, hy = sole
+                corners = np.array([[hx, hy], [hx, -hy], [-hx, -hy], [-hx, hy], [hx, hy]])
+                rec.log(f"feet/{foot}/sole/outline", rr.LineStrips2D([foot_view(corners)],
+                                                                     colors=[0x606060FF]), static=True)
+            if layout is not None:
+                half = np.asarray(layout.half_sizes)[:, ::-1]
+                # Static data would shadow the per-tick colours: only the geometry is static.
+                rec.log(f"feet/{foot}/sole/pads", rr.Boxes2D(centers=foot_view(layout.centres), half_sizes=half),
+                        static=True)
+
+    def log_board(self, d: dict) -> None:
+        """A board's mesh and pose at the current time of the flush thread."""
+        v, f, nrm = box_mesh(np.array([d["length"], d["width"], d["height"]]) / 2)
+        path = f"world/boards/{d['name']}"
+        yaw = d.get("yaw", 0.0)
+        self.rec.log(path, rr.Transform3D(translation=[d["x"], d["y"], d.get("z0", 0.0) + d["height"] / 2],
+                                          quaternion=[0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]))
+        self.rec.log(path, rr.Mesh3D(vertex_positions=v, triangle_indices=f, vertex_normals=nrm,
+                                     albedo_factor=[0.76, 0.6, 0.42, 1.0]))
+
+
+# ----- geometry: MuJoCo geoms -> triangle meshes in their body frame ----------------------------------------
+class Mesh(NamedTuple):
+    """One geom as a mesh in its body frame. vertices/normals (n, 3) float32, faces (m, 3) uint32, rgba (4,)."""
+
+    path: str
+    body: int
+    vertices: np.ndarray
+    faces: np.ndarray
+    normals: np.ndarray
+    rgba: np.ndarray
+
+
+def box_mesh(half: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Box with half sizes `half` (3,) [m], centred: 24 vertices (flat normals), 12 outward CCW triangles."""
+    ex = np.eye(3)
+    faces = [(ex[0], ex[1], ex[2]), (-ex[0], ex[2], ex[1]), (ex[1], ex[2], ex[0]),
+             (-ex[1], ex[0], ex[2]), (ex[2], ex[0], ex[1]), (-ex[2], ex[1], ex[0])]  # (n, u, v), u x v = n
+    v, f, nrm = [], [], []
+    for k, (n, u, w) in enumerate(faces):
+        for su, sw in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            v.append((n + su * u + sw * w) * half)
+            nrm.append(n)
+        f += [(4 * k, 4 * k + 1, 4 * k + 2), (4 * k, 4 * k + 2, 4 * k + 3)]
+    return np.array(v, np.float32), np.array(f, np.uint32), np.array(nrm, np.float32)
+
+
+def lathe_mesh(profile: np.ndarray, n_lon: int = 16) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Surface of revolution about z. profile: (k, 4) rows [radius, z, normal_r, normal_z], bottom to top."""
+    a = np.linspace(0.0, 2 * np.pi, n_lon, endpoint=False)
+    c, s = np.cos(a), np.sin(a)
+    r, z, nr, nz = profile.T
+    v = np.stack([np.outer(r, c), np.outer(r, s), np.repeat(z[:, None], n_lon, 1)], -1).reshape(-1, 3)
+    n = np.stack([np.outer(nr, c), np.outer(nr, s), np.repeat(nz[:, None], n_lon, 1)], -1).reshape(-1, 3)
+    k = np.arange(len(profile) - 1)[:, None] * n_lon
+    j = np.arange(n_lon)[None, :]
+    a0, b0 = k + j, k + (j + 1) % n_lon
+    a1, b1 = a0 + n_lon, b0 + n_lon
+    f = np.concatenate([np.stack([a0, b0, b1], -1).reshape(-1, 3), np.stack([a0, b1, a1], -1).reshape(-1, 3)])
+    return v.astype(np.float32), f.astype(np.uint32), n.astype(np.float32)
+
+
+def _arc(theta0: float, theta1: float, k: int, r: float, dz: float) -> np.ndarray:
+    th = np.linspace(theta0, theta1, k)  # polar angle from -z (0) to +z (pi)
+    return np.stack([r * np.sin(th), dz - r * np.cos(th), np.sin(th), -np.cos(th)], -1)
+
+
+def primitive_mesh(gtype: int, size: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Mesh of a MuJoCo primitive geom of type `gtype` and `size` (3,), in the geom frame; None if unsupported."""
+    import mujoco
+
+    G = mujoco.mjtGeom
+    if gtype == G.mjGEOM_BOX:
+        return box_mesh(size)
+    if gtype in (G.mjGEOM_SPHERE, G.mjGEOM_ELLIPSOID):
+        v, f, n = lathe_mesh(_arc(0, np.pi, 9, 1.0, 0.0))
+        scale = np.full(3, size[0]) if gtype == G.mjGEOM_SPHERE else size
+        n = n / scale
+        return (v * scale).astype(np.float32), f, (n / np.linalg.norm(n, axis=1, keepdims=True)).astype(np.float32)
+    if gtype == G.mjGEOM_CAPSULE:
+        r, h = size[0], size[1]
+        return lathe_mesh(np.concatenate([_arc(0, np.pi / 2, 5, r, -h), _arc(np.pi / 2, np.pi, 5, r, h)]))
+    if gtype == G.mjGEOM_CYLINDER:
+        r, h = size[0], size[1]
+        return lathe_mesh(np.array([[0, -h, 0, -1], [r, -h, 0, -1], [r, -h, 1, 0], [r, h, 1, 0],
+                                    [r, h, 0, 1], [0, h, 0, 1]], float))
+    return None
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def geom_mesh(model, g: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Geom `g` as (vertices, faces, normals) in its body frame, or None (planes, unsupported types)."""
+    import mujoco
+
+    if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+        mid = model.geom_dataid[g]
+        va, vn = model.mesh_vertadr[mid], model.mesh_vertnum[mid]
+        fa, fn = model.mesh_faceadr[mid], model.mesh_facenum[mid]
+        v = model.mesh_vert[va:va + vn].astype(np.float32)
+        f = model.mesh_face[fa:fa + fn].astype(np.uint32)
+        n = np.zeros_like(v)
+        tri = v[f]
+        np.add.at(n, f.ravel(), np.repeat(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), 3, axis=0))
+        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+        mesh = (v, f, n)
+    else:
+        mesh = primitive_mesh(int(model.geom_type[g]), model.geom_size[g])
+    if mesh is None:
+        return None
+    v, f, n = mesh
+    R = _quat_matrix(model.geom_quat[g])
+    return ((v @ R.T + model.geom_pos[g]).astype(np.float32), f, (n @ R.T).astype(np.float32))
+
+
+class RobotGeometry:
+    """The robot's drawable geoms (groups 0-2, bodies other than the world) and the bodies that carry them.
+
+    Attributes:
+        body_ids: (nb,) MuJoCo body ids whose world poses are logged.
+        body_paths: entity path per body, "world/robot/<body name>".
+        meshes: one `Mesh` per geom, entity "world/robot/<body>/<geom>".
+    """
+
+    def __init__(self, model, groups: tuple[int, ...] = (0, 1, 2)):
+        meshes: list[Mesh] = []
+        for g in range(model.ngeom):
+            b = int(model.geom_bodyid[g])
+            if b == 0 or int(model.geom_group[g]) not in groups:
+                continue
+            m = geom_mesh(model, g)
+            if m is None:
+                continue
+            rgba = model.mat_rgba[model.geom_matid[g]] if model.geom_matid[g] >= 0 else model.geom_rgba[g]
+            name = model.geom(g).name or f"geom{g}"
+            meshes.append(Mesh(f"{_body_path(model, b)}/{name}", b, *m, np.asarray(rgba, np.float32)))
+        self.body_ids = np.array(sorted({m.body for m in meshes}), dtype=np.int64)
+        self.body_paths = [_body_path(model, b) for b in self.body_ids]
+        self.meshes = meshes
+
+
+def _body_path(model, b: int) -> str:
+    return f"world/robot/{model.body(b).name or f'body{b}'}"
