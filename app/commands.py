@@ -36,19 +36,62 @@ def dispatch(cmd) -> int:
 
 
 def run(cmd: cli.Run) -> int:
+    """Run one scenario headless; record it (unless --no-record) and stop cleanly on SIGINT/SIGTERM.
+
+    On a signal the loop ends after the current tick, the recording is flushed and closed (it verifies and
+    holds every tick up to the stop), the result is printed with "interrupted", and the exit code is 130/143.
+    """
+    import signal
+    import sys
+
+    from app import recording
     from app.sessions import make_session
 
-    session = make_session(cmd.robot, cmd.scenario, cmd.variant, cli.parse_sets(cmd.set), seed=cmd.seed,
-                           duration=cmd.duration)
-    res = session.run()
+    sets = cli.parse_sets(cmd.set)
+    if cmd.from_recording:
+        session, source = recording.session_from_recording(cmd.from_recording, duration=cmd.duration, sets=sets)
+    else:
+        session = make_session(cmd.robot, cmd.scenario, cmd.variant, sets, seed=cmd.seed, duration=cmd.duration)
+    rec = None
+    if not cmd.no_record:
+        rec = recording.Recorder(session, recording.recording_path(session), mcap=cmd.mcap)
+        print(f"footlab: recording to {rec.path}", file=sys.stderr, flush=True)
+    stop: list[int] = []
+
+    def on_signal(signum, frame):
+        if stop:  # a second signal: give up at once
+            raise KeyboardInterrupt
+        stop.append(signum)
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    t0 = time.perf_counter()
+    try:
+        while not stop and session.tick():
+            pass
+    finally:
+        session.wall += time.perf_counter() - t0
+        for s, h in old.items():
+            signal.signal(s, h)
+        res = session.result()
+        if stop:
+            res["interrupted"] = signal.Signals(stop[0]).name
+        if cmd.from_recording:
+            res["from_recording"] = str(cmd.from_recording)
+        if rec is not None:
+            res["recording"] = str(rec.path)
+            if rec.mcap_path is not None:
+                res["mcap"] = str(rec.mcap_path)
+            rec.close(res)
     text = (f"{res['robot']} {res['scenario']} [{res['variant']}]: {res['status']}"
             + (f" at t={res['fall_time_s']:.3f} s ({res['fall_reason']})" if res["status"] == "fell" else "")
+            + (f" (interrupted by {res['interrupted']} at t={res['sim_time_s']:.3f} s)" if stop else "")
             + f", {res['steps']} steps, {res['distance_m']:.2f} m in {res['sim_time_s']:.2f} s sim, "
             f"max incl sagittal {res['max_abs_sagittal_incl_deg']:.2f} deg / frontal "
             f"{res['max_abs_frontal_incl_deg']:.2f} deg, RTF {res['rtf']:.1f}, controller median "
-            f"{res['controller_step_us']['median']:.0f} us p99 {res['controller_step_us']['p99']:.0f} us")
+            f"{res['controller_step_us']['median']:.0f} us p99 {res['controller_step_us']['p99']:.0f} us"
+            + (f"\nrecording: {res['recording']}" if "recording" in res else ""))
     cli.emit(res, cmd.json, text)
-    return 0
+    return 128 + stop[0] if stop else 0
 
 
 def params(cmd: cli.Params) -> int:

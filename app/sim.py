@@ -6,6 +6,7 @@ joint position targets applied at the servo rate (one physics step of 1 ms per c
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -24,12 +25,12 @@ def inclination_from_quat(quat_wxyz: np.ndarray) -> np.ndarray:
 
     φy > 0 leans forward (torso top toward +x), φx > 0 rotates about +x (top toward −y).
     """
-    w, x, y, z = quat_wxyz
+    w, x, y, z = (float(v) for v in quat_wxyz)
     # Third column of the rotation matrix: the torso z axis in world coordinates.
     zx = 2.0 * (x * z + w * y)
     zy = 2.0 * (y * z - w * x)
     zz = 1.0 - 2.0 * (x * x + y * y)
-    return np.array([np.arctan2(-zy, zz), np.arctan2(zx, zz)])
+    return np.array([math.atan2(-zy, zz), math.atan2(zx, zz)])
 
 
 @dataclass
@@ -114,7 +115,8 @@ class LolaSim:
 
     def step(self) -> None:
         mujoco.mj_step(self.model, self.data)
-        if not np.isfinite(self.data.qacc).all() or not np.isfinite(self.data.qpos).all():
+        d = self.data
+        if not (math.isfinite(d.qacc @ d.qacc) and math.isfinite(d.qpos @ d.qpos)):  # NaN or Inf anywhere
             raise SimDiverged(f"simulation state became non-finite at t={self.data.time:.3f} s")
 
     # ----- ground truth for metrics (never passed to the controller) --------------------------------

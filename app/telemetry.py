@@ -68,7 +68,7 @@ _V = tuple(f"V{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3))
 _PLANES = ("frontal", "sagittal")
 
 COMMON_SIGNALS: tuple[Signal, ...] = (
-    Signal("controller_step_us", (), "timing/controller_step", unit="us"),
+    Signal("controller_step_us", (), "timing/controller_step", series="controller_step", unit="us"),
 )
 
 LOLA_SIGNALS: tuple[Signal, ...] = (
@@ -477,11 +477,12 @@ class Telemetry:
             for r in rows:
                 self.rec.set_time(TIMELINE, duration=float(b.t[r]))
                 self.rec.log(e.path, rr.Tensor(b.num[key][r, f], dim_names=["row", "col"]))
-        elif e.kind == "points2d":
-            p = b.num[key][rows, f]
+        elif e.kind == "points2d":  # foot frame (toe up), or a phase portrait (x right, x-dot up)
+            p = b.num[key][rows, f] if e.foot is not None else b.num[key][rows]
             ok = np.isfinite(p).all(axis=1)
+            uv = foot_view(p[ok]) if e.foot is not None else p[ok] * [1.0, -1.0]
             self.rec.send_columns(e.path, indexes=idx, columns=rr.Points2D.columns(
-                positions=foot_view(p[ok]).reshape(-1, 2)).partition(ok.astype(np.int64)))
+                positions=uv.reshape(-1, 2)).partition(ok.astype(np.int64)))
         elif e.kind == "pads2d":
             closed = b.num[key][rows, f] > 0.5  # (m, 4)
             colors = np.where(closed, 0x2CA02CFF, 0xD9D9D9FF).astype(np.uint32).ravel()
@@ -688,3 +689,102 @@ class RobotGeometry:
 
 def _body_path(model, b: int) -> str:
     return f"world/robot/{model.body(b).name or f'body{b}'}"
+
+
+# ----- live view (footlab serve) ------------------------------------------------------------------------------
+def rerun_binary() -> str:
+    """Path of the rerun CLI shipped with rerun-sdk (no shell shim in between)."""
+    import shutil
+    from pathlib import Path
+
+    try:
+        import rerun_cli
+
+        p = Path(rerun_cli.__file__).parent / "rerun"
+        if p.exists():
+            return str(p)
+    except ImportError:
+        pass
+    exe = shutil.which("rerun")
+    if exe is None:
+        raise FileNotFoundError("the rerun CLI is not installed (pip install rerun-sdk)")
+    return exe
+
+
+def viewer_url(web_port: int, grpc_uri: str) -> str:
+    from urllib.parse import quote
+
+    return f"http://127.0.0.1:{web_port}/?url={quote(grpc_uri, safe='')}"
+
+
+def start_web_viewer(web_port: int, grpc_uri: str, timeout_s: float = 15.0):
+    """Serve the rerun web viewer on 127.0.0.1:web_port, connected to `grpc_uri`. Returns the Popen."""
+    import os
+    import subprocess
+    import urllib.request
+
+    env = dict(os.environ, RERUN_ANALYTICS="0")
+    proc = subprocess.Popen([rerun_binary(), "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port",
+                             str(web_port), grpc_uri], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env=env)
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if proc.poll() is not None:
+            raise RuntimeError(f"the rerun web viewer exited at start (port {web_port} in use?)")
+        try:
+            urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=1).close()
+            return proc
+        except OSError:
+            time.sleep(0.1)
+    stop_process(proc)
+    raise RuntimeError(f"the rerun web viewer did not answer on 127.0.0.1:{web_port} within {timeout_s:g} s")
+
+
+def stop_process(proc, timeout_s: float = 5.0) -> None:
+    """Terminate a child we started, then kill it if it does not exit."""
+    if proc is None or proc.poll() is not None:
+        return
+    proc.terminate()
+    try:
+        proc.wait(timeout_s)
+    except Exception:
+        proc.kill()
+        proc.wait(timeout_s)
+
+
+@dataclass
+class LiveView:
+    """What `start_live_viewer` started. `url` opens the live viewer; `close()` ends both and the recording."""
+
+    url: str
+    grpc_uri: str
+    recorder: object  # app.recording.Recorder
+    viewer: object  # subprocess.Popen of the web viewer
+
+    @property
+    def recording_path(self):
+        return self.recorder.path
+
+    def close(self, result: dict | None = None) -> None:
+        self.recorder.close(result)
+        stop_process(self.viewer)
+
+
+def start_live_viewer(session, grpc_port: int = 9876, web_port: int = 9090, record: bool = True,
+                      mcap: bool = False) -> LiveView:
+    """Stream `session` live to a loopback gRPC server (and to recordings/ unless `record` is False), and serve
+    the rerun web viewer on 127.0.0.1:web_port connected to it, with the scenario's blueprint.
+
+    Returns a `LiveView`; `.url` is the page to open or embed. Call `.close(result)` when the session ends
+    (from the ticking thread or after it stopped).
+    """
+    from app import recording
+
+    rec = recording.Recorder(session, recording.recording_path(session) if record else None,
+                             mcap=mcap and record, grpc_port=grpc_port)
+    try:
+        proc = start_web_viewer(web_port, rec.grpc_uri)
+    except Exception:
+        rec.close()
+        raise
+    return LiveView(viewer_url(web_port, rec.grpc_uri), rec.grpc_uri, rec, proc)

@@ -172,11 +172,12 @@ class EarlyContact:
             return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec.copy())
         if rising:
             self._new_swing()
-        if not self.detected and not in_window and self._idle:
-            # Fast path, behaviour-preserving: nothing detected, filter at rest at 0 -> planned values.
+        self._detect(t, in_window, pads_closed, F_z)
+        if not self.detected and self._idle:
+            # Fast path, behaviour-preserving: nothing detected (a_ec = 0) and the filter at rest at 0, so
+            # the feed-forward stays 0 and the planned values pass through.
             self.b_f, self.rho_f = float(b_planned), float(rho_planned)
             return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec)
-        self._detect(t, in_window, pads_closed, F_z)
         self._activation(t, ds_started)
         # (12): unfiltered -a_ec S_i ẇ_id, filtered with lpf(T, .) every tick (decays to 0 when a_ec = 0).
         self.dw_ec_raw = -self.a_ec * w_id

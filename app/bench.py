@@ -1,0 +1,69 @@
+"""`footlab bench`: where the time of one servo tick goes, in one process.
+
+Reports the bare `mj_step` time per control tick, the full loop per tick (sensors + controller + physics, no
+GUI, no logging), their ratio, the real-time factor, and the controller step's median and p99. A benchmark
+prints figures; nothing here asserts a time.
+"""
+from __future__ import annotations
+
+import time
+
+import mujoco
+import numpy as np
+
+from app import cli
+
+
+def bench_lola(seconds: float) -> dict:
+    from app.runner import LolaSession
+
+    # Full loop: a fresh walk, timed tick by tick.
+    sess = LolaSession("flat", "new", {"pattern.n_steps": max(2, int(seconds / 0.8) + 1)},
+                       duration=seconds + 1.0)
+    n = int(round(seconds / sess.sim.dt))
+    loop = np.empty(n)
+    for i in range(n):
+        t0 = time.perf_counter()
+        if not sess.tick():
+            loop = loop[:i]
+            break
+        loop[i] = time.perf_counter() - t0
+    ctrl_med, ctrl_p99 = sess.times.stats()
+    # Bare physics from the state reached (walking, contacts as in the loop): hold the last command.
+    m, d = sess.sim.model, sess.sim.data
+    bare = np.empty(min(n, 5000))
+    for i in range(len(bare)):
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d)
+        bare[i] = time.perf_counter() - t0
+    loop_us, bare_us = float(np.mean(loop) * 1e6), float(np.mean(bare) * 1e6)
+    return {
+        "robot": "lola", "sim_seconds": float(len(loop) * sess.sim.dt), "status": sess.status,
+        "servo_period_us": sess.sim.dt * 1e6,
+        "mj_step_us_per_tick": bare_us, "loop_us_per_tick": loop_us,
+        "loop_over_mj_step": loop_us / bare_us,
+        "rtf": sess.sim.dt * 1e6 / loop_us,
+        "controller_step_us": {"median": ctrl_med, "p99": ctrl_p99},
+    }
+
+
+def main(cmd: cli.Bench) -> int:
+    if cmd.live:
+        from app import bench_live
+
+        return bench_live.main(cmd)
+    if cmd.telemetry:
+        from app import bench_telemetry
+
+        return bench_telemetry.main(cmd)
+    if cmd.robot == "hume":
+        from app import hume_bench
+
+        return hume_bench.main(cmd)
+    r = bench_lola(cmd.seconds)
+    text = (f"lola bench over {r['sim_seconds']:.1f} s of walking: mj_step {r['mj_step_us_per_tick']:.1f} us/tick, "
+            f"full loop {r['loop_us_per_tick']:.1f} us/tick ({r['loop_over_mj_step']:.1f}x mj_step), "
+            f"real-time factor {r['rtf']:.2f}, controller median {r['controller_step_us']['median']:.0f} us, "
+            f"p99 {r['controller_step_us']['p99']:.0f} us (servo period {r['servo_period_us']:.0f} us)")
+    cli.emit(r, cmd.json, text)
+    return 0
