@@ -48,6 +48,11 @@ def run(cmd: cli.Run) -> int:
     from app.sessions import make_session
 
     sets = cli.parse_sets(cmd.set)
+    sc = scenarios.get(cmd.scenario)
+    if sc.custom_run is not None and not cmd.from_recording:  # a sweep of several runs (impact_sweep)
+        res = sc.custom_run(cmd.variant or sc.default_variant, sets, cmd.seed, cmd.duration)
+        cli.emit(res, cmd.json, res.get("summary", ""))
+        return 0
     if cmd.from_recording:
         session, source = recording.session_from_recording(cmd.from_recording, duration=cmd.duration, sets=sets)
     else:

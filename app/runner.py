@@ -73,6 +73,7 @@ class LolaSession:
         self.duration = duration if duration is not None else (self.scenario.duration or self.pattern.duration)
         self.model_hash = model_hash(LOLA_SCENE)
         self.observers: list[Callable[[LolaSession], None]] = []
+        self.tracker = self.scenario.metrics(self) if self.scenario.metrics is not None else None
         self.events: list[tuple[float, str, str]] = []
         self.status = "walking"
         self.error = ""
@@ -114,6 +115,8 @@ class LolaSession:
                 self.status, self.error = "fell", str(e)
                 self.events.append((s.t, "sim_diverged", str(e)))
         self.ticks += 1
+        if self.tracker is not None:
+            self.tracker.update(self)
         for obs in self.observers:
             obs(self)
         return not self.done
@@ -167,4 +170,5 @@ class LolaSession:
             "controller_step_us": {"median": med, "p99": p99},
             "model_hash": self.model_hash,
             "boards": [b.as_dict() for b in self.terrain.boards],
+            **(self.tracker.result() if self.tracker is not None else {}),
         }

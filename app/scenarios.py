@@ -40,6 +40,12 @@ class Scenario:
     terrain: Callable[[dict, WalkingPattern], Terrain] | None = None
     duration: float | None = None
     default_variant: str = "new"
+    metrics: Callable[[object], object] | None = None
+    """factory of a tracker (update(session) each tick, result() -> dict of extra JSON keys)."""
+    custom_run: Callable[..., dict] | None = None
+    """for scenarios made of several runs (a sweep): (variant, sets, seed, duration) -> result dict."""
+    layout: str = "overview"
+    """rerun blueprint name in layouts/."""
 
     def build_terrain(self, values: dict, pattern: WalkingPattern) -> Terrain:
         return Terrain() if self.terrain is None else self.terrain(values, pattern)

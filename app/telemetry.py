@@ -474,9 +474,7 @@ class Telemetry:
             return
         idx = [rr.TimeColumn(TIMELINE, duration=b.t[rows])]
         if e.kind == "tensor":
-            for r in rows:
-                self.rec.set_time(TIMELINE, duration=float(b.t[r]))
-                self.rec.log(e.path, rr.Tensor(b.num[key][r, f], dim_names=["row", "col"]))
+            self.rec.send_columns(e.path, indexes=idx, columns=[tensor_column(b.num[key][rows, f])])
         elif e.kind == "points2d":  # foot frame (toe up), or a phase portrait (x right, x-dot up)
             p = b.num[key][rows, f] if e.foot is not None else b.num[key][rows]
             ok = np.isfinite(p).all(axis=1)
@@ -560,6 +558,51 @@ class Telemetry:
                                           quaternion=[0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]))
         self.rec.log(path, rr.Mesh3D(vertex_positions=v, triangle_indices=f, vertex_normals=nrm,
                                      albedo_factor=[0.76, 0.6, 0.42, 1.0]))
+
+
+class _ArrowBatch:
+    """A ready Arrow array posing as a component batch, for `rr.ComponentColumn`."""
+
+    def __init__(self, array, descriptor):
+        self.array, self.descriptor = array, descriptor
+
+    def as_arrow_array(self):
+        return self.array
+
+    def component_descriptor(self):
+        return self.descriptor
+
+
+_TENSOR_PROTO: list = []
+
+
+def tensor_column(values: np.ndarray, dim_names: tuple[str, ...] = ("row", "col")) -> rr.ComponentColumn:
+    """A `Tensor:data` column of n float64 tensors (n, *shape), built in Arrow directly.
+
+    `rr.Tensor` does not batch (one `rr.log` per tensor costs about 1.3 ms); this builds the same Arrow type
+    for a whole batch (about 0.8 ms for 50 tensors).
+    """
+    import pyarrow as pa
+
+    if not _TENSOR_PROTO:
+        proto = next(iter(rr.Tensor(np.zeros((1, 1)), dim_names=["a", "b"]).as_component_batches()))
+        _TENSOR_PROTO.append((proto.component_descriptor(), proto.as_arrow_array().type))
+    desc, typ = _TENSOR_PROTO[0]
+    n, shape = len(values), values.shape[1:]
+    k, size = len(shape), int(np.prod(shape))
+    f_shape, f_names, f_buf = typ.field(0), typ.field(1), typ.field(2)
+    offs = lambda m: pa.array(np.arange(n + 1, dtype=np.int32) * m)  # noqa: E731
+    shp = pa.ListArray.from_arrays(offs(k), pa.array(np.tile(np.array(shape, np.uint64), n)), type=f_shape.type)
+    names = pa.ListArray.from_arrays(offs(k), pa.array(list(dim_names) * n, pa.string()), type=f_names.type)
+    ut = f_buf.type
+    f64 = [i for i in range(ut.num_fields) if ut.field(i).name == "F64"][0]
+    children = [pa.ListArray.from_arrays(offs(size), pa.array(values.reshape(-1), pa.float64()),
+                                         type=ut.field(i).type) if i == f64 else pa.array([], type=ut.field(i).type)
+                for i in range(ut.num_fields)]
+    buf = pa.UnionArray.from_buffers(ut, n, [None, pa.py_buffer(np.full(n, ut.type_codes[f64], np.int8).tobytes()),
+                                             pa.py_buffer(np.arange(n, dtype=np.int32).tobytes())], children=children)
+    data = pa.StructArray.from_arrays([shp, names, buf], fields=[f_shape, f_names, f_buf])
+    return rr.ComponentColumn(desc, _ArrowBatch(data, desc))
 
 
 # ----- geometry: MuJoCo geoms -> triangle meshes in their body frame ----------------------------------------

@@ -475,8 +475,10 @@ class Workbench:
         srv, g = self.server, {}
         self._gui = g
         srv.gui.configure_theme(control_width="large", show_share_button=False)
-        srv.initial_camera.position = (1.8, -2.4, 1.4)
-        srv.initial_camera.look_at = (0.0, 0.0, 0.7)
+        srv.initial_camera.position = (1.4, -1.9, 1.25)
+        srv.initial_camera.look_at = (0.0, 0.0, 0.6)
+        srv.scene.configure_environment_map("warehouse", environment_intensity=0.35)
+        srv.scene.configure_default_lights(True, cast_shadow=True)
         g["status"] = srv.gui.add_markdown("starting…")
         g["messages"] = srv.gui.add_markdown("")
         g["rerun"] = srv.gui.add_markdown("", visible=False)

@@ -1,0 +1,220 @@
+"""The paper's LOLA experiments as scenarios (Sygulla & Rixen 2020), each with `ref` and `new` variants.
+
+Boards are undetected: the pattern generator plans for flat ground. A board is placed relative to a planned
+footstep, so `--set board.dx=...` moves it where a user expects. Variants differ only in method switches:
+
+| scenario      | paper           | ref                                   | new                      |
+|---------------|-----------------|---------------------------------------|--------------------------|
+| early_contact | Figs 6-8        | early contact off                     | on                       |
+| heel_only     | Figs 11-14      | static contact model (V_f = V_full)   | dynamic V_f(t)           |
+| toe_only      | Fig. 17         | dynamic contact model (+ early contact)| combined: + CoM dynamics |
+| step_down     | Fig. 16         | CoM dynamics off                      | on                       |
+| uneven        | Fig. 1          | all three methods off                 | combined scheme          |
+| impact_sweep  | "up to 1.08 m/s"| early contact off                     | on                       |
+
+The early-contact method is on in every variant of heel_only, toe_only and step_down: the paper says "All
+other methods described in the remainder of this article rely on this feed-forward approach. The method is
+active in all subsequent experiments." The CoM-acceleration method is off in heel_only (validated separately,
+then combined in toe_only). Where CoM dynamics are off, the original balance controller's CoM-height law is
+used instead (controllers/balance.py::height_force), as in the paper's previous work.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from app.scenarios import ALL_METHODS_OFF, ALL_METHODS_ON, Scenario, board_under_step, register
+from controllers.params import Param
+from models.terrain import Board, Terrain
+
+SEC = "Scenario"
+
+
+def board_params(height: float, dx: float, length: float, step: int = 8, width: float = 0.4) -> tuple[Param, ...]:
+    return (
+        Param("board.height", height, 0.005, 0.08, "m", "", "", SEC, "board height (undetected)"),
+        Param("board.dx", dx, -0.3, 1.5, "m", "", "", SEC, "board centre ahead of the planned touchdown"),
+        Param("board.length", length, 0.1, 3.0, "m", "", "", SEC, "board extent along x"),
+        Param("board.width", width, 0.1, 1.0, "m", "", "", SEC, "board extent along y"),
+        Param("board.step", step, 2, 30, "1", "", "", SEC, "planned step (0-based) the board is under",
+              kind="int"),
+    )
+
+
+def single_board(values: dict, pattern) -> Terrain:
+    t = Terrain()
+    t.add(board_under_step(pattern, int(values["board.step"]), values["board.dx"], values["board.length"],
+                           values["board.width"], values["board.height"], "board0"))
+    return t
+
+
+class ImpactTracker:
+    """Per-tick time series and the paper's metrics around the impact of the foot that meets the board.
+
+    The impact instant is method-independent: the first tick at which a pad switch of the board foot closes
+    while that foot is in its planned swing (the early-contact window). `ec_delta_*` are the changes in torso
+    inclination from that instant to their extreme within 0.5 s (Fig. 7); `force_peaks_after_impact` counts
+    distinct F_z peaks of that foot within 0.3 s (Fig. 8: bouncing shows as a second peak). Sagittal φy > 0
+    is forward; φx > 0 leans toward −y (right), so "left" inclination is −φx.
+    """
+
+    def __init__(self, session):
+        self.s = session
+        pat = session.pattern
+        step = int(session.params["board.step"]) if "board.step" in session.params else None
+        self.foot = int(pat.footstep_foot[step]) if step is not None else 1
+        self.step = step
+        n = int(session.duration / session.sim.dt) + 2
+        self.t = np.zeros(n)
+        self.incl = np.zeros((n, 2))
+        self.fz = np.zeros((n, 2))
+        self.fz_d = np.zeros((n, 2))
+        self.code = np.zeros((n, 2, 2), dtype=np.int8)
+        self.dw = np.zeros((n, 2, 3))
+        self.a_ec = np.zeros((n, 2))
+        self.b = np.zeros((n, 2))
+        self.rho = np.zeros((n, 2))
+        self.ddz = np.zeros(n)
+        self.foot_z = np.zeros((n, 2))
+        self.n = 0
+        self.t_impact: float | None = None
+        self.v_impact: float | None = None
+        self._site = [session.sim.model.site("l_tcp").id, session.sim.model.site("r_tcp").id]
+        self._z_prev = None
+
+    def update(self, s) -> None:
+        sig = s.controller.signals
+        i = self.n
+        if i >= len(self.t):
+            return
+        d = s.sim.data
+        z = np.array([d.site_xpos[self._site[0]][2], d.site_xpos[self._site[1]][2]])
+        self.t[i] = sig["t"]
+        self.incl[i] = sig["incl"]
+        self.fz[i] = sig["lambda"][:, 2]
+        self.fz_d[i] = sig["lambda_d"][:, 2]
+        self.code[i, :, 0] = sig["code_raw"]
+        self.code[i, :, 1] = sig["code_enh"]
+        self.dw[i] = sig["dw"]
+        self.a_ec[i] = sig["a_ec"]
+        self.b[i] = sig["b"]
+        self.rho[i] = sig["rho"]
+        self.ddz[i] = sig["ddz_c"]
+        self.foot_z[i] = z
+        f = self.foot
+        k = sig["k"]
+        pat = s.pattern
+        if (self.t_impact is None and pat.swing[k] == f and pat.swing_s[k] > 0.1 and bool(np.any(sig["pads_raw"][f]))
+                and (self.step is None or pat.step[k] == self.step)):
+            self.t_impact = sig["t"]
+            self.v_impact = float(-(z[f] - self._z_prev[f]) / s.sim.dt) if self._z_prev is not None else None
+        self._z_prev = z
+        self.n += 1
+
+    def window(self, t0: float, dt: float) -> slice:
+        i0 = int(np.searchsorted(self.t[: self.n], t0))
+        i1 = int(np.searchsorted(self.t[: self.n], t0 + dt))
+        return slice(i0, max(i1, i0 + 1))
+
+    def result(self) -> dict:
+        n = self.n
+        incl = np.degrees(self.incl[:n])
+        out = {
+            "max_forward_incl_deg": float(incl[:, 1].max()) if n else None,
+            "max_left_incl_deg": float((-incl[:, 0]).max()) if n else None,
+            "impact_time_s": self.t_impact,
+            "impact_velocity_mps": self.v_impact,
+            "ec_delta_sagittal_deg": None, "ec_delta_frontal_deg": None, "force_peaks_after_impact": None,
+        }
+        if self.t_impact is not None:
+            w = self.window(self.t_impact, 0.5)
+            i0 = w.start
+            for key, a in (("ec_delta_sagittal_deg", 1), ("ec_delta_frontal_deg", 0)):
+                dev = incl[w, a] - incl[i0, a]
+                out[key] = float(np.abs(dev).max())
+            fz = self.fz[self.window(self.t_impact, 0.3), self.foot]
+            peaks, _ = find_peaks(fz, prominence=max(0.25 * float(fz.max()), 20.0))
+            out["force_peaks_after_impact"] = int(len(peaks))
+        return out
+
+    def series(self) -> dict[str, np.ndarray]:
+        """The recorded time series, for figures."""
+        n = self.n
+        return {"t": self.t[:n], "incl": self.incl[:n], "fz": self.fz[:n], "fz_d": self.fz_d[:n],
+                "code": self.code[:n], "dw": self.dw[:n], "a_ec": self.a_ec[:n], "b": self.b[:n],
+                "rho": self.rho[:n], "ddz": self.ddz[:n], "foot_z": self.foot_z[:n], "foot": self.foot}
+
+
+EC_ON_ONLY = {**ALL_METHODS_OFF, "early_contact.enabled": 1.0}
+
+# Fig. 6-8: a 4 cm board from step 8 (right foot, planned touchdown at t = 8.04 s: impact near the paper's
+# 7.85 s) to the end of the walk, so that only the step up is measured (stepping off is `step_down`).
+register(Scenario(
+    "early_contact", "lola", "undetected 4 cm board hit by the descending swing foot (~0.6 m/s)", "Figs 6-8",
+    params=board_params(0.04, 0.85, 2.0), overrides={"pattern.n_steps": 12},
+    variants={"ref": ALL_METHODS_OFF, "new": EC_ON_ONLY}, terrain=single_board, metrics=ImpactTracker,
+    layout="early_contact"))
+
+# Figs 11-14: heel-only contact of the right foot: the board's front edge 2 cm behind the sole centre.
+register(Scenario(
+    "heel_only", "lola", "board under the heel of the right foot only (partial foothold)", "Figs 11-14",
+    params=board_params(0.04, -0.17, 0.3), overrides={"pattern.n_steps": 12},
+    variants={"ref": EC_ON_ONLY, "new": {**EC_ON_ONLY, "partial.enabled": 1.0}}, terrain=single_board,
+    metrics=ImpactTracker, layout="heel_only"))
+
+# Fig. 17: toe-only contact: the board's rear edge 2 cm ahead of the sole centre.
+register(Scenario(
+    "toe_only", "lola", "board under the toes of the right foot only", "Fig. 17",
+    params=board_params(0.04, 0.17, 0.3), overrides={"pattern.n_steps": 12},
+    variants={"ref": {**EC_ON_ONLY, "partial.enabled": 1.0}, "new": ALL_METHODS_ON}, terrain=single_board,
+    metrics=ImpactTracker, layout="toe_only"))
+
+# Fig. 16: step onto an undetected board with the right foot and off it with the next (left) step.
+register(Scenario(
+    "step_down", "lola", "walk onto an undetected 4 cm (or 6 cm) board and off it again", "Fig. 16",
+    params=board_params(0.06, 0.0, 0.3), overrides={"pattern.n_steps": 12},
+    variants={"ref": {**ALL_METHODS_ON, "com_accel.enabled": 0.0}, "new": ALL_METHODS_ON},
+    terrain=single_board, metrics=ImpactTracker, layout="step_down"))
+
+
+def uneven_plate(values: dict, pattern) -> Terrain:
+    """Fig. 1: an irregular plate, tiles of random height in [0, height variation], seeded."""
+    rng = np.random.default_rng(int(values["plate.seed"]))
+    t = Terrain()
+    x0 = float(pattern.footsteps[int(values["plate.first_step"]), 0]) - 0.2
+    tile = values["plate.tile"]
+    nx = int(math.ceil(values["plate.length"] / tile))
+    for i in range(nx):
+        for j, y in enumerate((0.5 * tile, -0.5 * tile)):
+            h = float(rng.uniform(0.005, values["plate.variation"]))
+            t.add(Board(x0 + (i + 0.5) * tile, y, tile, tile, h, name=f"tile{i}_{j}"))
+    return t
+
+
+class PlateTracker(ImpactTracker):
+    """Did the robot cross the whole plate? Adds `plate_crossed` and the plate's extent."""
+
+    def result(self) -> dict:
+        out = super().result()
+        xs = [b.x + b.length / 2 for b in self.s.terrain.boards]
+        end = max(xs) if xs else 0.0
+        feet_x = [self.s.sim.data.site_xpos[i][0] for i in self._site]
+        out["plate_end_x_m"] = end
+        out["plate_crossed"] = bool(self.s.status != "fell" and min(feet_x) > end)
+        return out
+
+
+register(Scenario(
+    "uneven", "lola", "an irregular plate, 6 cm height variation, at 0.5 m/s", "Fig. 1",
+    params=(
+        Param("plate.variation", 0.06, 0.01, 0.08, "m", "", "", SEC, "maximum tile height"),
+        Param("plate.tile", 0.25, 0.15, 0.5, "m", "", "", SEC, "tile edge length"),
+        Param("plate.length", 2.5, 0.5, 5.0, "m", "", "", SEC, "plate length along x"),
+        Param("plate.first_step", 4, 2, 20, "1", "", "", SEC, "first planned step on the plate", kind="int"),
+        Param("plate.seed", 1, 0, 10_000, "1", "", "", SEC, "tile-height seed", kind="int"),
+    ),
+    overrides={"pattern.n_steps": 14},
+    variants={"ref": ALL_METHODS_OFF, "new": ALL_METHODS_ON}, terrain=uneven_plate, metrics=PlateTracker,
+    layout="uneven"))

@@ -1,0 +1,187 @@
+"""Body orientation estimation from motion capture and a low-cost IMU, Appendix C (52)-(58), plus leg odometry.
+
+Mocap (480 Hz, ~5 ms late, LEDs missing at times) is fused with the gyro: each delayed mocap frame measured at t_k
+gets a prior from the last corrected estimate at t_{k-p} propagated with the stored gyro samples (58); the
+regularised least-squares affine fit (52)-(57) trades the new marker data against that prior (weight λ on the 9
+entries of A); the affine A^k is projected to the closest rotation with Bar-Itzhack's quaternion method [44];
+the estimate is then re-propagated with the gyro samples from t_k to the present.
+
+Slip in (58): it propagates the affine transform additively, θ̃ = θ̂ + Σ vec([ω̂ ×]) Δt, which is the
+derivative of A only at A = I. The rigid-body kinematics are Ȧ = A [ω_body ×] for a body-frame gyro, so we
+propagate A <- A exp([ω Δt ×]) (the same to first order at A = I). The translation x is held, as in (58).
+
+The position and linear velocity of the floating base are not in Appendix C; the paper computes the CoM velocity
+"from the IMU signal and the joint encoders" (Sec. VI-A). We do leg odometry: the stance feet are anchored in the
+world where they touched down, and p_base = p_foot - R r_foot(q), v_base = -R (ω × r_foot + J_foot(q) q̇).
+"""
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import pinocchio as pin
+
+from controllers.hume_model import HumeModel
+from controllers.hume_types import MocapFrame
+from controllers.params import Param
+
+SECTION = "Estimator (App. C)"
+
+PARAMS: list[Param] = [
+    Param("estimator.use_truth", 0.0, 0.0, 1.0, "1", "", "App. C", SECTION,
+          "controller uses the simulator's base state instead of the estimate (comparison switch)", kind="bool"),
+    Param("estimator.lambda", 0.02, 0.0, 10.0, "m^2", "λ", "(55)", SECTION,
+          "weight of the IMU-propagated prior on the 9 entries of A (LED residuals are in m^2)"),
+    Param("estimator.history_s", 0.1, 0.01, 1.0, "s", "", "(58)", SECTION, "length of the stored gyro history"),
+]
+
+
+def skew(w: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def closest_rotation_bar_itzhack(D: np.ndarray) -> np.ndarray:
+    """Rotation matrix closest to a 3x3 matrix D (Bar-Itzhack 2000, [44]): the quaternion is the eigenvector of the
+    largest eigenvalue of the symmetric 4x4 matrix K(D); returns the rotation of that quaternion."""
+    d = D
+    K = np.array([
+        [d[0, 0] - d[1, 1] - d[2, 2], d[1, 0] + d[0, 1], d[2, 0] + d[0, 2], d[2, 1] - d[1, 2]],
+        [d[1, 0] + d[0, 1], d[1, 1] - d[0, 0] - d[2, 2], d[2, 1] + d[1, 2], d[0, 2] - d[2, 0]],
+        [d[2, 0] + d[0, 2], d[2, 1] + d[1, 2], d[2, 2] - d[0, 0] - d[1, 1], d[1, 0] - d[0, 1]],
+        [d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1], d[0, 0] + d[1, 1] + d[2, 2]],
+    ]) / 3.0
+    w, V = np.linalg.eigh(K)
+    x, y, z, s = V[:, -1]  # vector part first, scalar last (for R = world <- body, D the same)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * s), 2 * (x * z + y * s)],
+        [2 * (x * y + z * s), 1 - 2 * (x * x + z * z), 2 * (y * z - x * s)],
+        [2 * (x * z - y * s), 2 * (y * z + x * s), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def regressor(pattern: np.ndarray) -> np.ndarray:
+    """R of (53): (3n, 12) for θ = (x, vec(A)) with vec row-major, so that ỹ_i = x + A z_i."""
+    n = len(pattern)
+    Rg = np.zeros((3 * n, 12))
+    for i, z in enumerate(pattern):
+        for j in range(3):
+            Rg[3 * i + j, j] = 1.0
+            Rg[3 * i + j, 3 + 3 * j: 6 + 3 * j] = z
+    return Rg
+
+
+def affine_fit(pattern: np.ndarray, leds: np.ndarray, visible: np.ndarray, A_prior: np.ndarray,
+               lam: float) -> tuple[np.ndarray, np.ndarray]:
+    """(57): regularised least-squares affine transform (x (3,), A (3, 3)) from the visible LEDs.
+
+    pattern: (7, 3) z_i, centred; leds: (7, 3) measured ŷ_i (world); visible: (7,) bool (the knock-out (54));
+    A_prior: Ã(k|k-p) of (58); lam: λ of (55).
+    """
+    Rg = regressor(pattern)
+    rows = np.repeat(visible, 3)  # (K_o ⊗ I3) R
+    Rr = np.vstack([Rg[rows], np.hstack([np.zeros((9, 3)), np.eye(9)])])  # (56)
+    w = np.concatenate([np.ones(int(rows.sum())), lam * np.ones(9)])  # (55)
+    rhs = np.concatenate([leds[visible].reshape(-1), A_prior.reshape(-1)])
+    RtW = Rr.T * w
+    theta = np.linalg.solve(RtW @ Rr + 1e-12 * np.eye(12), RtW @ rhs)  # (57)
+    return theta[:3], theta[3:].reshape(3, 3)
+
+
+def propagate(R: np.ndarray, gyro_samples: list[tuple[float, np.ndarray]], t0: float, t1: float,
+              dt: float) -> np.ndarray:
+    """R(t1) from R(t0) with body-frame gyro samples (t_i, ω_i), each held for dt (the corrected (58))."""
+    for ti, wi in gyro_samples:
+        a, b = max(ti, t0), min(ti + dt, t1)
+        if b > a:
+            R = R @ _exp3(wi * (b - a))
+    return R
+
+
+def _exp3(phi: np.ndarray) -> np.ndarray:
+    return pin.exp3(phi)
+
+
+class MocapImuEstimator:
+    """Appendix C orientation estimate R (world <- torso) at the servo rate."""
+
+    def __init__(self, pattern_body: np.ndarray, values: dict[str, float], dt: float):
+        self.centroid_body = pattern_body.mean(axis=0)
+        self.pattern = pattern_body - self.centroid_body  # Σ z_i = 0 (App. C)
+        self.values = values
+        self.dt = dt
+        self.gyro: deque[tuple[float, np.ndarray]] = deque()
+        self.R = np.eye(3)
+        self.x_centroid = np.zeros(3)
+        self.R_past = np.eye(3)
+        self.t_past = 0.0
+        self.initialized = False
+        self.updates = 0
+
+    def base_position(self) -> np.ndarray:
+        """Torso origin in the world from the last mocap fit (5 ms old) and the current orientation."""
+        return self.x_centroid - self.R @ self.centroid_body
+
+    def step(self, t: float, gyro_body: np.ndarray, mocap: MocapFrame | None) -> np.ndarray:
+        """Add this tick's gyro sample (and mocap frame, if one arrived); return the current R."""
+        self.gyro.append((t, gyro_body.copy()))
+        while self.gyro and self.gyro[0][0] < t - self.values["estimator.history_s"]:
+            self.gyro.popleft()
+        if mocap is not None and int(mocap.visible.sum()) >= 3:
+            self._correct(mocap, t)
+        elif self.initialized:
+            self.R = self.R @ _exp3(gyro_body * self.dt)
+        return self.R
+
+    def _correct(self, f: MocapFrame, t: float) -> None:
+        lam = self.values["estimator.lambda"]
+        samples = list(self.gyro)
+        if not self.initialized:
+            x, A = affine_fit(self.pattern, f.led_world, f.visible, np.eye(3), 0.0)
+            A_hat = closest_rotation_bar_itzhack(A)
+            self.initialized = True
+        else:
+            A_prior = propagate(self.R_past, samples, self.t_past, f.t_measured, self.dt)  # (58), corrected
+            x, A = affine_fit(self.pattern, f.led_world, f.visible, A_prior, lam)  # (57)
+            A_hat = closest_rotation_bar_itzhack(A)
+        self.R_past, self.t_past, self.x_centroid = A_hat, f.t_measured, x
+        self.R = propagate(A_hat, samples, f.t_measured, t + self.dt, self.dt)
+        self.updates += 1
+
+
+class LegOdometry:
+    """Base position and linear velocity from the anchored stance feet, joint encoders and the orientation."""
+
+    def __init__(self, hm: HumeModel):
+        self.model = hm.model
+        self.data = hm.model.createData()
+        self.feet = hm.foot_frames
+        self.anchor: dict[int, np.ndarray] = {}
+
+    def relative_feet(self, q_act: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(r (2, 3), J (2, 3, 6)): feet relative to the torso and their joint Jacobians, torso frame."""
+        q = np.zeros(13)
+        q[6] = 1.0
+        q[7:] = q_act
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        r = np.empty((2, 3))
+        J = np.empty((2, 3, 6))
+        for i, fid in enumerate(self.feet):
+            r[i] = self.data.oMf[fid].translation
+            J[i] = pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)[:3, 6:]
+        return r, J
+
+    def set_anchor(self, foot: int, p_world: np.ndarray) -> None:
+        self.anchor[foot] = np.asarray(p_world, float).copy()
+
+    def release(self, foot: int) -> None:
+        self.anchor.pop(foot, None)
+
+    def estimate(self, R: np.ndarray, omega_body: np.ndarray, q_act: np.ndarray, qd_act: np.ndarray,
+                 r: np.ndarray, J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(p_base_world (3,), v_base_world (3,)) averaged over the anchored feet."""
+        ps, vs = [], []
+        for f, a in self.anchor.items():
+            ps.append(a - R @ r[f])
+            vs.append(-R @ (np.cross(omega_body, r[f]) + J[f] @ qd_act))
+        return np.mean(ps, axis=0), np.mean(vs, axis=0)
