@@ -116,7 +116,7 @@ class HumeSim:
         self.mocap_queue: deque[MocapFrame] = deque()
         self.mocap_period = 1.0 / values["mocap.rate_hz"]
         self.next_mocap = 0.0
-        self.external_force: tuple[float, np.ndarray] | None = None  # (until_time, force_world (3,))
+        self.torso_wrench = np.zeros(6)  # external (force, torque) on the torso CoM, world frame: pushes, support
         self.ticks = 0
 
     def _index(self) -> None:
@@ -238,10 +238,6 @@ class HumeSim:
         self.tau_des = np.asarray(cmd.tau_des, float).copy()
         self.stance = np.asarray(cmd.stance, bool).copy()
 
-    def push(self, force_world: np.ndarray, duration: float) -> None:
-        """An external push on the torso CoM (a human's hand, Sec. VI-B)."""
-        self.external_force = (self.time + duration, np.asarray(force_world, float))
-
     def _sea_substep(self, kp: np.ndarray, ki: np.ndarray) -> None:
         p, d = self.values, self.data
         h = self.dt_phys
@@ -270,11 +266,7 @@ class HumeSim:
         d = self.data
         ideal = self.values["sea.ideal"] > 0.5
         kp, ki = self.torque_ctrl.gains(self.stance)
-        if self.external_force is not None:
-            until, f = self.external_force
-            d.xfrc_applied[self.torso_id, :3] = f if self.time < until else 0.0
-            if self.time >= until:
-                self.external_force = None
+        d.xfrc_applied[self.torso_id] = self.torso_wrench
         for _ in range(self.substeps):
             if ideal:
                 self.tau_spring = self.tau_des.copy()

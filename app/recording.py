@@ -103,7 +103,8 @@ class Recorder:
             server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=int(grpc_port))
             self.grpc_uri = f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy"
             sinks.append(server)
-        bp = blueprint if blueprint is not None else blueprint_for(session.robot, session.scenario.name)
+        bp = blueprint if blueprint is not None else blueprint_for(session.robot, session.scenario.name,
+                                                                   getattr(session.scenario, "layout", None))
         self.rec.set_sinks(*sinks, default_blueprint=bp)
         self.rec.set_log_tick_enabled(False)
         self.rec.set_log_time_enabled(False)

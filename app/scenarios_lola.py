@@ -32,10 +32,12 @@ from models.terrain import Board, Terrain
 SEC = "Scenario"
 
 
-def board_params(height: float, dx: float, length: float, step: int = 8, width: float = 0.4) -> tuple[Param, ...]:
+def board_params(height: float, dx: float, length: float, step: int = 8, width: float = 0.4,
+                 dy: float = 0.0) -> tuple[Param, ...]:
     return (
         Param("board.height", height, 0.005, 0.08, "m", "", "", SEC, "board height (undetected)"),
         Param("board.dx", dx, -0.3, 1.5, "m", "", "", SEC, "board centre ahead of the planned touchdown"),
+        Param("board.dy", dy, -0.5, 0.5, "m", "", "", SEC, "board centre left of the planned touchdown"),
         Param("board.length", length, 0.1, 3.0, "m", "", "", SEC, "board extent along x"),
         Param("board.width", width, 0.1, 1.0, "m", "", "", SEC, "board extent along y"),
         Param("board.step", step, 2, 30, "1", "", "", SEC, "planned step (0-based) the board is under",
@@ -45,8 +47,10 @@ def board_params(height: float, dx: float, length: float, step: int = 8, width: 
 
 def single_board(values: dict, pattern) -> Terrain:
     t = Terrain()
-    t.add(board_under_step(pattern, int(values["board.step"]), values["board.dx"], values["board.length"],
-                           values["board.width"], values["board.height"], "board0"))
+    b = board_under_step(pattern, int(values["board.step"]), values["board.dx"], values["board.length"],
+                         values["board.width"], values["board.height"], "board0")
+    b.y += values["board.dy"]
+    t.add(b)
     return t
 
 
@@ -153,7 +157,7 @@ EC_ON_ONLY = {**ALL_METHODS_OFF, "early_contact.enabled": 1.0}
 # 7.85 s) to the end of the walk, so that only the step up is measured (stepping off is `step_down`).
 register(Scenario(
     "early_contact", "lola", "undetected 4 cm board hit by the descending swing foot (~0.6 m/s)", "Figs 6-8",
-    params=board_params(0.04, 0.85, 2.0), overrides={"pattern.n_steps": 12},
+    params=board_params(0.04, 0.85, 2.0, width=1.0, dy=0.09), overrides={"pattern.n_steps": 12},
     variants={"ref": ALL_METHODS_OFF, "new": EC_ON_ONLY}, terrain=single_board, metrics=ImpactTracker,
     layout="early_contact"))
 

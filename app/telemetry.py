@@ -94,6 +94,9 @@ LOLA_SIGNALS: tuple[Signal, ...] = (
     # V_f (13), (20): element series at full rate and a heat map.
     Signal("V", (2, 3, 3), "feet/{foot}/V/elements", series=_V),
     Signal("V", (2, 3, 3), "feet/{foot}/V/matrix", "tensor", every=20),
+    Signal("V_raw", (2, 3, 3), "feet/{foot}/V/raw_matrix", "tensor", every=50),
+    Signal("dw_ec", (2, 3), "feet/{foot}/dw_ec", series=("gamma_x_dot", "gamma_y_dot", "z_dot"), unit="1/s, 1/s, m/s"),
+    Signal("a_contact", (2,), "feet/{foot}/a_contact", series="a_contact"),
     # CoP in the foot frame with the Fig. 10 boundaries and the closed pads (2D foot view).
     Signal("cop_foot", (2, 2), "feet/{foot}/cop", series=("x", "y"), unit="m"),
     Signal("cop_foot", (2, 2), "feet/{foot}/sole/cop", "points2d", every=10),
@@ -101,6 +104,7 @@ LOLA_SIGNALS: tuple[Signal, ...] = (
     Signal("pads_raw", (2, 4), "feet/{foot}/sole/pads", "pads2d", every=10),
     # CoM (Figs 16; eqs 23-26).
     Signal("ddz_c", (), "com/ddz_c", series="ddz_c", unit="m/s^2"),
+    Signal("ddz_c_h", (), "com/ddz_c", series="ddz_c_h", unit="m/s^2"),
     Signal("com_height", (), "com/height", series="measured", unit="m"),
     Signal("com_height_ref", (), "com/height", series="reference", unit="m"),
     Signal("cop_desired", (2,), "com/cop_desired", series=("x", "y"), unit="m"),
@@ -309,6 +313,7 @@ class Telemetry:
         self._last_flush = time.perf_counter()
         self._closed = False
         self.log_static(session)
+        self._sender = ChunkSender(rec)
         self._thread = threading.Thread(target=self._flush_loop, name="telemetry-flush", daemon=True)
         self._thread.start()
 
@@ -434,9 +439,9 @@ class Telemetry:
             self._free.put(b)
 
     def _write(self, b: Batch) -> None:
-        n, rec = b.n, self.rec
+        n, rec, out = b.n, self.rec, self._sender
         if n:
-            idx = [rr.TimeColumn(TIMELINE, duration=b.t[:n])]
+            t = out.time(b.t[:n])
             for e in self.scalar_entities:
                 data, names = self.columns(e, b)
                 if data is None:
@@ -445,16 +450,14 @@ class Telemetry:
                     mode = "StepAfter" if e.kind == "step" else "Linear"
                     rec.log(e.path, rr.SeriesLines(names=list(names), interpolation_mode=mode), static=True)
                     self._named[e.path] = names
-                rec.send_columns(e.path, indexes=idx, columns=rr.Scalars.columns(scalars=data))
+                out.scalars(e.path, t, data)
             for e in self.other_entities:
                 if e.columns[0].key in self.seen:
                     self._write_other(e, b)
         if b.n3d:
-            idx3 = [rr.TimeColumn(TIMELINE, duration=b.t3d[:b.n3d])]
+            t3 = out.time(b.t3d[:b.n3d])
             for j, path in enumerate(self.geometry.body_paths):
-                q = b.xquat[:b.n3d, j]
-                rec.send_columns(path, indexes=idx3, columns=rr.Transform3D.columns(
-                    translation=b.xpos[:b.n3d, j], quaternion=q[:, [1, 2, 3, 0]]))
+                out.transforms(path, t3, b.xpos[:b.n3d, j], b.xquat[:b.n3d, j][:, [1, 2, 3, 0]])
         self._write_events(b)
 
     def columns(self, e: Entity, b: Batch) -> tuple[np.ndarray | None, tuple[str, ...]]:
@@ -472,30 +475,27 @@ class Telemetry:
         rows = np.flatnonzero(b.tick[:b.n] % e.every == 0)
         if not len(rows):
             return
-        idx = [rr.TimeColumn(TIMELINE, duration=b.t[rows])]
+        out = self._sender
+        t = out.time(b.t[rows])
         if e.kind == "tensor":
-            self.rec.send_columns(e.path, indexes=idx, columns=[tensor_column(b.num[key][rows, f])])
+            out.send(e.path, t, dict([tensor_column(b.num[key][rows, f]).pair()]))
         elif e.kind == "points2d":  # foot frame (toe up), or a phase portrait (x right, x-dot up)
             p = b.num[key][rows, f] if e.foot is not None else b.num[key][rows]
             ok = np.isfinite(p).all(axis=1)
             uv = foot_view(p[ok]) if e.foot is not None else p[ok] * [1.0, -1.0]
-            self.rec.send_columns(e.path, indexes=idx, columns=rr.Points2D.columns(
-                positions=uv.reshape(-1, 2)).partition(ok.astype(np.int64)))
+            out.points2d(e.path, t, uv.reshape(-1, 2), ok.astype(np.int64))
         elif e.kind == "pads2d":
             closed = b.num[key][rows, f] > 0.5  # (m, 4)
-            colors = np.where(closed, 0x2CA02CFF, 0xD9D9D9FF).astype(np.uint32).ravel()
-            self.rec.send_columns(e.path, indexes=idx, columns=rr.Boxes2D.columns(colors=colors).partition(
-                np.full(len(rows), closed.shape[1], np.int64)))
+            out.colors2d(e.path, t, np.where(closed, 0x2CA02CFF, 0xD9D9D9FF).astype(np.uint32).ravel(),
+                         np.full(len(rows), closed.shape[1], np.int64))
         elif e.kind == "lines2d":
             strips, lengths = [], []
             for r in rows:
                 v = b.obj[key][r]
-                segs = [] if v is None or len(v) <= f else [np.asarray(s, float).reshape(-1, 2) for s in v[f]]
-                strips += [foot_view(s) for s in segs]
+                segs = [] if v is None or len(v) <= f or v[f] is None else list(v[f])
+                strips += [foot_view(np.asarray(sg, float).reshape(-1, 2)) for sg in segs]
                 lengths.append(len(segs))
-            if strips:
-                self.rec.send_columns(e.path, indexes=idx, columns=rr.LineStrips2D.columns(
-                    strips=strips).partition(np.array(lengths, np.int64)))
+            out.strips2d(e.path, t, strips, np.array(lengths, np.int64))
 
     def _write_events(self, b: Batch) -> None:
         import json
@@ -560,6 +560,109 @@ class Telemetry:
                                      albedo_factor=[0.76, 0.6, 0.42, 1.0]))
 
 
+class _TimeColumn:
+    """A ready Arrow duration array posing as an `rr.TimeColumn`."""
+
+    def __init__(self, array):
+        self.array = array
+
+    def timeline_name(self) -> str:
+        return TIMELINE
+
+    def as_arrow_array(self):
+        return self.array
+
+
+class ChunkSender:
+    """Sends prebuilt Arrow columns, one chunk per entity and batch.
+
+    `rr.send_columns` spends about 90 us of Python per call converting and checking its inputs; the flush
+    thread builds the Arrow arrays itself (one time column per batch, shared by all entities) and hands them
+    to rerun's native `send_arrow_chunk` (rerun-sdk 0.41.x), or to `rr.send_columns` if that is missing.
+    """
+
+    def __init__(self, rec: rr.RecordingStream):
+        import pyarrow as pa
+
+        self.pa, self.rec = pa, rec
+        sc = next(iter(rr.Scalars.columns(scalars=np.zeros((1, 1)))))
+        tr, qu = rr.Transform3D.columns(translation=np.zeros((1, 3)), quaternion=np.array([[0.0, 0, 0, 1]]))
+        self.d_scalars, self.d_trans, self.d_quat = (c.component_descriptor() for c in (sc, tr, qu))
+        self.t_trans, self.t_quat = tr.as_arrow_array().type, qu.as_arrow_array().type
+        pos = next(iter(rr.Points2D.columns(positions=np.zeros((1, 2)))))
+        col = next(iter(rr.Boxes2D.columns(colors=np.zeros(1, np.uint32))))
+        strips = next(iter(rr.LineStrips2D.columns(strips=[np.zeros((2, 2))])))
+        self.d_pos, self.t_pos = pos.component_descriptor(), pos.as_arrow_array().type
+        self.d_col, self.t_col = col.component_descriptor(), col.as_arrow_array().type
+        self.d_strips, self.t_strips = strips.component_descriptor(), strips.as_arrow_array().type
+        try:
+            from rerun import bindings
+
+            self._native, self._send = rec.to_native(), bindings.send_arrow_chunk
+        except (ImportError, AttributeError):
+            self._native = self._send = None
+
+    def time(self, t_s: np.ndarray):
+        """Sim times in [s] as a duration[ns] array (rounded to the nearest ns)."""
+        ns = np.round(np.asarray(t_s) * 1e9).astype(np.int64).astype("timedelta64[ns]")
+        return self.pa.array(ns, self.pa.duration("ns"))
+
+    def send(self, path: str, t, components: dict) -> None:
+        if self._send is not None:
+            self._send(path, timelines={TIMELINE: t}, components=components, recording=self._native)
+        else:
+            self.rec.send_columns(path, indexes=[_TimeColumn(t)], columns=[  # lists: one per row
+                rr.ComponentColumn(d, _ArrowBatch(a.flatten(), d), offsets=np.asarray(a.offsets, np.int32))
+                for d, a in components.items()])
+
+    def _lists(self, values, n: int, k: int, typ=None):
+        """n lists of k items each from the flat Arrow array `values`."""
+        pa = self.pa
+        offsets = pa.array(np.arange(n + 1, dtype=np.int32) * k)
+        return pa.ListArray.from_arrays(offsets, values) if typ is None else \
+            pa.ListArray.from_arrays(offsets, values, type=typ)
+
+    def scalars(self, path: str, t, data: np.ndarray) -> None:
+        """(n, k) values: k series of one entity."""
+        n, k = data.shape
+        self.send(path, t, {self.d_scalars: self._lists(self.pa.array(data.reshape(-1)), n, k)})
+
+    def _fsl(self, values: np.ndarray, typ):
+        """A fixed-size-list array of float32 rows from (m, k) values."""
+        return self.pa.FixedSizeListArray.from_arrays(self.pa.array(values.astype(np.float32).reshape(-1)), type=typ)
+
+    def _offsets(self, lengths: np.ndarray):
+        return self.pa.array(np.concatenate([[0], np.cumsum(lengths)]).astype(np.int32))
+
+    def points2d(self, path: str, t, uv: np.ndarray, lengths: np.ndarray) -> None:
+        """Positions (sum(lengths), 2), `lengths[i]` of them at time i (0 clears the entity there)."""
+        fsl = self._fsl(uv, self.t_pos.value_type)
+        self.send(path, t, {self.d_pos: self.pa.ListArray.from_arrays(self._offsets(lengths), fsl, type=self.t_pos)})
+
+    def colors2d(self, path: str, t, rgba: np.ndarray, lengths: np.ndarray) -> None:
+        arr = self.pa.array(rgba, self.pa.uint32())
+        self.send(path, t, {self.d_col: self.pa.ListArray.from_arrays(self._offsets(lengths), arr, type=self.t_col)})
+
+    def strips2d(self, path: str, t, strips: list[np.ndarray], lengths: np.ndarray) -> None:
+        """`lengths[i]` line strips at time i, each (k, 2)."""
+        pa = self.pa
+        inner_t = self.t_strips.value_type
+        pts = np.concatenate(strips) if strips else np.zeros((0, 2))
+        inner = pa.ListArray.from_arrays(self._offsets(np.array([len(s) for s in strips], np.int64)),
+                                         self._fsl(pts, inner_t.value_type), type=inner_t)
+        self.send(path, t, {self.d_strips: pa.ListArray.from_arrays(self._offsets(lengths), inner,
+                                                                    type=self.t_strips)})
+
+    def transforms(self, path: str, t, xyz: np.ndarray, quat_xyzw: np.ndarray) -> None:
+        pa = self.pa
+        tr = pa.FixedSizeListArray.from_arrays(pa.array(xyz.astype(np.float32).reshape(-1)),
+                                               type=self.t_trans.value_type)
+        qu = pa.FixedSizeListArray.from_arrays(pa.array(quat_xyzw.astype(np.float32).reshape(-1)),
+                                               type=self.t_quat.value_type)
+        self.send(path, t, {self.d_trans: self._lists(tr, len(xyz), 1, self.t_trans),
+                              self.d_quat: self._lists(qu, len(xyz), 1, self.t_quat)})
+
+
 class _ArrowBatch:
     """A ready Arrow array posing as a component batch, for `rr.ComponentColumn`."""
 
@@ -572,37 +675,50 @@ class _ArrowBatch:
     def component_descriptor(self):
         return self.descriptor
 
+    def pair(self) -> tuple:
+        return self.descriptor, self.array
 
-_TENSOR_PROTO: list = []
+
+_TENSOR: dict = {}
 
 
-def tensor_column(values: np.ndarray, dim_names: tuple[str, ...] = ("row", "col")) -> rr.ComponentColumn:
-    """A `Tensor:data` column of n float64 tensors (n, *shape), built in Arrow directly.
+def _tensor_parts() -> dict:
+    """Arrow type pieces of `Tensor:data`, built once (the empty union children are shared by all batches)."""
+    import pyarrow as pa
+
+    if not _TENSOR:
+        proto = next(iter(rr.Tensor(np.zeros((1, 1)), dim_names=["a", "b"]).as_component_batches()))
+        typ = proto.as_arrow_array().type
+        ut = typ.field(2).type
+        f64 = [i for i in range(ut.num_fields) if ut.field(i).name == "F64"][0]
+        _TENSOR.update(desc=proto.component_descriptor(), typ=typ, ut=ut, f64=f64,
+                       empty=[pa.array([], type=ut.field(i).type) for i in range(ut.num_fields)])
+    return _TENSOR
+
+
+def tensor_column(values: np.ndarray, dim_names: tuple[str, ...] = ("row", "col")) -> _ArrowBatch:
+    """A `Tensor:data` column (one tensor per row) of n float64 tensors (n, *shape), built in Arrow directly.
 
     `rr.Tensor` does not batch (one `rr.log` per tensor costs about 1.3 ms); this builds the same Arrow type
-    for a whole batch (about 0.8 ms for 50 tensors).
+    for a whole batch.
     """
     import pyarrow as pa
 
-    if not _TENSOR_PROTO:
-        proto = next(iter(rr.Tensor(np.zeros((1, 1)), dim_names=["a", "b"]).as_component_batches()))
-        _TENSOR_PROTO.append((proto.component_descriptor(), proto.as_arrow_array().type))
-    desc, typ = _TENSOR_PROTO[0]
+    tp = _tensor_parts()
+    typ, ut, f64 = tp["typ"], tp["ut"], tp["f64"]
     n, shape = len(values), values.shape[1:]
     k, size = len(shape), int(np.prod(shape))
     f_shape, f_names, f_buf = typ.field(0), typ.field(1), typ.field(2)
     offs = lambda m: pa.array(np.arange(n + 1, dtype=np.int32) * m)  # noqa: E731
     shp = pa.ListArray.from_arrays(offs(k), pa.array(np.tile(np.array(shape, np.uint64), n)), type=f_shape.type)
     names = pa.ListArray.from_arrays(offs(k), pa.array(list(dim_names) * n, pa.string()), type=f_names.type)
-    ut = f_buf.type
-    f64 = [i for i in range(ut.num_fields) if ut.field(i).name == "F64"][0]
-    children = [pa.ListArray.from_arrays(offs(size), pa.array(values.reshape(-1), pa.float64()),
-                                         type=ut.field(i).type) if i == f64 else pa.array([], type=ut.field(i).type)
-                for i in range(ut.num_fields)]
+    children = list(tp["empty"])
+    children[f64] = pa.ListArray.from_arrays(offs(size), pa.array(values.reshape(-1), pa.float64()),
+                                             type=ut.field(f64).type)
     buf = pa.UnionArray.from_buffers(ut, n, [None, pa.py_buffer(np.full(n, ut.type_codes[f64], np.int8).tobytes()),
                                              pa.py_buffer(np.arange(n, dtype=np.int32).tobytes())], children=children)
     data = pa.StructArray.from_arrays([shp, names, buf], fields=[f_shape, f_names, f_buf])
-    return rr.ComponentColumn(desc, _ArrowBatch(data, desc))
+    return _ArrowBatch(pa.ListArray.from_arrays(pa.array(np.arange(n + 1, dtype=np.int32)), data), tp["desc"])
 
 
 # ----- geometry: MuJoCo geoms -> triangle meshes in their body frame ----------------------------------------

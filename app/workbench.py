@@ -989,8 +989,11 @@ class _Scene:
             m = s.sim.model
             robot_meshes = meshes.body_meshes(m) if self.robot_drawn != wb.robot else None
             board_names = {b.name for b in s.terrain.boards}
-            world = meshes.body_meshes(m, include_world=True, plane_half=200.0,
-                                       exclude=lambda g: m.geom_bodyid[g] != 0 or m.geom(g).name in board_names)
+            planes = [g for g in range(m.ngeom) if m.geom_bodyid[g] == 0 and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE
+                      and m.geom_size[g, 0] == 0]
+            floor_rgb = tuple(int(c * 255) for c in meshes.geom_rgba(m, planes[0])[:3]) if planes else (255,) * 3
+            world = meshes.body_meshes(m, include_world=True, exclude=lambda g: (
+                m.geom_bodyid[g] != 0 or g in planes or m.geom(g).name in board_names))
             world = [b for b in world if b.body_id == 0]
             pat = s.pattern
             steps = np.asarray(pat.footsteps, float)
@@ -1010,11 +1013,13 @@ class _Scene:
             self.handles.pop(k).remove()
         self.n_seg.clear()
         for bm in world:
-            self.handles["/world/static"] = self.srv.scene.add_mesh_trimesh("/world/static", bm.to_trimesh(),
-                                                                            position=(0.0, 0.0, -0.0005))
-        self.handles["/world/grid"] = self.srv.scene.add_grid("/world/grid", 20.0, 20.0, cell_size=0.1,
-                                                              section_size=1.0, infinite_grid=True,
-                                                              fade_distance=30.0, shadow_opacity=0.2)
+            self.handles["/world/static"] = self.srv.scene.add_mesh_trimesh("/world/static", bm.to_trimesh())
+        # Infinite planes (the floor) are drawn by the grid's own plane: a 400 m mesh costs software WebGL
+        # 50 of its 60 frames per second.
+        self.handles["/world/grid"] = self.srv.scene.add_grid(
+            "/world/grid", 20.0, 20.0, cell_size=0.1, section_size=1.0, infinite_grid=True, fade_distance=25.0,
+            plane_color=floor_rgb, plane_opacity=1.0 if floor_rgb else 0.0, shadow_opacity=0.25,
+            position=(0.0, 0.0, -0.0005), cell_color=(175, 180, 185), section_color=(120, 125, 130))
         self._static_plan(steps, step_feet, com_path)
         self._dynamic_handles()
 

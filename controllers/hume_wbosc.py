@@ -194,4 +194,5 @@ PARAMS: list[Param] = (
     + _gain("single.foot_y", 237.0, 40.0, 40.0, "swing foot y (Table I)")
     + _gain("single.foot_z", 400.0, 35.0, 60.0, "swing foot z (Table I)")
     + _gain("dual.com_x", 200.0, 20.0, 20.0, "wedges: CoM x (not in Table I; our choice, as CoM_z)")
+    + _gain("dual.com_y", 100.0, 10.0, 20.0, "supported start: lateral CoM shift (not in Table I; our choice)")
 )

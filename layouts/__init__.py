@@ -13,16 +13,20 @@ OVERVIEWS = {"lola": lola.overview, "hume": hume.overview}
 EXPERIMENTS = {"lola": lola.EXPERIMENTS, "hume": hume.EXPERIMENTS}
 
 
-def layout_name(robot: str, scenario: str) -> str:
-    """Name of the layout a run uses: the experiment's when it has one, else "overview"."""
-    for name in EXPERIMENTS.get(robot, {}):
+def layout_name(robot: str, scenario: str, layout: str | None = None) -> str:
+    """Name of the layout a run uses: the scenario's own `layout` if it names one of the robot's experiment
+    layouts, else the experiment whose name the scenario carries (uneven_2 -> uneven), else "overview"."""
+    exps = EXPERIMENTS.get(robot, {})
+    if layout in exps:
+        return layout
+    for name in exps:
         if scenario == name or scenario.startswith(name + "_"):
             return name
     return "overview"
 
 
-def blueprint_for(robot: str, scenario: str) -> rrb.Blueprint:
-    name = layout_name(robot, scenario)
+def blueprint_for(robot: str, scenario: str, layout: str | None = None) -> rrb.Blueprint:
+    name = layout_name(robot, scenario, layout)
     if name == "overview":
         return OVERVIEWS.get(robot, lola.overview)()
     return EXPERIMENTS[robot][name]()

@@ -1,0 +1,740 @@
+"""`footlab reproduce --robot lola [--out DIR] [--json] [--quick]`: the paper's experiments, ref against new.
+
+Runs every LOLA paper scenario (Sygulla & Rixen 2020) in both variants, plus `flat` in `ref` (a reference
+that cannot walk is no reference), in 2 worker processes with a tqdm progress bar on stderr. Then it prints
+and writes `DIR/table.md` (one row per paper claim: the paper's ref and new values, ours, whether the
+direction matches, and the bar of issue 3 with pass/miss), `DIR/results.json` (every raw run result) and
+PNG figures in the spirit of the paper's Figs 4, 5, 7, 8, 12, 13, 14, 16 and 17, ref and new on the same axes.
+
+Runs (job key: scenario, variant, --set):
+    flat/ref                     flat ground, all methods off
+    early_contact/{ref,new}      Figs 4-8, 4 cm board
+    heel_only/{ref,new}          Figs 11-14
+    step_down_4cm/{ref,new}      Fig. 16, board.height=0.04
+    step_down_6cm/{ref,new}      Fig. 16, board.height=0.06
+    toe_only/{ref,new}           Fig. 17
+    uneven/{ref,new}             Fig. 1
+    impact_sweep/{ref,new}       "up to 1.08 m/s", only if the scenario is registered (its custom_run)
+
+Only the public session API is used: `LolaSession(...)`, `.run()`, `.tracker.series()`, `.observers`, and
+`controller.signals` / `pattern` read by an observer for the series the tracker does not keep (Figs 4, 5).
+Exit code 0 when every run finished (a missed bar is a result, not an error), 1 when a run raised.
+`--robot hume` delegates to `app.hume_reproduce.main(cmd)` when that module exists.
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+WORKERS = 2
+QUICK_SETS = {"pattern.n_steps": "10"}
+QUICK_SWEEP_POINTS = 3
+
+# ----- the paper's values (Validation sections; page text in ../shared/seeds/000_4020629bd91261d6.txt) -------
+PAPER = {
+    "ec_sagittal": (3.1, 1.2),  # "reduced from 3.1° to 1.2°, see Figure 7"
+    "ec_frontal": (3.7, 1.6),  # "similarly reduced from 3.7° to 1.6°"
+    "ec_peaks": (2, 1),  # "no 'bouncing' ... no second force peak at 7.97 s, see Figure 8"
+    "ec_impact_v": 0.6,  # "hit at t = 7.85 s with a vertical impact velocity of ≈ 0.6 m/s"
+    "heel_fall_t": 8.253,  # "the joint controllers are shut down at time t = 8.253 s"
+    "step4_forward_pct": -47.0,  # "maximum positive inclination (forwards) is reduced by ≈ -47 %"
+    "step4_left_pct": -20.0,  # "maximum frontal inclination (to the left) is reduced by ≈ -20 %"
+    "toe_sagittal_pct": -28.0,  # "reduction in the maximum sagittal inclination angle (≈ -28 %)"
+    "impact_v_max": 1.08,  # "In simulation, foot impact velocities of up to 1.08 m/s can be compensated"
+}
+EC_REDUCTION_BAR = 0.40  # issue 3: new reduces both ec deltas by at least 40 %
+STEP4_FORWARD_BAR = 0.25  # issue 3: new lowers max_forward_incl_deg by at least 25 % at 4 cm
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run: a scenario in one variant with its --set values."""
+
+    key: str
+    scenario: str
+    variant: str
+    sets: dict = field(default_factory=dict)
+    duration: float | None = None
+    extras: bool = False
+    """record the early-contact series of Figs 4-5 with an observer."""
+
+
+def plan_jobs(quick: bool = False, available: dict | None = None) -> list[Job]:
+    """The runs of `footlab reproduce --robot lola`, longest first (for the 2-worker pool)."""
+    if available is None:
+        from app import scenarios
+
+        available = scenarios.SCENARIOS
+    q = dict(QUICK_SETS) if quick else {}
+    jobs = [Job("uneven/ref", "uneven", "ref", q), Job("uneven/new", "uneven", "new", q),
+            Job("flat/ref", "flat", "ref", q)]
+    if "impact_sweep" in available:
+        sweep_sets = dict(q)
+        if quick:  # fewer sweep points: any int parameter of the sweep that counts points
+            for p in available["impact_sweep"].params:
+                if p.kind == "int" and any(s in p.name for s in ("points", "n_v", "count", ".n")):
+                    sweep_sets[p.name] = str(int(max(p.lo, min(p.hi, QUICK_SWEEP_POINTS))))
+        jobs = [Job(f"impact_sweep/{v}", "impact_sweep", v, sweep_sets) for v in ("ref", "new")] + jobs
+    for v in ("ref", "new"):
+        jobs.append(Job(f"early_contact/{v}", "early_contact", v, q, extras=True))
+        jobs.append(Job(f"heel_only/{v}", "heel_only", v, q))
+        jobs.append(Job(f"step_down_6cm/{v}", "step_down", v, {**q, "board.height": "0.06"}))
+        jobs.append(Job(f"step_down_4cm/{v}", "step_down", v, {**q, "board.height": "0.04"}))
+        jobs.append(Job(f"toe_only/{v}", "toe_only", v, q))
+    return [j for j in jobs if j.scenario in available]
+
+
+# ----- running ------------------------------------------------------------------------------------------------
+class _EcRecorder:
+    """Observer: the early-contact series of Figs 4 and 5 for the board foot (the tracker keeps a_ec, b, ρ)."""
+
+    def __init__(self, session):
+        self.s = session
+        self.f = int(session.tracker.foot) if session.tracker is not None else 1
+        n = int(session.duration / session.sim.dt) + 2
+        self.buf = np.full((n, 7), np.nan)  # t, a_ec, w_id_z, ff_raw_z, ff_z, rho_planned, rho_mod
+        self.n = 0
+
+    def __call__(self, s) -> None:
+        if self.n >= len(self.buf):
+            return
+        sig, f, pat = s.controller.signals, self.f, s.pattern
+        k = int(sig["k"])
+        a = float(sig["a_ec"][f])
+        w_id = float(pat.foot_vel[k, f, 2] - pat.com_vel[k, 2])  # the planned ẇ_id,z the method compensates
+        self.buf[self.n] = (sig["t"], a, w_id, -a * w_id, float(sig["dw_ec"][f][2]), float(pat.rho[k, f]),
+                            float(sig["rho"][f]))
+        self.n += 1
+
+    def series(self) -> dict:
+        b = self.buf[: self.n]
+        return {"t": b[:, 0], "a_ec": b[:, 1], "w_id_z": b[:, 2], "ff_raw_z": b[:, 3], "ff_z": b[:, 4],
+                "rho_planned": b[:, 5], "rho_mod": b[:, 6], "foot": self.f}
+
+
+def run_job(job: Job, queue=None) -> dict:
+    """Run one job (in a worker process); never raises: errors come back in "error"."""
+    t0 = time.perf_counter()
+    out = {"key": job.key, "scenario": job.scenario, "variant": job.variant, "sets": dict(job.sets),
+           "result": None, "series": None, "error": None, "wall_s": None}
+    try:
+        from app import scenarios
+
+        sc = scenarios.get(job.scenario)
+        if sc.custom_run is not None:
+            out["result"] = sc.custom_run(job.variant, dict(job.sets), 0, job.duration)
+        else:
+            from app.runner import LolaSession
+
+            session = LolaSession(sc, job.variant, dict(job.sets), seed=0, duration=job.duration)
+            rec = None
+            if job.extras:
+                rec = _EcRecorder(session)
+                session.observers.append(rec)
+            dur = session.duration
+            progress = (lambda t: queue.put((job.key, min(1.0, t / dur)))) if queue is not None else None
+            out["result"] = session.run(progress=progress)
+            if session.tracker is not None:
+                out["series"] = session.tracker.series()
+                if rec is not None:
+                    out["series"]["ec"] = rec.series()
+    except Exception as e:  # noqa: BLE001 - one failed run must not lose the others
+        out["error"] = f"{type(e).__name__}: {e}"
+    out["wall_s"] = round(time.perf_counter() - t0, 2)
+    return out
+
+
+def run_all(jobs: list[Job], workers: int = WORKERS, show_progress: bool = True) -> dict[str, dict]:
+    """Run the jobs (in `workers` spawned processes if > 1) with a tqdm bar on stderr; key -> run_job output."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(jobs), unit="run", file=sys.stderr, disable=not show_progress, mininterval=0.5,
+               bar_format="{desc}{percentage:3.0f}%|{bar}| {n:.1f}/{total} runs [{elapsed}<{remaining}]")
+    frac = {j.key: 0.0 for j in jobs}
+    done: dict[str, dict] = {}
+
+    def finish(res: dict) -> None:
+        done[res["key"]] = res
+        frac[res["key"]] = 1.0
+        r = res["result"] or {}
+        bar.set_description_str(f"{res['key']}: {'error' if res['error'] else r.get('status', 'done')} ")
+        bar.n = sum(frac.values())
+        bar.refresh()
+
+    if workers <= 1:
+        for j in jobs:
+            finish(run_job(j))
+    else:
+        import multiprocessing as mp
+        import queue as queue_mod
+        from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+        ctx = mp.get_context("spawn")  # fresh interpreters: no forked MuJoCo/OpenMP state
+        with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            q = manager.Queue()
+            pending = {pool.submit(run_job, j, q): j for j in jobs}
+            while pending:
+                finished, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+                try:
+                    while True:
+                        key, f = q.get_nowait()
+                        frac[key] = max(frac[key], min(f, 0.99))
+                except queue_mod.Empty:
+                    pass
+                for fut in finished:
+                    j = pending.pop(fut)
+                    try:
+                        finish(fut.result())
+                    except Exception as e:  # noqa: BLE001 - a worker died
+                        finish({"key": j.key, "scenario": j.scenario, "variant": j.variant, "sets": dict(j.sets),
+                                "result": None, "series": None, "error": f"{type(e).__name__}: {e}",
+                                "wall_s": None})
+                bar.n = sum(frac.values())
+                bar.refresh()
+    bar.close()
+    return {j.key: done[j.key] for j in jobs}
+
+
+# ----- the table ----------------------------------------------------------------------------------------------
+def _res(runs: dict, key: str) -> dict | None:
+    r = runs.get(key)
+    if r is None:
+        return None
+    return r.get("result") if isinstance(r, dict) and "result" in r else r
+
+
+def _num(r: dict | None, name: str) -> float | None:
+    v = None if r is None else r.get(name)
+    return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)
+
+
+def _fell(r: dict | None) -> bool | None:
+    return None if r is None else r.get("status") == "fell"
+
+
+def _outcome(r: dict | None) -> str:
+    if r is None:
+        return "not run"
+    if r.get("status") == "fell":
+        ft = r.get("fall_time_s")
+        return f"falls at t = {ft:.3f} s" if ft is not None else "falls"
+    return f"walks on ({r.get('steps', '?')} steps)"
+
+
+def _pct(ref: float | None, new: float | None) -> float | None:
+    if ref is None or new is None or ref == 0:
+        return None
+    return 100.0 * (new - ref) / abs(ref)
+
+
+def _fmt(v: float | None, unit: str = "°", nd: int = 2) -> str:
+    return "n/a" if v is None else f"{v:.{nd}f}{unit}"
+
+
+def _verdict(ok: bool | None) -> str:
+    return "n/a" if ok is None else ("pass" if ok else "miss")
+
+
+def _row(rid, claim, paper_ref, paper_new, ours_ref, ours_new, direction, bar, ok, note="", values=None) -> dict:
+    return {"id": rid, "claim": claim, "paper_ref": paper_ref, "paper_new": paper_new, "ours_ref": ours_ref,
+            "ours_new": ours_new, "direction_match": direction, "bar": bar, "pass": ok, "result": _verdict(ok),
+            "note": note, "values": values or {}}
+
+
+def _fall_note(r: dict | None, name: str, metric_window: str = "") -> str:
+    if r is None or r.get("status") != "fell":
+        return ""
+    ft = r.get("fall_time_s")
+    return f"{name} fell at t = {ft:.3f} s{metric_window}" if ft is not None else f"{name} fell{metric_window}"
+
+
+def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, bar_text=None, note="") -> dict:
+    """A 'new is lower than ref' row; with bar_frac the bar is a reduction of at least bar_frac."""
+    pct = _pct(ref, new)
+    direction = None if ref is None or new is None else new < ref
+    if bar_frac is None:
+        ok, bar = direction, bar_text or "new < ref"
+    else:
+        ok = None if pct is None else pct <= -100.0 * bar_frac
+        bar = bar_text or f">= {100 * bar_frac:.0f} % reduction"
+    ours_new = _fmt(new) + ("" if pct is None else f" ({pct:+.0f} %)")
+    return _row(rid, claim, paper_ref, paper_new, _fmt(ref), ours_new, direction, bar, ok, note,
+                {"ref": ref, "new": new, "change_pct": pct})
+
+
+def build_rows(runs: dict) -> list[dict]:
+    """One row per paper claim (issue 3, "Done when"). `runs`: job key -> run_job output (or a result dict)."""
+    P = PAPER
+    rows = []
+    ec_r, ec_n = _res(runs, "early_contact/ref"), _res(runs, "early_contact/new")
+    ec_note = "; ".join(n for n in (_fall_note(ec_r, "ref", " (Δ measured in the 0.5 s after impact)"),
+                                    _fall_note(ec_n, "new", " (Δ measured in the 0.5 s after impact)")) if n)
+    for rid, key, label, (pr, pn) in (
+            ("ec_sagittal", "ec_delta_sagittal_deg", "sagittal", P["ec_sagittal"]),
+            ("ec_frontal", "ec_delta_frontal_deg", "frontal", P["ec_frontal"])):
+        rows.append(_reduction_row(
+            rid, f"early_contact 4 cm: impact-induced change in {label} torso inclination (Fig. 7)",
+            _num(ec_r, key), _num(ec_n, key), f"{pr:.1f}°", f"{pn:.1f}° ({_pct(pr, pn):+.0f} %)",
+            bar_frac=EC_REDUCTION_BAR, note=ec_note))
+
+    pk_r, pk_n = _num(ec_r, "force_peaks_after_impact"), _num(ec_n, "force_peaks_after_impact")
+    if pk_r is None or pk_n is None:
+        which, direction, ok = "", None, None
+    else:
+        pk_r, pk_n = int(pk_r), int(pk_n)
+        if pk_n == 1 and pk_r >= 2:
+            which = "ref bounces, new does not (as in the paper)"
+        elif pk_n == 1 and pk_r == 1:
+            which = "both show one peak (no bounce in either)"
+        elif pk_n == 0 or pk_r == 0:
+            which = "no distinct peak found in one variant"
+        else:
+            which = "new bounces" + (" (ref too)" if pk_r >= 2 else " (ref does not)")
+        direction = None if pk_n == pk_r else pk_n < pk_r
+        ok = pk_n == 1 and pk_r >= 1
+    rows.append(_row("ec_force_peaks", "early_contact: F_z peaks of the impacting foot within 0.3 s (Fig. 8)",
+                     f"{P['ec_peaks'][0]} (bounces: 2nd peak at 7.97 s)", f"{P['ec_peaks'][1]} (no bouncing)",
+                     "n/a" if pk_r is None else str(pk_r), "n/a" if pk_n is None else str(pk_n), direction,
+                     "new shows 1 peak (ref 2, or both 1: report which)", ok, which, {"ref": pk_r, "new": pk_n}))
+
+    v_r, v_n = _num(ec_r, "impact_velocity_mps"), _num(ec_n, "impact_velocity_mps")
+    rows.append(_row("ec_impact_velocity", "early_contact: vertical impact velocity of the swing foot",
+                     f"≈ {P['ec_impact_v']:.1f} m/s", f"≈ {P['ec_impact_v']:.1f} m/s", _fmt(v_r, " m/s"),
+                     _fmt(v_n, " m/s"), None, "info (same scenario, method-independent)", None, "",
+                     {"ref": v_r, "new": v_n}))
+
+    def walk_row(rid, claim, kr, kn, paper_ref, note=""):
+        r, n = _res(runs, kr), _res(runs, kn)
+        fr, fn = _fell(r), _fell(n)
+        direction = None if fr is None or fn is None else (fr and not fn)
+        return _row(rid, claim, paper_ref, "walks on", _outcome(r), _outcome(n), direction,
+                    "ref falls and new walks on", direction, note,
+                    {"ref_fell": fr, "new_fell": fn, "ref_fall_time_s": _num(r, "fall_time_s"),
+                     "new_fall_time_s": _num(n, "fall_time_s")})
+
+    rows.append(walk_row("heel_only", "heel_only: static (ref) vs dynamic (new) contact model (Fig. 13)",
+                         "heel_only/ref", "heel_only/new", f"falls (shutdown at t = {P['heel_fall_t']} s)"))
+    rows.append(walk_row("step_down_6cm", "step_down 6 cm: CoM dynamics off (ref) vs on (new) (Fig. 16)",
+                         "step_down_6cm/ref", "step_down_6cm/new", "falls"))
+
+    s4_r, s4_n = _res(runs, "step_down_4cm/ref"), _res(runs, "step_down_4cm/new")
+    s4_note = "; ".join(n for n in (_fall_note(s4_r, "ref", " (its maximum includes the fall)"),
+                                    _fall_note(s4_n, "new", " (its maximum includes the fall)")) if n)
+    rows.append(_reduction_row(
+        "step_down_4cm_forward", "step_down 4 cm: maximum forward inclination (Fig. 16)",
+        _num(s4_r, "max_forward_incl_deg"), _num(s4_n, "max_forward_incl_deg"), "ref (100 %)",
+        f"{P['step4_forward_pct']:+.0f} %", bar_frac=STEP4_FORWARD_BAR, note=s4_note))
+    rows.append(_reduction_row(
+        "step_down_4cm_left", "step_down 4 cm: maximum left inclination",
+        _num(s4_r, "max_left_incl_deg"), _num(s4_n, "max_left_incl_deg"), "ref (100 %)",
+        f"{P['step4_left_pct']:+.0f} %", bar_text="new < ref", note=s4_note))
+
+    to_r, to_n = _res(runs, "toe_only/ref"), _res(runs, "toe_only/new")
+    to_note = "; ".join(n for n in (_fall_note(to_r, "ref", " (its maximum includes the fall)"),
+                                    _fall_note(to_n, "new", " (its maximum includes the fall)")) if n)
+    rows.append(_reduction_row(
+        "toe_only_sagittal", "toe_only: max sagittal inclination, dynamic contact only (ref) vs combined (Fig. 17)",
+        _num(to_r, "max_abs_sagittal_incl_deg"), _num(to_n, "max_abs_sagittal_incl_deg"), "ref (100 %)",
+        f"{P['toe_sagittal_pct']:+.0f} %", bar_text="new < ref", note=to_note))
+
+    un_r, un_n = _res(runs, "uneven/ref"), _res(runs, "uneven/new")
+
+    def crossed(r):
+        if r is None:
+            return None
+        return bool(r.get("plate_crossed")) and r.get("status") != "fell"
+
+    def cross_text(r):
+        c = crossed(r)
+        return "not run" if c is None else ("crosses the plate" if c else "does not cross: " + _outcome(r))
+
+    cn = crossed(un_n)
+    rows.append(_row("uneven", "uneven: 6 cm irregular plate at 0.5 m/s, all off (ref) vs combined (new) (Fig. 1)",
+                     "not reported", "crosses the plate", cross_text(un_r), cross_text(un_n), cn,
+                     "new crosses the plate without falling", cn, "",
+                     {"ref_crossed": crossed(un_r), "new_crossed": cn}))
+
+    if "impact_sweep/ref" in runs or "impact_sweep/new" in runs:
+        sw_r, sw_n = _res(runs, "impact_sweep/ref"), _res(runs, "impact_sweep/new")
+        m_r, m_n = (_num(sw_r, "max_compensated_impact_velocity_mps"),
+                    _num(sw_n, "max_compensated_impact_velocity_mps"))
+        direction = None if m_r is None or m_n is None else m_n > m_r
+        rows.append(_row("impact_sweep", "impact_sweep: largest compensated impact velocity",
+                         "not reported", f"{P['impact_v_max']:.2f} m/s (simulation)", _fmt(m_r, " m/s"),
+                         _fmt(m_n, " m/s"), direction, "report per variant (new > ref expected)", None, "",
+                         {"ref": m_r, "new": m_n}))
+    else:
+        rows.append(_row("impact_sweep", "impact_sweep: largest compensated impact velocity", "not reported",
+                         f"{P['impact_v_max']:.2f} m/s (simulation)", "not run", "not run", None,
+                         "report per variant", None, "scenario impact_sweep is not registered"))
+
+    fl = _res(runs, "flat/ref")
+    ok = None if fl is None else fl.get("status") != "fell"
+    rows.append(_row("flat_ref", "flat: the reference (all methods off) walks flat ground", "walks", "—",
+                     _outcome(fl), "—", None, "ref walks without falling", ok, "", {"ref_fell": _fell(fl)}))
+
+    for row in rows:  # a run that raised: say so on every row that uses it
+        errs = [f"{k}: {runs[k]['error']}" for k in runs
+                if isinstance(runs[k], dict) and runs[k].get("error") and _row_uses(row["id"], k)]
+        if errs:
+            row["note"] = "; ".join([row["note"]] * bool(row["note"]) + errs)
+    return rows
+
+
+def _row_uses(rid: str, key: str) -> bool:
+    prefix = {"ec_sagittal": "early_contact/", "ec_frontal": "early_contact/", "ec_force_peaks": "early_contact/",
+              "ec_impact_velocity": "early_contact/", "heel_only": "heel_only/", "step_down_6cm": "step_down_6cm/",
+              "step_down_4cm_forward": "step_down_4cm/", "step_down_4cm_left": "step_down_4cm/",
+              "toe_only_sagittal": "toe_only/", "uneven": "uneven/", "impact_sweep": "impact_sweep/",
+              "flat_ref": "flat/"}.get(rid, "#")
+    return key.startswith(prefix)
+
+
+def _cell(s) -> str:
+    return str(s).replace("|", "\\|").replace("\n", " ")
+
+
+def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False) -> str:
+    """The markdown of DIR/table.md: the claims table, its notes and a list of the runs."""
+    lines = ["# footlab reproduce --robot lola" + (" --quick (shortened runs: not the paper's setup)" if quick else ""),
+             "",
+             "Sygulla & Rixen 2020, Validation sections; bars from issue 3. direction: does our new-vs-ref "
+             "change go the paper's way.", "",
+             "| # | claim | paper ref | paper new | our ref | our new | direction | bar | result |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    notes = []
+    for i, r in enumerate(rows, 1):
+        d = {True: "yes", False: "no", None: "—"}[r["direction_match"]]
+        lines.append("| " + " | ".join(_cell(c) for c in (i, r["claim"], r["paper_ref"], r["paper_new"],
+                                                            r["ours_ref"], r["ours_new"], d, r["bar"],
+                                                            r["result"])) + " |")
+        if r["note"]:
+            notes.append(f"{i}. {r['note']}")
+    if notes:
+        lines += ["", "Notes:", ""] + notes
+    if runs:
+        lines += ["", "Runs:", "", "| run | --set | status | fall t [s] | steps | wall [s] |", "|---|---|---|---|---|---|"]
+        for k, o in runs.items():
+            res = o.get("result") or {}
+            sets = " ".join(f"{a}={b}" for a, b in (o.get("sets") or {}).items()) or "—"
+            status = "error: " + o["error"] if o.get("error") else res.get("status", "done")
+            ft = res.get("fall_time_s")
+            lines.append(f"| {k} | {_cell(sets)} | {_cell(status)} | {'—' if ft is None else f'{ft:.3f}'} | "
+                         f"{res.get('steps', '—')} | {o.get('wall_s', '—')} |")
+    return "\n".join(lines) + "\n"
+
+
+# ----- figures ------------------------------------------------------------------------------------------------
+REF_STYLE = {"color": "tab:gray", "lw": 1.3, "label": "ref"}
+NEW_STYLE = {"color": "tab:blue", "lw": 1.5, "label": "new"}
+FOOT_NAME = {0: "left", 1: "right"}
+
+
+def _series(runs: dict, key: str) -> dict | None:
+    r = runs.get(key)
+    return None if r is None else r.get("series")
+
+
+def _window(s: dict, t0: float | None, t1: float | None) -> np.ndarray:
+    t = np.asarray(s["t"])
+    m = np.ones(len(t), bool)
+    if t0 is not None:
+        m &= t >= t0
+    if t1 is not None:
+        m &= t <= t1
+    return m
+
+
+def _impact(runs: dict, *keys: str) -> float | None:
+    for k in keys:
+        v = _num(_res(runs, k), "impact_time_s")
+        if v is not None:
+            return v
+    return None
+
+
+def _mark_fall(ax, s: dict, y: np.ndarray, res: dict | None, m: np.ndarray, color: str) -> None:
+    if res is not None and res.get("status") == "fell" and m.any():
+        i = np.flatnonzero(m)[-1]
+        ax.plot(s["t"][i], y[i], "x", color=color, ms=9, mew=2)
+        ax.annotate(f"fell {s['t'][i]:.2f} s", (s["t"][i], y[i]), textcoords="offset points", xytext=(4, 4),
+                    color=color, fontsize=8)
+
+
+def _mark_impact(ax, t_imp: float | None, label: str = "impact") -> None:
+    if t_imp is not None:
+        ax.axvline(t_imp, color="k", ls=":", lw=0.8)
+        ax.text(t_imp, 1.0, f" {label} {t_imp:.2f} s", transform=ax.get_xaxis_transform(), fontsize=8,
+                va="top", ha="left")
+
+
+def _compare(ax, runs: dict, base: str, y_of, t_lim: tuple, ylabel: str) -> bool:
+    """ref and new of `base` on the same axes; returns whether anything was drawn."""
+    drawn = False
+    for v, style in (("ref", REF_STYLE), ("new", NEW_STYLE)):
+        s = _series(runs, f"{base}/{v}")
+        if s is None or len(s["t"]) == 0:
+            continue
+        m = _window(s, *t_lim)
+        y = np.asarray(y_of(s))
+        ax.plot(s["t"][m], y[m], **style)
+        _mark_fall(ax, s, y, _res(runs, f"{base}/{v}"), m, style["color"])
+        drawn = True
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    return drawn
+
+
+def _lim(t_imp: float | None, before: float, after: float) -> tuple:
+    return (None, None) if t_imp is None else (t_imp - before, t_imp + after)
+
+
+def _sagittal(s):
+    return np.degrees(np.asarray(s["incl"])[:, 1])
+
+
+def _fig04(plt, runs: dict) -> object | None:
+    s = _series(runs, "early_contact/new")
+    if s is None or "ec" not in s:
+        return None
+    e, t_imp = s["ec"], _impact(runs, "early_contact/new")
+    m = _window(e, *_lim(t_imp, 0.05, 0.25))
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(e["t"][m], e["w_id_z"][m], color="k", lw=1.3, label="planned vertical foot velocity ẇ_id,z")
+    ax.plot(e["t"][m], e["ff_raw_z"][m], color="tab:orange", lw=1.3, label="unfiltered feed-forward −a_ec ẇ_id,z")
+    ax.plot(e["t"][m], e["ff_z"][m], color="tab:blue", lw=1.5, label="filtered feed-forward Δẇ_ec,z (12)")
+    ax.set_ylabel("velocity [m/s]")
+    ax2 = ax.twinx()
+    ax2.plot(e["t"][m], e["a_ec"][m], "k--", lw=1.0, label="activation factor a_ec")
+    ax2.set_ylabel("a_ec [1]")
+    ax2.set_ylim(-0.05, 1.6)
+    _mark_impact(ax, t_imp)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="lower right")
+    ax.set_xlabel("t [s]")
+    ax.grid(alpha=0.3)
+    ax.set_title(f"Fig. 4 — early contact, new: feed-forward of the {FOOT_NAME.get(e['foot'], '')} foot")
+    return fig
+
+
+def _fig05(plt, runs: dict) -> object | None:
+    s = _series(runs, "early_contact/new")
+    if s is None or "ec" not in s:
+        return None
+    e, t_imp = s["ec"], _impact(runs, "early_contact/new")
+    f = int(e["foot"])
+    lim = _lim(t_imp, 0.1, 0.6)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    m = _window(e, *lim)
+    ax.plot(e["t"][m], e["rho_planned"][m], color="k", lw=1.3, label="planned relative load ρ (new)")
+    ax.plot(e["t"][m], e["rho_mod"][m], color="tab:red", lw=1.5, label="modified relative load ρ (new)")
+    ms = _window(s, *lim)
+    ax.plot(s["t"][ms], np.asarray(s["b"])[ms, f], color="tab:blue", lw=1.5, label="blending factor b_f (new)")
+    r = _series(runs, "early_contact/ref")
+    if r is not None:
+        mr = _window(r, *lim)
+        ax.plot(r["t"][mr], np.asarray(r["b"])[mr, f], color="tab:gray", lw=1.2, ls="--", label="b_f (ref)")
+    _mark_impact(ax, t_imp)
+    ax.set_ylim(-0.05, 1.1)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("[1]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="center right")
+    ax.set_title(f"Fig. 5 — early contact: b_f and relative load of the impacting ({FOOT_NAME.get(f, '')}) foot")
+    return fig
+
+
+def _fig_compare(plt, runs, base, y_of, before, after, ylabel, title, impact_label="impact"):
+    t_imp = _impact(runs, f"{base}/new", f"{base}/ref")
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if not _compare(ax, runs, base, y_of, _lim(t_imp, before, after), ylabel):
+        plt.close(fig)
+        return None
+    _mark_impact(ax, t_imp, impact_label)
+    ax.set_xlabel("t [s]")
+    ax.legend(fontsize=9)
+    ax.set_title(title)
+    return fig
+
+
+def _board_foot(runs, base) -> int:
+    for v in ("new", "ref"):
+        s = _series(runs, f"{base}/{v}")
+        if s is not None:
+            return int(s.get("foot", 1))
+    return 1
+
+
+def _fig07(plt, runs):
+    return _fig_compare(plt, runs, "early_contact", _sagittal, 0.5, 1.5, "sagittal inclination φy [deg] (+ forward)",
+                        "Fig. 7 — early contact: sagittal torso inclination")
+
+
+def _fig08(plt, runs):
+    f = _board_foot(runs, "early_contact")
+    return _fig_compare(plt, runs, "early_contact", lambda s: np.asarray(s["fz"])[:, f], 0.1, 0.5,
+                        f"{FOOT_NAME.get(f, '')} foot F_z [N]",
+                        f"Fig. 8 — early contact: {FOOT_NAME.get(f, '')} foot vertical contact force")
+
+
+def _fig12(plt, runs):
+    s = _series(runs, "heel_only/new")
+    if s is None:
+        return None
+    f, t_imp = int(s.get("foot", 1)), _impact(runs, "heel_only/new")
+    m = _window(s, *_lim(t_imp, 0.2, 1.2))
+    code = np.asarray(s["code"])
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.step(s["t"][m], code[m, f, 0], where="post", color="tab:orange", lw=1.0, label="raw")
+    ax.step(s["t"][m], code[m, f, 1], where="post", color="tab:blue", lw=1.6, label="enhanced")
+    ax.set_yticks(range(0, 16))
+    ax.set_ylim(-0.5, 15.5)
+    ax.set_ylabel("contact state (bit code, 15 = all pads)")
+    ax.set_xlabel("t [s]")
+    _mark_impact(ax, t_imp, "heel contact")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=9)
+    ax.set_title(f"Fig. 12 — heel only, new: raw vs enhanced contact state, {FOOT_NAME.get(f, '')} foot")
+    return fig
+
+
+def _fig13(plt, runs):
+    return _fig_compare(plt, runs, "heel_only", _sagittal, 0.5, 2.5, "sagittal inclination φy [deg] (+ forward)",
+                        "Fig. 13 — heel only: static (ref) vs dynamic (new) contact model", "heel contact")
+
+
+def _fig14(plt, runs):
+    f = _board_foot(runs, "heel_only")
+    return _fig_compare(plt, runs, "heel_only",
+                        lambda s: np.degrees(np.arcsin(np.clip(np.asarray(s["dw"])[:, f, 1], -1, 1))), 0.2, 1.5,
+                        f"foot-tilt modification γy, {FOOT_NAME.get(f, '')} foot [deg]",
+                        "Fig. 14 — heel only: foot-tilt modification (y), static (ref) vs dynamic (new)",
+                        "heel contact")
+
+
+def _fig16(plt, runs):
+    bases = [b for b in ("step_down_4cm", "step_down_6cm")
+             if _series(runs, f"{b}/ref") is not None or _series(runs, f"{b}/new") is not None]
+    if not bases:
+        return None
+    fig, axes = plt.subplots(len(bases), 1, figsize=(7, 3.2 * len(bases)), sharex=True, squeeze=False)
+    for ax, b in zip(axes[:, 0], bases):
+        t_imp = _impact(runs, f"{b}/new", f"{b}/ref")
+        _compare(ax, runs, b, _sagittal, _lim(t_imp, 1.0, 3.0), "φy [deg] (+ forward)")
+        _mark_impact(ax, t_imp, "t_up")
+        ax.set_title(f"{b[-3:]} board", fontsize=10)
+        ax.legend(fontsize=9, loc="upper left")
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle("Fig. 16 — step down: sagittal inclination, CoM dynamics off (ref) vs on (new)")
+    return fig
+
+
+def _fig17(plt, runs):
+    return _fig_compare(plt, runs, "toe_only", _sagittal, 0.5, 2.5, "sagittal inclination φy [deg] (+ forward)",
+                        "Fig. 17 — toe only: dynamic contact only (ref) vs combined (new)", "toe contact")
+
+
+FIGURES = {
+    "fig04_early_contact_feedforward.png": _fig04,
+    "fig05_early_contact_blend_load.png": _fig05,
+    "fig07_early_contact_sagittal.png": _fig07,
+    "fig08_early_contact_force.png": _fig08,
+    "fig12_heel_only_contact_code.png": _fig12,
+    "fig13_heel_only_sagittal.png": _fig13,
+    "fig14_heel_only_foot_tilt.png": _fig14,
+    "fig16_step_down_sagittal.png": _fig16,
+    "fig17_toe_only_sagittal.png": _fig17,
+}
+
+
+def write_figures(runs: dict, out: Path | str) -> list[Path]:
+    """Write every figure whose runs are present; returns the PNG paths written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, make in FIGURES.items():
+        fig = make(plt, runs)
+        if fig is None:
+            continue
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        written.append(out / name)
+    return written
+
+
+# ----- files and the command -----------------------------------------------------------------------------------
+def _jsonable(o):
+    if isinstance(o, dict):
+        return {str(k): _jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _jsonable(o.tolist())
+    if isinstance(o, (np.bool_,)):
+        return bool(o)
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, (float, np.floating)):
+        return float(o) if math.isfinite(o) else None
+    return o
+
+
+def write_outputs(runs: dict, rows: list[dict], out: Path | str, quick: bool = False,
+                  jobs: list[Job] | None = None) -> dict:
+    """table.md, results.json (raw results, no time series) and the figures. Returns the paths."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    table = format_table(rows, runs, quick)
+    (out / "table.md").write_text(table)
+    raw = {"robot": "lola", "quick": quick, "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+           "jobs": [asdict(j) for j in jobs] if jobs else None, "rows": rows,
+           "runs": {k: {kk: vv for kk, vv in o.items() if kk != "series"} for k, o in runs.items()}}
+    (out / "results.json").write_text(json.dumps(_jsonable(raw), indent=1))
+    figs = write_figures(runs, out)
+    return {"table": str(out / "table.md"), "results": str(out / "results.json"), "figures": [str(f) for f in figs]}
+
+
+def main(cmd) -> int:
+    if cmd.robot == "hume":
+        if importlib.util.find_spec("app.hume_reproduce") is None:
+            print("footlab: error: reproduce --robot hume is not available yet (no app/hume_reproduce.py)",
+                  file=sys.stderr)
+            return 2
+        from app import hume_reproduce
+
+        return int(hume_reproduce.main(cmd) or 0)
+    if cmd.robot != "lola":
+        print(f"footlab: error: reproduce: unknown robot {cmd.robot!r}", file=sys.stderr)
+        return 2
+    jobs = plan_jobs(cmd.quick)
+    t0 = time.perf_counter()
+    runs = run_all(jobs, WORKERS)
+    rows = build_rows(runs)
+    paths = write_outputs(runs, rows, cmd.out, cmd.quick, jobs)
+    text = format_table(rows, None, cmd.quick).rstrip()
+    summary = (f"\n{sum(r['result'] == 'pass' for r in rows)} pass, {sum(r['result'] == 'miss' for r in rows)} miss, "
+               f"{sum(r['result'] == 'n/a' for r in rows)} n/a; {len(jobs)} runs in "
+               f"{time.perf_counter() - t0:.0f} s; wrote {paths['table']}, {paths['results']} and "
+               f"{len(paths['figures'])} figures in {Path(cmd.out)}")
+    errors = [k for k, o in runs.items() if o.get("error")]
+    if errors:
+        summary += f"\nruns that raised: {', '.join(errors)} (see the notes)"
+    print(text + summary)
+    if cmd.json:
+        print(json.dumps(_jsonable({"robot": "lola", "quick": cmd.quick, "rows": rows, **paths,
+                                    "errors": {k: runs[k]["error"] for k in errors}})))
+    return 1 if errors else 0

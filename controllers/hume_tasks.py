@@ -1,0 +1,157 @@
+"""The compound tasks of Sec. VI-A/B and the swing-foot trajectory.
+
+Dual support (Sec. VI-A): x_task = [CoM_z, q_Rz, q_Ry, q_Rx] (height, body yaw, pitch, roll).
+Single support: x_task = [CoM_z, q_Ry, q_Rx, foot_x, foot_y, foot_z]: a point foot cannot hold yaw, so yaw is
+corrected only in dual support. Disjointed terrain (Sec. VI-B): x_task = [CoM_x, CoM_z, q_Ry, q_Rx].
+Body angles are taken in the yaw-aligned frame (roll about its x, pitch about its y), their rates are the world
+angular velocity rotated into that frame; the orientation error is the rotation vector log(R_d R^T).
+
+Swing foot (Sec. VI-A): lifting raises the foot to `swing.lift_height` keeping x and y; landing follows a cubic
+(3rd-order) polynomial in x, y, z to the planned footstep, arriving with a small downward speed, and continues down at
+that speed until the contact switch closes.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from controllers.hume_model import HumeModel
+from controllers.params import Param
+
+SECTION = "Tasks (Sec. VI-A/B)"
+
+PARAMS: list[Param] = [
+    Param("swing.lift_height", 0.07, 0.01, 0.3, "m", "", "Sec. VI-A", SECTION, "swing foot lift above its lift-off point"),
+    Param("swing.landing_speed", 0.15, 0.0, 1.0, "m/s", "", "Sec. VI-A", SECTION,
+          "downward foot speed at the end of the landing cubic (and after it, until contact)"),
+]
+
+
+class TaskStack(NamedTuple):
+    """A compound task: Jacobian (m, n), drift J̇ q̇ (m,), error e (m,), error rate ė (m,), feed-forward ẍ_d (m,)."""
+
+    names: tuple[str, ...]
+    J: np.ndarray
+    Jdqd: np.ndarray
+    e: np.ndarray
+    e_dot: np.ndarray
+    acc_des: np.ndarray
+
+
+def yaw_of(R: np.ndarray) -> float:
+    return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+def rot_z(psi: float) -> np.ndarray:
+    c, s = np.cos(psi), np.sin(psi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def orientation_rows(hm: HumeModel, yaw_des: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(J (3, n), J̇q̇ (3,), e (3,), ė (3,)) for [roll, pitch, yaw] in the yaw-aligned frame, upright desired.
+
+    yaw_des None: the desired yaw is the current yaw (single support, yaw not controlled).
+    """
+    R = hm.R_body
+    psi = yaw_of(R)
+    Rz = rot_z(psi)
+    R_des = rot_z(psi if yaw_des is None else yaw_des)
+    e_world = pin.log3(R_des @ R.T)
+    Jw = Rz.T @ hm.J_ang
+    return Jw, Rz.T @ hm.Jdqd_ang, Rz.T @ e_world, -(Jw @ hm.v)
+
+
+def dual_task(hm: HumeModel, com_z_des: tuple[float, float, float], yaw_des: float,
+              com_y_des: tuple[float, float, float] | None = None) -> TaskStack:
+    """[CoM_z, yaw, pitch, roll] (+ CoM_y first when given: the supported start)."""
+    Jo, Jdo, eo, edo = orientation_rows(hm, yaw_des)
+    idx = [2, 1, 0]  # yaw, pitch, roll
+    J = [hm.J_com[2:3], Jo[idx]]
+    Jd = [hm.Jdqd_com[2:3], Jdo[idx]]
+    e = [[com_z_des[0] - hm.com[2]], eo[idx]]
+    ed = [[com_z_des[1] - hm.com_vel[2]], edo[idx]]
+    a = [[com_z_des[2]], np.zeros(3)]
+    names = ("com_z", "yaw", "pitch", "roll")
+    if com_y_des is not None:
+        J.insert(0, hm.J_com[1:2])
+        Jd.insert(0, hm.Jdqd_com[1:2])
+        e.insert(0, [com_y_des[0] - hm.com[1]])
+        ed.insert(0, [com_y_des[1] - hm.com_vel[1]])
+        a.insert(0, [com_y_des[2]])
+        names = ("com_y",) + names
+    return TaskStack(names, np.vstack(J), np.concatenate(Jd), np.concatenate(e), np.concatenate(ed),
+                     np.concatenate(a))
+
+
+def single_task(hm: HumeModel, swing: int, com_z_des: tuple[float, float, float],
+                foot_des: tuple[np.ndarray, np.ndarray, np.ndarray]) -> TaskStack:
+    """[CoM_z, pitch, roll, foot_x, foot_y, foot_z] with the swing foot's desired (p, v, a) in the world frame."""
+    Jo, Jdo, eo, edo = orientation_rows(hm, None)
+    idx = [1, 0]  # pitch, roll
+    Jf = hm.J_foot[swing]
+    J = np.vstack([hm.J_com[2:3], Jo[idx], Jf])
+    Jd = np.concatenate([hm.Jdqd_com[2:3], Jdo[idx], hm.Jdqd_foot[swing]])
+    p, v, a = foot_des
+    e = np.concatenate([[com_z_des[0] - hm.com[2]], eo[idx], p - hm.p_foot[swing]])
+    ed = np.concatenate([[com_z_des[1] - hm.com_vel[2]], edo[idx], v - Jf @ hm.v])
+    acc = np.concatenate([[com_z_des[2]], np.zeros(2), a])
+    return TaskStack(("com_z", "pitch", "roll", "foot_x", "foot_y", "foot_z"), J, Jd, e, ed, acc)
+
+
+def hold_task(hm: HumeModel, com_des: tuple[np.ndarray, np.ndarray, np.ndarray]) -> TaskStack:
+    """[CoM_x, CoM_z, pitch, roll] (Sec. VI-B) with the CoM's desired (p, v, a) (3,) each, world frame."""
+    Jo, Jdo, eo, edo = orientation_rows(hm, None)
+    idx = [1, 0]
+    rows = [0, 2]
+    p, v, a = com_des
+    J = np.vstack([hm.J_com[rows], Jo[idx]])
+    Jd = np.concatenate([hm.Jdqd_com[rows], Jdo[idx]])
+    e = np.concatenate([p[rows] - hm.com[rows], eo[idx]])
+    ed = np.concatenate([v[rows] - hm.com_vel[rows], edo[idx]])
+    acc = np.concatenate([a[rows], np.zeros(2)])
+    return TaskStack(("com_x", "com_z", "pitch", "roll"), J, Jd, e, ed, acc)
+
+
+def cubic(p0: np.ndarray, v0: np.ndarray, p1: np.ndarray, v1: np.ndarray, T: float,
+          t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cubic Hermite segment from (p0, v0) to (p1, v1) over T [s], evaluated at t (clamped): (p, v, a)."""
+    s = min(max(t / T, 0.0), 1.0)
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+    a00, a10, a01, a11 = 12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2
+    p = h00 * p0 + h10 * T * v0 + h01 * p1 + h11 * T * v1
+    v = (d00 * p0 + d10 * T * v0 + d01 * p1 + d11 * T * v1) / T
+    a = (a00 * p0 + a10 * T * v0 + a01 * p1 + a11 * T * v1) / T**2
+    if t > T:  # continue at the end velocity
+        p = p1 + v1 * (t - T)
+        v, a = v1.copy(), np.zeros(3)
+    return p, v, a
+
+
+class SwingTrajectory:
+    """Lift (x, y held, z up) then land (cubic to the footstep). Positions world frame [m]."""
+
+    def __init__(self, values: dict[str, float]):
+        self.values = values
+        self.p_liftoff = np.zeros(3)
+        self.p_apex = np.zeros(3)
+        self.p_target = np.zeros(3)
+        self.p_land_start = np.zeros(3)
+        self.v_land_start = np.zeros(3)
+
+    def start_lift(self, p_foot: np.ndarray) -> None:
+        self.p_liftoff = p_foot.copy()
+        self.p_apex = p_foot + np.array([0.0, 0.0, self.values["swing.lift_height"]])
+        self.p_target = self.p_liftoff.copy()
+
+    def lift(self, t: float, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return cubic(self.p_liftoff, np.zeros(3), self.p_apex, np.zeros(3), T, t)
+
+    def start_land(self, p_start: np.ndarray, v_start: np.ndarray) -> None:
+        self.p_land_start, self.v_land_start = p_start.copy(), v_start.copy()
+
+    def land(self, t: float, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        v1 = np.array([0.0, 0.0, -self.values["swing.landing_speed"]])
+        return cubic(self.p_land_start, self.v_land_start, self.p_target, v1, T, t)
