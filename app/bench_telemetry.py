@@ -2,8 +2,9 @@
 
 Runs the same walk (flat ground, `--seconds` of sim time) three times in this process: telemetry off, telemetry
 with the .rrd recording, and telemetry with .rrd + MCAP, interleaved in `ROUNDS` rounds so that machine drift
-hits all three alike. Reports the mean wall time per tick of each and the ratios on/off, plus the flush
-thread's share, the bytes written per simulated second and the number of flushes.
+hits all three alike. Reports the mean wall time per tick of each and the ratios on/off, the capture cost in
+the loop, the writer process's work per tick (on the other core), the bytes written per simulated second and
+the number of batches.
 """
 from __future__ import annotations
 
@@ -33,13 +34,15 @@ def _one(robot: str, seconds: float, mode: str, out: Path) -> dict:
     session.wall += wall_loop
     res = session.result()
     t1 = time.perf_counter()
-    size, flush_s, flushes = 0, 0.0, 0
+    size, write_s, flushes, capture_s = 0, 0.0, 0, 0.0
     if rec is not None:
+        capture_s = rec.telemetry.capture_s
         rec.close(res)
-        flush_s, flushes = rec.telemetry.flush_wall_s, rec.telemetry.flushes
+        write_s, flushes = rec.stats.get("write_s", 0.0), rec.stats.get("batches", 0)
         size = rec.path.stat().st_size + (rec.mcap_path.stat().st_size if rec.mcap_path else 0)
     return {"ticks": session.ticks, "loop_s": wall_loop, "close_s": time.perf_counter() - t1, "bytes": size,
-            "flush_s": flush_s, "flushes": flushes, "sim_s": session.t, "status": res["status"]}
+            "write_s": write_s, "capture_s": capture_s, "flushes": flushes, "sim_s": session.t,
+            "status": res["status"]}
 
 
 def measure(robot: str = "lola", seconds: float = 10.0, rounds: int = ROUNDS) -> dict:
@@ -56,7 +59,8 @@ def measure(robot: str = "lola", seconds: float = 10.0, rounds: int = ROUNDS) ->
         out["modes"][m] = {
             "loop_us_per_tick": 1e6 * sum(r["loop_s"] for r in rs) / ticks,
             "rtf": sim / sum(r["loop_s"] for r in rs),
-            "flush_thread_us_per_tick": 1e6 * sum(r["flush_s"] for r in rs) / ticks,
+            "capture_us_per_tick": 1e6 * sum(r["capture_s"] for r in rs) / ticks,
+            "writer_process_us_per_tick": 1e6 * sum(r["write_s"] for r in rs) / ticks,
             "flushes": int(np.mean([r["flushes"] for r in rs])),
             "close_s": float(np.mean([r["close_s"] for r in rs])),
             "bytes_per_sim_s": sum(r["bytes"] for r in rs) / sim,
@@ -81,7 +85,8 @@ def main(cmd) -> int:
     lines = [f"telemetry overhead, {res['robot']}, {res['seconds']:g} s sim x {res['rounds']} rounds per mode:"]
     for m, r in res["modes"].items():
         extra = f"  ratio {r['ratio_vs_off']:.3f} ({r['overhead_pct']:+.1f} %)" if "ratio_vs_off" in r else ""
-        lines.append(f"  {m:9s} {r['loop_us_per_tick']:7.1f} us/tick  RTF {r['rtf']:.2f}  flush thread "
-                     f"{r['flush_thread_us_per_tick']:5.1f} us/tick  {r['bytes_per_sim_s'] / 1e6:.2f} MB/sim-s{extra}")
+        lines.append(f"  {m:9s} {r['loop_us_per_tick']:7.1f} us/tick  RTF {r['rtf']:.2f}  capture "
+                     f"{r['capture_us_per_tick']:5.1f} us/tick  writer process {r['writer_process_us_per_tick']:5.1f} "
+                     f"us/tick  {r['bytes_per_sim_s'] / 1e6:.2f} MB/sim-s{extra}")
     cli.emit(res, cmd.json, "\n".join(lines))
     return 0

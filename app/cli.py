@@ -162,4 +162,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # `python -m app.cli`: run the imported module's main, so that isinstance checks in app.commands see the
+    # same classes as this module defines (under -m this file is also loaded as __main__).
+    from app.cli import main as _main
+
+    sys.exit(_main())

@@ -116,8 +116,9 @@ class HumeSession:
             contacts = np.array([[hs, -fy, cz], [-hs, fy, cz]])  # right foot front, left foot rear
             n = np.array([[-np.sin(a), 0, np.cos(a)], [np.sin(a), 0, np.cos(a)]])
             return contacts + FOOT_RADIUS * n, np.array([0.0, 0.0, v["com.height"] + cz - 0.05])
+        side = -1.0 if int(v["sm.first_stance"]) == RIGHT else 1.0
         return (np.array([[0.0, -HIP_Y, FOOT_RADIUS], [0.0, HIP_Y, FOOT_RADIUS]]),
-                np.array([0.0, 0.0, v["com.height"]]))
+                np.array([0.0, side * v["balance.init_shift"] * HIP_Y, v["com.height"]]))
 
     @staticmethod
     def _wedge_normals(v: dict) -> np.ndarray:

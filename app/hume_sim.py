@@ -42,15 +42,15 @@ PARAMS: list[Param] = [
     Param("sea.rotor_inertia", 0.05, 0.005, 0.5, "kg m^2", "J_m", "Fig. 2", SEC_SEA,
           "reflected rotor inertia, joint side"),
     Param("sea.viscous", 0.5, 0.0, 10.0, "N m s/rad", "b_m", "Sec. IV-A", SEC_SEA, "motor viscous friction"),
-    Param("sea.coulomb", 2.0, 0.0, 20.0, "N m", "τ_c", "Sec. IV-A", SEC_SEA, "motor Coulomb friction"),
-    Param("sea.stiction", 3.0, 0.0, 30.0, "N m", "τ_st", "Sec. IV-A", SEC_SEA,
+    Param("sea.coulomb", 1.0, 0.0, 20.0, "N m", "τ_c", "Sec. IV-A", SEC_SEA, "motor Coulomb friction"),
+    Param("sea.stiction", 1.5, 0.0, 30.0, "N m", "τ_st", "Sec. IV-A", SEC_SEA,
           "motor break-away (stiction) torque: the motor sticks while |τ_m - τ_s| stays below it"),
-    Param("sea.efficiency", 0.9, 0.5, 1.0, "1", "η", "Sec. IV-B", SEC_SEA,
+    Param("sea.efficiency", 1.0, 0.5, 1.0, "1", "η", "Sec. IV-B", SEC_SEA,
           "drive efficiency: delivered / commanded motor torque (torque-constant and transmission mismatch)"),
     Param("sea.torque_limit", 150.0, 20.0, 400.0, "N m", "", "", SEC_SEA, "motor torque saturation"),
     Param("sim.substeps", 2, 1, 8, "1", "", "", SEC_SEA, "physics steps per 0.667 ms servo tick", kind="int"),
     Param("sensors.tau_noise", 0.1, 0.0, 5.0, "N m", "", "(5)", SEC_SENS, "spring-torque sensor noise (std)"),
-    Param("sensors.contact_threshold", 20.0, 1.0, 200.0, "N", "", "Sec. III-A", SEC_SENS,
+    Param("sensors.contact_threshold", 5.0, 0.5, 200.0, "N", "", "Sec. III-A", SEC_SENS,
           "normal force that closes a foot's contact switch"),
     Param("imu.gyro_bias_deg_s", 0.25, 0.0, 5.0, "deg/s", "", "Sec. VII", SEC_SENS,
           "std of the constant gyro bias per axis (Microstrain 3DM-GX3-25: 0.25 deg/s)"),
@@ -239,25 +239,23 @@ class HumeSim:
         self.stance = np.asarray(cmd.stance, bool).copy()
 
     def _sea_substep(self, kp: np.ndarray, ki: np.ndarray) -> None:
+        """One substep of the six SEAs: spring torque, DSP torque loop, motor dynamics with stick-slip friction."""
         p, d = self.values, self.data
         h = self.dt_phys
-        q = d.qpos[self.qadr]
-        self.tau_spring = self.k_s * (self.theta_m - q)
-        tau_m = self.torque_ctrl.motor_torque(self.tau_des, self.tau_spring, self.omega_m, self.stance, kp, ki, h)
+        self.tau_spring = self.k_s * (self.theta_m - d.qpos[self.qadr])
+        tau_m = self.torque_ctrl.motor_torque(self.tau_des, self.tau_spring, self.omega_m, d.qvel[self.vadr], kp, ki, h)
         lim = p["sea.torque_limit"]
-        tau_m = np.clip(tau_m, -lim, lim) * p["sea.efficiency"]
+        tau_m = np.minimum(np.maximum(tau_m, -lim), lim) * p["sea.efficiency"]
         self.tau_motor = tau_m
-        net = tau_m - self.tau_spring - p["sea.viscous"] * self.omega_m
-        Jm = p["sea.rotor_inertia"]
-        # stick-slip friction: a motor at rest stays at rest while |net| < stiction
-        moving = np.abs(self.omega_m) > 1e-4
-        slip_dir = np.where(moving, np.sign(self.omega_m), np.sign(net))
-        stuck = (~moving) & (np.abs(net) <= p["sea.stiction"])
-        acc = (net - p["sea.coulomb"] * slip_dir) / Jm
-        w_new = self.omega_m + h * acc
-        # Coulomb friction cannot reverse the motion within a step: stop at zero instead
-        crossed = moving & (np.sign(w_new) != np.sign(self.omega_m)) & (np.abs(net) <= p["sea.stiction"])
-        w_new = np.where(stuck | crossed, 0.0, w_new)
+        w = self.omega_m
+        net = tau_m - self.tau_spring - p["sea.viscous"] * w
+        st = p["sea.stiction"]
+        moving = np.abs(w) > 1e-4
+        # Coulomb friction opposes the motion (or, at rest, the net torque); at rest the motor sticks while
+        # |net| <= stiction, and a moving motor whose speed would cross zero stops there.
+        w_new = w + h / p["sea.rotor_inertia"] * (net - p["sea.coulomb"] * np.sign(np.where(moving, w, net)))
+        hold = (np.abs(net) <= st) & (~moving | (w_new * w < 0.0))
+        w_new[hold] = 0.0
         self.omega_m = w_new
         self.theta_m = self.theta_m + h * w_new
 

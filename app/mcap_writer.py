@@ -174,13 +174,13 @@ class McapWriter:
                                      data=descriptor_set([self._files[f] for f in files]))
         return self.w.register_channel(topic=topic, message_encoding="protobuf", schema_id=sid)
 
-    def _register(self, tel) -> None:
+    def _register(self, writer, p: dict) -> None:
         """Build the flat channels from the signal columns present in the first batch."""
         self.groups = {}
-        for e in tel.scalar_entities:
+        for e in writer.scalar_entities:
             g, rest = group_of(e.path)
-            for j, c in enumerate(e.columns):
-                if c.key not in tel.seen:
+            for c in e.columns:
+                if c.key not in p["num"]:
                     continue
                 if not rest:
                     name = c.name
@@ -203,42 +203,44 @@ class McapWriter:
             grp.names, grp.encoder = names, FlatEncoder(len(names))
             grp.channel = self._channel(f"/{self.robot}/{g}", f"footlab.{self.robot}.{msg}", [f.name])
 
-    def write_batch(self, tel, b) -> None:
+    def write_payload(self, writer, p: dict) -> None:
+        """One batch payload (see app.telemetry.Batch.payload) from the StreamWriter `writer`."""
         if self.closed:
             return
         if self.groups is None:
-            self._register(tel)
-        n = b.n
+            self._register(writer, p)
+        n = p["n"]
         if n:
-            t_ns = np.round(b.t[:n] * 1e9).astype(np.int64)
+            t_ns = np.round(p["t"] * 1e9).astype(np.int64)
             for grp in self.groups.values():
-                rows = np.empty((n, len(grp.names)))
-                rows[:, 0] = b.t[:n]
+                rows = np.full((n, len(grp.names)), np.nan)
+                rows[:, 0] = p["t"]
                 for j, (e, c, _) in enumerate(grp, start=1):
-                    rows[:, j] = b.num[c.key].reshape(b.cap, -1)[:n, c.flat]
+                    if c.key in p["num"]:
+                        rows[:, j] = p["num"][c.key].reshape(n, -1)[:, c.flat]
                 for ti, data in zip(t_ns.tolist(), grp.encoder.encode(rows)):
                     self.w.add_message(grp.channel, log_time=ti, data=data, publish_time=ti, sequence=self.seq)
                     self.seq += 1
-        self._write_tf(tel, b)
-        self._write_events(b)
+        self._write_tf(writer, p)
+        self._write_events(p)
 
-    def _write_tf(self, tel, b) -> None:
-        names = [p.rsplit("/", 1)[-1] for p in tel.geometry.body_paths]
-        for j in range(b.n3d):
+    def _write_tf(self, writer, p: dict) -> None:
+        names = [path.rsplit("/", 1)[-1] for path in writer.body_paths]
+        for j in range(p["n3d"]):
             msg = self.FrameTransforms()
-            ns = int(round(b.t3d[j] * 1e9))
+            ns = int(round(p["t3d"][j] * 1e9))
             for k, name in enumerate(names):
                 tr = msg.transforms.add(parent_frame_id="world", child_frame_id=name)
                 tr.timestamp.FromNanoseconds(ns)
-                x, y, z = b.xpos[j, k]
+                x, y, z = p["xpos"][j, k]
                 tr.translation.x, tr.translation.y, tr.translation.z = float(x), float(y), float(z)
-                w, qx, qy, qz = b.xquat[j, k]
+                w, qx, qy, qz = p["xquat"][j, k]
                 tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w = float(qx), float(qy), float(qz), float(w)
             self.w.add_message(self.ch_tf, log_time=ns, data=msg.SerializeToString(), publish_time=ns)
 
-    def _write_events(self, b) -> None:
-        items = [(t, kind, f"{kind}: {text}") for t, kind, text in b.events if kind != "param"]
-        items += [(t, "param", f"param {name}: {old:g} -> {new:g}") for t, name, old, new in b.params]
+    def _write_events(self, p: dict) -> None:
+        items = [(t, kind, f"{kind}: {text}") for t, kind, text in p["events"] if kind != "param"]
+        items += [(t, "param", f"param {name}: {old:g} -> {new:g}") for t, name, old, new in p["params"]]
         for t, kind, text in items:
             ns = int(round(t * 1e9))
             m = self.Log(level=4 if kind in ("fall", "sim_diverged") else 2, message=text, name=f"footlab.{kind}")

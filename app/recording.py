@@ -75,62 +75,211 @@ def recording_path(session, root: Path | None = None, suffix: str = ".rrd", when
 
 
 class Recorder:
-    """One session's rerun stream: file sink (and a loopback gRPC server for live view), metadata, telemetry.
+    """Records one session: the `Telemetry` observer captures in the loop's thread into batches that live in
+    shared memory; a writer process turns them into rerun (and MCAP) data, with a file sink and optionally a
+    loopback gRPC server for the live viewer.
+
+    Per batch only a small message crosses the pipe (counts, events, object signals), sent by a small thread
+    so the loop never blocks; the writer hands the batch back when done. The writer ignores SIGINT/SIGTERM and
+    finishes its files when told to (`close`) or when the pipe closes because this process died (even by
+    SIGKILL): a recording always ends with a footer and holds everything up to the last batch sent.
 
     Args:
         session: the session to record; the telemetry observer is appended to `session.observers`.
         path: the .rrd file, or None (live only).
         mcap: also write `path` with suffix .mcap.
-        grpc_port: also serve the stream on rerun+http://127.0.0.1:<port>/proxy.
-        blueprint: default: layouts.blueprint_for(robot, scenario).
-        telemetry: keyword arguments for `Telemetry` (flush period, capacity, every3d).
+        grpc_port: also serve the stream on rerun+http://127.0.0.1:<port>/proxy (live view).
+        layout: blueprint name in layouts/ (default: the scenario's).
+        telemetry: keyword arguments for `Telemetry` (flush_period_s, capacity, every3d).
     """
 
     def __init__(self, session, path: Path | None, mcap: bool = False, grpc_port: int | None = None,
-                 blueprint=None, **telemetry):
-        from layouts import blueprint_for
+                 layout: str | None = None, **telemetry):
+        import atexit
+        import multiprocessing as mp
+        import queue
+        import threading
 
         self.session, self.path = session, Path(path) if path is not None else None
         self.mcap_path = self.path.with_suffix(".mcap") if mcap and self.path is not None else None
-        self.meta = RunMeta.of(session)
-        self.rec = rr.RecordingStream(APP_ID, recording_id=str(uuid.uuid4()))
-        sinks: list = []
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            sinks.append(rr.FileSink(str(self.path)))
-        self.grpc_uri = ""
-        if grpc_port is not None:
-            server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=int(grpc_port))
-            self.grpc_uri = f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy"
-            sinks.append(server)
-        bp = blueprint if blueprint is not None else blueprint_for(session.robot, session.scenario.name,
-                                                                   getattr(session.scenario, "layout", None))
-        self.rec.set_sinks(*sinks, default_blueprint=bp)
-        self.rec.set_log_tick_enabled(False)
-        self.rec.set_log_time_enabled(False)
-        self.rec.send_recording_name(f"{session.robot} {session.scenario.name} [{session.variant}]")
-        self.rec.log("meta/run", rr.TextDocument(self.meta.to_json()), static=True)
-        writer = None
-        if self.mcap_path is not None:
-            from app.mcap_writer import McapWriter
-
-            writer = McapWriter(self.mcap_path, self.meta)
-        self.telemetry = Telemetry(session, self.rec, mcap=writer, **telemetry)
-        session.observers.append(self.telemetry)
+        self.grpc_uri = f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy" if grpc_port is not None else ""
+        self.meta = RunMeta.of(session)
+        self._shm: dict = {}
+        self._batches: dict = {}
+        self._free: list = []
+        self.stats: dict = {}
         self.closed = False
+        ctx = mp.get_context("spawn")
+        self._tx, child_rx = ctx.Pipe(duplex=False)[::-1]
+        child_tx_free, self._rx_free = ctx.Pipe(duplex=False)[::-1]
+        self.telemetry = Telemetry(session, self, **telemetry)
+        config = {"path": None if self.path is None else str(self.path),
+                  "mcap_path": None if self.mcap_path is None else str(self.mcap_path),
+                  "grpc_port": grpc_port, "recording_id": str(uuid.uuid4()), "robot": session.robot,
+                  "scenario": session.scenario.name, "layout": layout or getattr(session.scenario, "layout", None),
+                  "name": f"{session.robot} {session.scenario.name} [{session.variant}]",
+                  "meta": self.meta.to_json(), "static": self.telemetry.static_info(session),
+                  "layout_args": self.telemetry.layout_args()}
+        self.process = ctx.Process(target=writer_main, args=(child_rx, child_tx_free, config),
+                                   name="footlab-recorder")
+        self.process.start()
+        child_rx.close()
+        child_tx_free.close()
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._sender = threading.Thread(target=self._send_loop, name="footlab-recorder-pipe", daemon=True)
+        self._sender.start()
+        session.observers.append(self.telemetry)
+        atexit.register(self.close)
 
-    def close(self, result: dict | None = None) -> None:
-        """Flush everything, store the result, write the file footer. Safe to call twice."""
+    # ----- Telemetry sink (control thread) ---------------------------------------------------------------
+    def new_batch(self, telemetry):
+        """A batch whose numeric arrays live in a new shared-memory block."""
+        from multiprocessing import shared_memory
+
+        from app.telemetry import Batch, batch_layout
+
+        _, size = batch_layout(*telemetry.layout_args())
+        shm = shared_memory.SharedMemory(create=True, size=max(size, 1))
+        self._shm[shm.name] = shm
+        b = Batch(*telemetry.layout_args(), buffer=shm.buf, name=shm.name)
+        self._batches[shm.name] = b
+        return b
+
+    def take_free(self):
+        """A batch the writer is done with, or None (never blocks)."""
+        try:
+            while self._rx_free.poll():
+                self._free.append(self._batches[self._rx_free.recv()])
+        except (EOFError, OSError):
+            pass
+        return self._free.pop() if self._free else None
+
+    def submit(self, batch, telemetry) -> None:
+        self._queue.put(("batch", batch.name, batch.message(telemetry.seen)))
+
+    def _send_loop(self) -> None:
+        broken = False
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            if not broken:
+                try:
+                    self._tx.send(item)
+                except (BrokenPipeError, OSError):
+                    broken = True  # the writer died; keep draining so the loop never blocks
+
+    def close(self, result: dict | None = None, timeout_s: float = 60.0) -> None:
+        """Send the last batch and the result, let the writer finish the files. Safe to call twice."""
+        import atexit
+
         if self.closed:
             return
         self.closed = True
+        atexit.unregister(self.close)
         if self.telemetry in self.session.observers:
             self.session.observers.remove(self.telemetry)
         self.telemetry.close()
-        if result is not None:
-            self.rec.log("meta/result", rr.TextDocument(json.dumps(result, default=float)), static=True)
-        self.rec.flush(timeout_sec=30.0)
-        self.rec.disconnect()
+        self._queue.put(("close", "", None if result is None else json.dumps(result, default=float)))
+        self._queue.put(None)
+        self._sender.join(timeout_s)
+        t_end = time.monotonic() + timeout_s
+        try:
+            while time.monotonic() < t_end and self._rx_free.poll(max(0.0, t_end - time.monotonic())):
+                msg = self._rx_free.recv()
+                if isinstance(msg, tuple) and msg[0] == "done":
+                    self.stats = msg[1]
+                    break
+        except (EOFError, OSError):
+            pass
+        self.process.join(max(1.0, t_end - time.monotonic()))
+        if self.process.is_alive():
+            self.process.terminate()
+            self.process.join(5.0)
+        self._tx.close()
+        self._rx_free.close()
+        self._batches.clear()
+        self.telemetry._batch = None
+        self.telemetry._fast = self.telemetry._sess = self.telemetry._obj = []
+        for shm in self._shm.values():
+            try:
+                shm.close()
+                shm.unlink()
+            except (BufferError, FileNotFoundError):
+                pass
+        for e in self.stats.get("errors", [])[:3]:
+            print(f"footlab: recording: {e}", file=sys.stderr)
+
+
+def writer_main(rx, tx_free, config: dict) -> None:
+    """The writer process: rerun stream with its sinks, metadata, StreamWriter; runs until close or EOF."""
+    import signal
+    from multiprocessing import shared_memory
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    from app.telemetry import Batch, StreamWriter
+    from layouts import blueprint_for
+
+    rec = rr.RecordingStream(APP_ID, recording_id=config["recording_id"])
+    sinks: list = []
+    if config["path"]:
+        sinks.append(rr.FileSink(config["path"]))
+    if config["grpc_port"] is not None:
+        sinks.append(rr.GrpcServerSink(bind_ip="127.0.0.1", port=int(config["grpc_port"])))
+    rec.set_sinks(*sinks, default_blueprint=blueprint_for(config["robot"], config["scenario"], config["layout"]))
+    rec.set_log_tick_enabled(False)
+    rec.set_log_time_enabled(False)
+    rec.send_recording_name(config["name"])
+    rec.log("meta/run", rr.TextDocument(config["meta"]), static=True)
+    mcap, shms, batches = None, {}, {}
+    stats: dict = {"batches": 0, "write_s": 0.0, "errors": []}
+    try:
+        if config["mcap_path"]:
+            from app.mcap_writer import McapWriter
+
+            mcap = McapWriter(config["mcap_path"], RunMeta(**json.loads(config["meta"])))
+        writer = StreamWriter(rec, config["static"], mcap)
+        while True:
+            try:
+                kind, name, body = rx.recv()
+            except (EOFError, OSError):
+                break  # the session's process is gone: finish what we have
+            if kind == "close":
+                if body:
+                    rec.log("meta/result", rr.TextDocument(body), static=True)
+                break
+            t0 = time.perf_counter()
+            try:
+                if name not in batches:
+                    shms[name] = shared_memory.SharedMemory(name=name)
+                    batches[name] = Batch(*config["layout_args"], buffer=shms[name].buf, name=name)
+                writer.write(batches[name].payload(body))
+            except Exception as e:  # keep recording; report at close
+                stats["errors"].append(f"batch failed: {type(e).__name__}: {e}")
+            stats["write_s"] += time.perf_counter() - t0
+            stats["batches"] += 1
+            try:
+                tx_free.send(name)
+            except (BrokenPipeError, OSError):
+                pass
+    finally:
+        if mcap is not None:
+            mcap.close()
+        rec.flush(timeout_sec=30.0)
+        rec.disconnect()
+        batches.clear()
+        for shm in shms.values():
+            try:
+                shm.close()
+            except BufferError:
+                pass
+        try:
+            tx_free.send(("done", stats))
+        except (BrokenPipeError, OSError):
+            pass
 
 
 # ----- reading back ------------------------------------------------------------------------------------------

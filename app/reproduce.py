@@ -64,6 +64,8 @@ class Job:
     duration: float | None = None
     extras: bool = False
     """record the early-contact series of Figs 4-5 with an observer."""
+    quick: bool = False
+    """for a sweep (custom_run): fewer sweep points."""
 
 
 def plan_jobs(quick: bool = False, available: dict | None = None) -> list[Job]:
@@ -76,12 +78,7 @@ def plan_jobs(quick: bool = False, available: dict | None = None) -> list[Job]:
     jobs = [Job("uneven/ref", "uneven", "ref", q), Job("uneven/new", "uneven", "new", q),
             Job("flat/ref", "flat", "ref", q)]
     if "impact_sweep" in available:
-        sweep_sets = dict(q)
-        if quick:  # fewer sweep points: any int parameter of the sweep that counts points
-            for p in available["impact_sweep"].params:
-                if p.kind == "int" and any(s in p.name for s in ("points", "n_v", "count", ".n")):
-                    sweep_sets[p.name] = str(int(max(p.lo, min(p.hi, QUICK_SWEEP_POINTS))))
-        jobs = [Job(f"impact_sweep/{v}", "impact_sweep", v, sweep_sets) for v in ("ref", "new")] + jobs
+        jobs = [Job(f"impact_sweep/{v}", "impact_sweep", v, dict(q), quick=quick) for v in ("ref", "new")] + jobs
     for v in ("ref", "new"):
         jobs.append(Job(f"early_contact/{v}", "early_contact", v, q, extras=True))
         jobs.append(Job(f"heel_only/{v}", "heel_only", v, q))
@@ -119,6 +116,31 @@ class _EcRecorder:
                 "rho_planned": b[:, 5], "rho_mod": b[:, 6], "foot": self.f}
 
 
+def planned_touchdowns(pattern) -> np.ndarray:
+    """(m, 2) [t, foot] of the planned touchdowns (a foot's planned contact switching on)."""
+    c = np.asarray(pattern.contact, dtype=int)
+    k, f = np.nonzero(np.diff(c, axis=0) > 0)
+    order = np.argsort(k, kind="stable")
+    return np.column_stack([(k[order] + 1) * pattern.dt, f[order]]).astype(float)
+
+
+def _sweep_kwargs(sc, job: Job) -> dict:
+    """--quick: a few of the sweep's points (first, middle, last), if its custom_run takes `speeds`."""
+    import inspect
+
+    if not job.quick:
+        return {}
+    try:
+        par = inspect.signature(sc.custom_run).parameters.get("speeds")
+    except (TypeError, ValueError):
+        return {}
+    if par is None or not isinstance(par.default, (tuple, list)) or len(par.default) <= QUICK_SWEEP_POINTS:
+        return {}
+    d = list(par.default)
+    idx = np.unique(np.linspace(0, len(d) - 1, QUICK_SWEEP_POINTS).round().astype(int))
+    return {"speeds": tuple(d[i] for i in idx)}
+
+
 def run_job(job: Job, queue=None) -> dict:
     """Run one job (in a worker process); never raises: errors come back in "error"."""
     t0 = time.perf_counter()
@@ -128,8 +150,10 @@ def run_job(job: Job, queue=None) -> dict:
         from app import scenarios
 
         sc = scenarios.get(job.scenario)
+        if queue is not None:
+            queue.put((job.key, 0.0))  # started
         if sc.custom_run is not None:
-            out["result"] = sc.custom_run(job.variant, dict(job.sets), 0, job.duration)
+            out["result"] = sc.custom_run(job.variant, dict(job.sets), 0, job.duration, **_sweep_kwargs(sc, job))
         else:
             from app.runner import LolaSession
 
@@ -143,6 +167,7 @@ def run_job(job: Job, queue=None) -> dict:
             out["result"] = session.run(progress=progress)
             if session.tracker is not None:
                 out["series"] = session.tracker.series()
+                out["series"]["touchdowns"] = planned_touchdowns(session.pattern)
                 if rec is not None:
                     out["series"]["ec"] = rec.series()
     except Exception as e:  # noqa: BLE001 - one failed run must not lose the others
@@ -155,49 +180,67 @@ def run_all(jobs: list[Job], workers: int = WORKERS, show_progress: bool = True)
     """Run the jobs (in `workers` spawned processes if > 1) with a tqdm bar on stderr; key -> run_job output."""
     from tqdm import tqdm
 
-    bar = tqdm(total=len(jobs), unit="run", file=sys.stderr, disable=not show_progress, mininterval=0.5,
-               bar_format="{desc}{percentage:3.0f}%|{bar}| {n:.1f}/{total} runs [{elapsed}<{remaining}]")
+    bar = tqdm(total=len(jobs), unit="run", file=sys.stderr, disable=not show_progress,
+               mininterval=0.5 if sys.stderr.isatty() else 15.0,
+               bar_format="{desc}{percentage:3.0f}%|{bar}| {n:.1f}/{total} runs [{elapsed}<{remaining}] {postfix}")
     frac = {j.key: 0.0 for j in jobs}
     done: dict[str, dict] = {}
+    running: list[str] = []
+
+    def show() -> None:
+        bar.n = sum(frac.values())
+        bar.set_postfix_str("running " + ", ".join(running) if running else "", refresh=False)
+        bar.refresh()
 
     def finish(res: dict) -> None:
         done[res["key"]] = res
         frac[res["key"]] = 1.0
+        if res["key"] in running:
+            running.remove(res["key"])
         r = res["result"] or {}
-        bar.set_description_str(f"{res['key']}: {'error' if res['error'] else r.get('status', 'done')} ")
-        bar.n = sum(frac.values())
-        bar.refresh()
+        bar.set_description_str(f"last {res['key']}: {'error' if res['error'] else r.get('status', 'done')} ",
+                                refresh=False)
+        show()
 
     if workers <= 1:
         for j in jobs:
             finish(run_job(j))
-    else:
-        import multiprocessing as mp
-        import queue as queue_mod
-        from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+        bar.close()
+        return {j.key: done[j.key] for j in jobs}
 
-        ctx = mp.get_context("spawn")  # fresh interpreters: no forked MuJoCo/OpenMP state
-        with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            q = manager.Queue()
-            pending = {pool.submit(run_job, j, q): j for j in jobs}
-            while pending:
-                finished, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+    import multiprocessing as mp
+    import queue as queue_mod
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    def poll(pending: dict, q) -> None:
+        """Until every run is back: progress messages from the workers, then the finished runs."""
+        while pending:
+            finished, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            try:
+                while True:
+                    key, f = q.get_nowait()
+                    frac[key] = max(frac[key], min(f, 0.99))
+                    if key not in running and key not in done:
+                        running.append(key)
+            except queue_mod.Empty:
+                pass
+            for fut in finished:
+                j = pending.pop(fut)
                 try:
-                    while True:
-                        key, f = q.get_nowait()
-                        frac[key] = max(frac[key], min(f, 0.99))
-                except queue_mod.Empty:
-                    pass
-                for fut in finished:
-                    j = pending.pop(fut)
-                    try:
-                        finish(fut.result())
-                    except Exception as e:  # noqa: BLE001 - a worker died
-                        finish({"key": j.key, "scenario": j.scenario, "variant": j.variant, "sets": dict(j.sets),
-                                "result": None, "series": None, "error": f"{type(e).__name__}: {e}",
-                                "wall_s": None})
-                bar.n = sum(frac.values())
-                bar.refresh()
+                    finish(fut.result())
+                except Exception as e:  # noqa: BLE001 - a worker died
+                    finish({"key": j.key, "scenario": j.scenario, "variant": j.variant, "sets": dict(j.sets),
+                            "result": None, "series": None, "error": f"{type(e).__name__}: {e}", "wall_s": None})
+            show()
+
+    ctx = mp.get_context("spawn")  # fresh interpreters: no forked MuJoCo/OpenMP state
+    with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        q = manager.Queue()
+        try:
+            poll({pool.submit(run_job, j, q): j for j in jobs}, q)
+        except KeyboardInterrupt:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
     bar.close()
     return {j.key: done[j.key] for j in jobs}
 
@@ -251,8 +294,9 @@ def _row(rid, claim, paper_ref, paper_new, ours_ref, ours_new, direction, bar, o
 def _fall_note(r: dict | None, name: str, metric_window: str = "") -> str:
     if r is None or r.get("status") != "fell":
         return ""
-    ft = r.get("fall_time_s")
-    return f"{name} fell at t = {ft:.3f} s{metric_window}" if ft is not None else f"{name} fell{metric_window}"
+    ft, why = r.get("fall_time_s"), r.get("fall_reason") or ""
+    at = f" at t = {ft:.3f} s" if ft is not None else ""
+    return f"{name} fell{at}" + (f" ({why})" if why else "") + metric_window
 
 
 def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, bar_text=None, note="") -> dict:
@@ -274,8 +318,8 @@ def build_rows(runs: dict) -> list[dict]:
     P = PAPER
     rows = []
     ec_r, ec_n = _res(runs, "early_contact/ref"), _res(runs, "early_contact/new")
-    ec_note = "; ".join(n for n in (_fall_note(ec_r, "ref", " (Δ measured in the 0.5 s after impact)"),
-                                    _fall_note(ec_n, "new", " (Δ measured in the 0.5 s after impact)")) if n)
+    ec_note = "; ".join(n for n in (_fall_note(ec_r, "ref", "; Δ is measured within 0.5 s of the impact"),
+                                    _fall_note(ec_n, "new", "; Δ is measured within 0.5 s of the impact")) if n)
     for rid, key, label, (pr, pn) in (
             ("ec_sagittal", "ec_delta_sagittal_deg", "sagittal", P["ec_sagittal"]),
             ("ec_frontal", "ec_delta_frontal_deg", "frontal", P["ec_frontal"])):
@@ -325,8 +369,8 @@ def build_rows(runs: dict) -> list[dict]:
                          "step_down_6cm/ref", "step_down_6cm/new", "falls"))
 
     s4_r, s4_n = _res(runs, "step_down_4cm/ref"), _res(runs, "step_down_4cm/new")
-    s4_note = "; ".join(n for n in (_fall_note(s4_r, "ref", " (its maximum includes the fall)"),
-                                    _fall_note(s4_n, "new", " (its maximum includes the fall)")) if n)
+    s4_note = "; ".join(n for n in (_fall_note(s4_r, "ref", "; its maximum is taken up to the fall"),
+                                    _fall_note(s4_n, "new", "; its maximum is taken up to the fall")) if n)
     rows.append(_reduction_row(
         "step_down_4cm_forward", "step_down 4 cm: maximum forward inclination (Fig. 16)",
         _num(s4_r, "max_forward_incl_deg"), _num(s4_n, "max_forward_incl_deg"), "ref (100 %)",
@@ -337,8 +381,8 @@ def build_rows(runs: dict) -> list[dict]:
         f"{P['step4_left_pct']:+.0f} %", bar_text="new < ref", note=s4_note))
 
     to_r, to_n = _res(runs, "toe_only/ref"), _res(runs, "toe_only/new")
-    to_note = "; ".join(n for n in (_fall_note(to_r, "ref", " (its maximum includes the fall)"),
-                                    _fall_note(to_n, "new", " (its maximum includes the fall)")) if n)
+    to_note = "; ".join(n for n in (_fall_note(to_r, "ref", "; its maximum is taken up to the fall"),
+                                    _fall_note(to_n, "new", "; its maximum is taken up to the fall")) if n)
     rows.append(_reduction_row(
         "toe_only_sagittal", "toe_only: max sagittal inclination, dynamic contact only (ref) vs combined (Fig. 17)",
         _num(to_r, "max_abs_sagittal_incl_deg"), _num(to_n, "max_abs_sagittal_incl_deg"), "ref (100 %)",
@@ -365,10 +409,19 @@ def build_rows(runs: dict) -> list[dict]:
         sw_r, sw_n = _res(runs, "impact_sweep/ref"), _res(runs, "impact_sweep/new")
         m_r, m_n = (_num(sw_r, "max_compensated_impact_velocity_mps"),
                     _num(sw_n, "max_compensated_impact_velocity_mps"))
-        direction = None if m_r is None or m_n is None else m_n > m_r
+        def shown(r, m):  # a sweep that ran but where every point fell: "none"
+            return "not run" if r is None else ("none (every point fell)" if m is None else _fmt(m, " m/s"))
+
+        lo_r = None if sw_r is None else (0.0 if m_r is None else m_r)  # none survived ranks below any speed
+        lo_n = None if sw_n is None else (0.0 if m_n is None else m_n)
+        direction = None if lo_r is None or lo_n is None or lo_r == lo_n else lo_n > lo_r
+        note = "; ".join(f"{v} points (impact m/s: status): " + ", ".join(
+            f"{'?' if p.get('impact_velocity_mps') is None else format(p['impact_velocity_mps'], '.2f')} "
+            f"{p.get('status', '?')}" for p in r["points"])
+            for v, r in (("ref", sw_r), ("new", sw_n)) if r and r.get("points"))
         rows.append(_row("impact_sweep", "impact_sweep: largest compensated impact velocity",
-                         "not reported", f"{P['impact_v_max']:.2f} m/s (simulation)", _fmt(m_r, " m/s"),
-                         _fmt(m_n, " m/s"), direction, "report per variant (new > ref expected)", None, "",
+                         "not reported", f"{P['impact_v_max']:.2f} m/s (simulation)", shown(sw_r, m_r),
+                         shown(sw_n, m_n), direction, "report per variant (new > ref expected)", None, note,
                          {"ref": m_r, "new": m_n}))
     else:
         rows.append(_row("impact_sweep", "impact_sweep: largest compensated impact velocity", "not reported",
@@ -460,19 +513,36 @@ def _impact(runs: dict, *keys: str) -> float | None:
     return None
 
 
+def _fell_label(label: str, res: dict | None) -> str:
+    if res is not None and res.get("status") == "fell" and res.get("fall_time_s") is not None:
+        return f"{label} (fell at {res['fall_time_s']:.2f} s: ×)"
+    return label
+
+
 def _mark_fall(ax, s: dict, y: np.ndarray, res: dict | None, m: np.ndarray, color: str) -> None:
     if res is not None and res.get("status") == "fell" and m.any():
         i = np.flatnonzero(m)[-1]
         ax.plot(s["t"][i], y[i], "x", color=color, ms=9, mew=2)
-        ax.annotate(f"fell {s['t'][i]:.2f} s", (s["t"][i], y[i]), textcoords="offset points", xytext=(4, 4),
-                    color=color, fontsize=8)
 
 
 def _mark_impact(ax, t_imp: float | None, label: str = "impact") -> None:
     if t_imp is not None:
         ax.axvline(t_imp, color="k", ls=":", lw=0.8)
-        ax.text(t_imp, 1.0, f" {label} {t_imp:.2f} s", transform=ax.get_xaxis_transform(), fontsize=8,
+        ax.text(t_imp, 0.99, f" {label} {t_imp:.2f} s", transform=ax.get_xaxis_transform(), fontsize=8,
                 va="top", ha="left")
+
+
+def _t_down(runs: dict, base: str, t_up: float | None) -> float | None:
+    """The first planned touchdown of the other foot after t_up (Fig. 16: ground expected under the left foot)."""
+    for v in ("new", "ref"):
+        s = _series(runs, f"{base}/{v}")
+        if s is None or t_up is None or s.get("touchdowns") is None:
+            continue
+        td = np.asarray(s["touchdowns"], dtype=float).reshape(-1, 2)
+        later = td[(td[:, 0] > t_up + 0.1) & (td[:, 1] != int(s.get("foot", 1)))]
+        if len(later):
+            return float(later[0, 0])
+    return None
 
 
 def _compare(ax, runs: dict, base: str, y_of, t_lim: tuple, ylabel: str) -> bool:
@@ -484,8 +554,9 @@ def _compare(ax, runs: dict, base: str, y_of, t_lim: tuple, ylabel: str) -> bool
             continue
         m = _window(s, *t_lim)
         y = np.asarray(y_of(s))
-        ax.plot(s["t"][m], y[m], **style)
-        _mark_fall(ax, s, y, _res(runs, f"{base}/{v}"), m, style["color"])
+        res = _res(runs, f"{base}/{v}")
+        ax.plot(s["t"][m], y[m], **{**style, "label": _fell_label(style["label"], res)})
+        _mark_fall(ax, s, y, res, m, style["color"])
         drawn = True
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
@@ -518,7 +589,7 @@ def _fig04(plt, runs: dict) -> object | None:
     _mark_impact(ax, t_imp)
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="lower right")
+    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper right")
     ax.set_xlabel("t [s]")
     ax.grid(alpha=0.3)
     ax.set_title(f"Fig. 4 — early contact, new: feed-forward of the {FOOT_NAME.get(e['foot'], '')} foot")
@@ -630,7 +701,8 @@ def _fig16(plt, runs):
         t_imp = _impact(runs, f"{b}/new", f"{b}/ref")
         _compare(ax, runs, b, _sagittal, _lim(t_imp, 1.0, 3.0), "φy [deg] (+ forward)")
         _mark_impact(ax, t_imp, "t_up")
-        ax.set_title(f"{b[-3:]} board", fontsize=10)
+        _mark_impact(ax, _t_down(runs, b, t_imp), "t_down (planned)")
+        ax.set_title(b.split("_")[-1].replace("cm", " cm") + " board", fontsize=10)
         ax.legend(fontsize=9, loc="upper left")
     axes[-1, 0].set_xlabel("t [s]")
     fig.suptitle("Fig. 16 — step down: sagittal inclination, CoM dynamics off (ref) vs on (new)")

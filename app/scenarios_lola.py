@@ -222,3 +222,50 @@ register(Scenario(
     overrides={"pattern.n_steps": 14},
     variants={"ref": ALL_METHODS_OFF, "new": ALL_METHODS_ON}, terrain=uneven_plate, metrics=PlateTracker,
     layout="uneven"))
+
+
+# "In simulation, foot impact velocities of up to 1.08 m/s can be compensated with this approach."
+SWEEP_SPEEDS = (0.4, 0.6, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4)
+
+
+def sweep_point(v_target: float, T_ss: float) -> dict[str, float]:
+    """Gait and board for an impact at about `v_target` [m/s]: the board top at half the step height, where the
+    quintic descent is fastest (peak speed 1.875 h / (f T_ss))."""
+    h = 0.07 if v_target <= 1.0 else 0.10
+    f = min(max(1.875 * h / (v_target * T_ss), 0.2), 0.5)
+    return {"pattern.h_step": h, "pattern.fall_frac": f, "board.height": h / 2}
+
+
+def run_impact_sweep(variant: str, sets: dict, seed: int = 0, duration: float | None = None,
+                     speeds: tuple[float, ...] = SWEEP_SPEEDS) -> dict:
+    """One early_contact-style run per impact speed; the largest measured impact speed without a fall."""
+    from app.runner import LolaSession
+
+    sc = SCENARIOS_BY_NAME["impact_sweep"]
+    points = []
+    from controllers.walking_pattern import PARAMS as PATTERN
+
+    d = {p.name: p.default for p in PATTERN}
+    T_step = float(sets.get("pattern.T_step", d["pattern.T_step"]))
+    T_ss = T_step * (1 - float(sets.get("pattern.ds_frac", d["pattern.ds_frac"])))
+    for v in speeds:
+        s = LolaSession(sc, variant, {**sweep_point(v, T_ss), **sets}, seed=seed, duration=duration)
+        r = s.run()
+        points.append({"target_mps": v, "impact_velocity_mps": r["impact_velocity_mps"], "status": r["status"],
+                       "fall_time_s": r["fall_time_s"], "ec_delta_sagittal_deg": r["ec_delta_sagittal_deg"]})
+    ok = [p["impact_velocity_mps"] for p in points if p["status"] == "ok" and p["impact_velocity_mps"] is not None]
+    best = max(ok) if ok else None
+    return {"robot": "lola", "scenario": "impact_sweep", "variant": variant, "seed": seed,
+            "status": "ok", "points": points, "max_compensated_impact_velocity_mps": best,
+            "summary": f"lola impact_sweep [{variant}]: largest impact speed without a fall: "
+                       + (f"{best:.2f} m/s" if best is not None else "none") + " ("
+                       + ", ".join(f"{p['impact_velocity_mps'] or 0:.2f}:{p['status']}" for p in points) + ")"}
+
+
+SCENARIOS_BY_NAME = {}
+SCENARIOS_BY_NAME["impact_sweep"] = register(Scenario(
+    "impact_sweep", "lola", "impact speeds from 0.4 to 1.4 m/s onto an undetected board (early_contact layout)",
+    "Early contacts, Validation: 'up to 1.08 m/s'",
+    params=board_params(0.035, 0.85, 2.0, width=1.0, dy=0.09), overrides={"pattern.n_steps": 11},
+    variants={"ref": ALL_METHODS_OFF, "new": EC_ON_ONLY}, terrain=single_board, metrics=ImpactTracker,
+    custom_run=run_impact_sweep, layout="early_contact"))

@@ -1,24 +1,25 @@
 """Telemetry: the controller's named signals, batched into rerun (and MCAP) off the control path.
 
-`Telemetry` is a session observer. Each servo tick it copies the signals that the robot's signal table names
-from `session.controller.signals` into preallocated numpy buffers (one setitem per key, about 10 us a tick), and
-every `flush_period_s` of wall time (50-100 ms, STACK.md) it hands the full batch to a flush thread, which sends
-one `rr.send_columns` per entity (and the MCAP messages). The control loop never waits for rerun.
-
-Also logged: the 3D robot (link transforms from `sim.data`, meshes once), boards (added or moved), events
-(falls, early contacts, gain edits with old and new value, boards), and the controller step time.
+Capture: `Telemetry` is a session observer. Each servo tick it copies the signals that the robot's signal table
+names from `session.controller.signals` into preallocated numpy buffers (one setitem per key), plus the link
+poses, boards and events. Every `flush_period_s` of wall time (50-100 ms, STACK.md) it hands the batch to its
+sink. Writing: `StreamWriter` turns a batch into one rerun chunk per entity (Arrow built directly,
+`ChunkSender`) and into MCAP messages. app.recording runs the writer in a separate process, so the 1 kHz loop
+never waits for rerun and never competes with it for the GIL (with a writer thread, the loop time doubled on
+a 2-core machine).
 
 The signal table is declared per robot (`SIGNAL_TABLES`): one `Signal` row per controller key. Keys a table
 names but the controller does not expose are skipped; keys it exposes but no table names are ignored. Rows
 that share an entity path become the series of one plot (e.g. F_z desired and measured).
 
-See also: app.recording (files, metadata, reading back), app.mcap_writer, layouts (the blueprints).
+Also here: MuJoCo geoms -> meshes (`RobotGeometry`), and `start_live_viewer` for `footlab serve`.
+
+See also: app.recording (files, metadata, the writer process, reading back), app.mcap_writer, layouts.
 """
 from __future__ import annotations
 
 import queue
 import sys
-import threading
 import time
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
@@ -223,20 +224,35 @@ def signal_table(robot: str) -> tuple[Signal, ...]:
     return SIGNAL_TABLES[robot]
 
 
-# ----- capture ---------------------------------------------------------------------------------------------
-class Batch:
-    """Preallocated buffers for up to `cap` ticks (numeric keys float64, object keys at their decimated ticks)."""
+# ----- capture (control thread) -------------------------------------------------------------------------------
+def batch_layout(cap: int, shapes: dict, n_bodies: int, every3d: int) -> tuple[list, int]:
+    """Where each numeric array of a `Batch` lives in one flat buffer: [(name, shape, dtype, offset)], bytes."""
+    n3 = cap // every3d + 2
+    items = [("t", (cap,), "f8"), ("tick", (cap,), "i8"), ("t3d", (n3,), "f8"), ("xpos", (n3, n_bodies, 3), "f8"),
+             ("xquat", (n3, n_bodies, 4), "f8")]
+    items += [(f"num:{k}", (cap, *s), "f8") for k, s in shapes.items() if s is not None]
+    out, off = [], 0
+    for name, shape, dt in items:
+        out.append((name, shape, dt, off))
+        off += int(np.prod(shape)) * 8
+    return out, off
 
-    def __init__(self, cap: int, shapes: dict, n_bodies: int, every3d: int):
-        self.cap = cap
-        self.t = np.zeros(cap)  # (cap,) [s], the tick's sensor time
-        self.tick = np.zeros(cap, np.int64)
-        self.num = {k: np.full((cap, *s), np.nan) for k, s in shapes.items() if s is not None}
+
+class Batch:
+    """Preallocated buffers for up to `cap` ticks: numeric keys float64 (in `buffer` if given, e.g. shared
+    memory), object keys at their decimated ticks, events, parameter edits and board snapshots."""
+
+    def __init__(self, cap: int, shapes: dict, n_bodies: int, every3d: int, buffer=None, name: str = ""):
+        self.cap, self.name = cap, name
+        layout, size = batch_layout(cap, shapes, n_bodies, every3d)
+        buffer = bytearray(size) if buffer is None else buffer
+        arrays = {n: np.ndarray(shape, dt, buffer=buffer, offset=off) for n, shape, dt, off in layout}
+        self.t, self.tick, self.t3d = arrays["t"], arrays["tick"], arrays["t3d"]  # [s], [1], [s]
+        self.xpos, self.xquat = arrays["xpos"], arrays["xquat"]  # world frame [m]; w, x, y, z
+        self.num = {k[4:]: a for k, a in arrays.items() if k.startswith("num:")}
+        for a in self.num.values():
+            a.fill(np.nan)
         self.obj = {k: np.empty(cap, dtype=object) for k, s in shapes.items() if s is None}
-        n3 = cap // every3d + 2
-        self.t3d = np.zeros(n3)
-        self.xpos = np.zeros((n3, n_bodies, 3))  # world frame [m]
-        self.xquat = np.zeros((n3, n_bodies, 4))  # w, x, y, z
         self.reset()
 
     def reset(self) -> None:
@@ -250,6 +266,20 @@ class Batch:
     @property
     def empty(self) -> bool:
         return not (self.n or self.n3d or self.events or self.params or self.boards)
+
+    def message(self, seen: set[str]) -> dict:
+        """Everything but the numeric arrays (small, picklable): counts, object rows, events, edits, boards."""
+        return {"n": self.n, "n3d": self.n3d, "seen": sorted(seen),
+                "obj": {k: [(r, a[r]) for r in range(self.n) if a[r] is not None]
+                        for k, a in self.obj.items() if k in seen},
+                "events": list(self.events), "params": list(self.params), "boards": list(self.boards)}
+
+    def payload(self, msg: dict) -> dict:
+        """The writer's view of a batch: `msg` plus the filled part of the numeric arrays (no copies)."""
+        n, m = msg["n"], msg["n3d"]
+        return {**msg, "t": self.t[:n], "tick": self.tick[:n], "num": {k: self.num[k][:n] for k in msg["seen"]
+                                                                       if k in self.num},
+                "t3d": self.t3d[:m], "xpos": self.xpos[:m], "xquat": self.xquat[:m]}
 
 
 def _snapshot(v):
@@ -268,58 +298,56 @@ def foot_view(xy: np.ndarray) -> np.ndarray:
 
 
 class Telemetry:
-    """Session observer that streams the signal table, the 3D robot, boards and events to a RecordingStream.
+    """Session observer: copies the signal table, link poses, boards and events of every tick into batches.
 
-    Call `close()` from the ticking thread (or after the loop has stopped): it sends the last partial batch
-    and waits for the flush thread.
+    Every `flush_period_s` of wall time (or when a batch is full) the batch goes to `sink.submit(batch,
+    telemetry)`, which must return at once. A sink may also provide `new_batch(telemetry)` (e.g. batches in
+    shared memory) and `take_free()` (a batch it is done with, or None); otherwise it hands batches back with
+    `release(batch)`. The sink of a recording is app.recording.Recorder: a writer process does the rerun/MCAP
+    work (StreamWriter), so the control loop pays only for the copies here (about 10-20 us a tick).
 
     Args:
         session: a LolaSession/HumeSession (controller.signals, sim, terrain, events, params).
-        rec: the rerun recording (its sinks decide where the data goes).
+        sink: receives full batches (see above).
         table: signal table; default `SIGNAL_TABLES[session.robot]`.
-        mcap: an `app.mcap_writer.McapWriter` fed from the same batches, or None.
-        flush_period_s: wall time between flushes in [s].
-        capacity: ticks per batch (a full batch is flushed at once).
-        every3d: log the link transforms every n-th tick.
+        flush_period_s: wall time between batches in [s] (50-100 ms).
+        capacity: ticks per batch (a full batch is sent at once).
+        every3d: capture the link poses every n-th tick.
     """
 
-    def __init__(self, session, rec: rr.RecordingStream, table: tuple[Signal, ...] | None = None, mcap=None,
-                 flush_period_s: float = 0.075, capacity: int = 512, every3d: int = 10):
-        self.rec, self.mcap = rec, mcap
-        self.entities, self.shapes = expand(table if table is not None else signal_table(session.robot))
-        self.scalar_entities = [e for e in self.entities if e.kind in SCALAR_KINDS]
-        self.other_entities = [e for e in self.entities if e.kind not in SCALAR_KINDS]
-        self.defaults = {s.key: s.default for s in (table or signal_table(session.robot)) if s.default is not None}
-        self.obj_every = {k: min(e.every for e in self.other_entities if e.columns[0].key == k)
+    def __init__(self, session, sink, table: tuple[Signal, ...] | None = None, flush_period_s: float = 0.1,
+                 capacity: int = 1024, every3d: int = 10):
+        self.sink = sink
+        self.table = table if table is not None else signal_table(session.robot)
+        entities, self.shapes = expand(self.table)
+        self.defaults = {s.key: s.default for s in self.table if s.default is not None}
+        self.obj_every = {k: min(e.every for e in entities if e.columns[0].key == k)
                           for k, s in self.shapes.items() if s is None}
         self.period, self.capacity, self.every3d = flush_period_s, capacity, every3d
         self.geometry = RobotGeometry(session.sim.model)
         self.seen: set[str] = set(self.defaults)
         self.warned: set[str] = set()
         self.pending = [k for k in self.shapes if k not in self.seen]
-        self.errors: list[str] = []
-        self.flush_wall_s = 0.0
-        self.flushes = 0
-        self._named: dict[str, tuple] = {}
-        self._boards_logged: dict[str, dict] = {}
+        self.capture_s = 0.0
         self._tick = 0
         self._n_events = len(session.events)
         self._n_hist = len(session.params.history)
         self._free: queue.SimpleQueue = queue.SimpleQueue()
-        self._todo: queue.SimpleQueue = queue.SimpleQueue()
         self._bind(self._new_batch())
         self._batch.boards.append((session.t, [b.as_dict() for b in session.terrain.boards]))
         self._boards_last = self._batch.boards[-1][1]
         self._last_flush = time.perf_counter()
         self._closed = False
-        self.log_static(session)
-        self._sender = ChunkSender(rec)
-        self._thread = threading.Thread(target=self._flush_loop, name="telemetry-flush", daemon=True)
-        self._thread.start()
 
-    # ----- per tick (control thread) ------------------------------------------------------------------
     def _new_batch(self) -> Batch:
+        make = getattr(self.sink, "new_batch", None)
+        if make is not None:
+            return make(self)
         return Batch(self.capacity, self.shapes, len(self.geometry.body_ids), self.every3d)
+
+    def layout_args(self) -> tuple:
+        """(capacity, shapes, n_bodies, every3d): what `Batch`/`batch_layout` need, for a writer elsewhere."""
+        return self.capacity, self.shapes, len(self.geometry.body_ids), self.every3d
 
     def _bind(self, b: Batch) -> None:
         self._batch = b
@@ -330,6 +358,7 @@ class Telemetry:
 
     def _adopt(self, key: str, value, i: int) -> None:
         """First sight of a key: check its shape, then capture it from now on."""
+        self.pending.remove(key)
         shape = self.shapes[key]
         if shape is not None:
             arr = np.asarray(value)
@@ -338,20 +367,19 @@ class Telemetry:
                     self.warned.add(key)
                     print(f"footlab: telemetry: signal {key!r} has shape {arr.shape} dtype {arr.dtype}, the table "
                           f"declares {shape}; not logged", file=sys.stderr)
-                self.pending.remove(key)
                 return
             self._batch.num[key][:i] = np.nan
-        self.pending.remove(key)
         self.seen.add(key)
         self._bind(self._batch)
 
     def __call__(self, session) -> None:
+        t0 = time.perf_counter()
         sig = session.controller.signals
         b, i, tick = self._batch, self._batch.n, self._tick
-        for key in self.pending:
-            if key in sig or key in SESSION_SOURCES:
-                self._adopt(key, sig[key] if key in sig else 0.0, i)
-                b = self._batch
+        if self.pending:
+            for key in list(self.pending):
+                if key in sig or key in SESSION_SOURCES:
+                    self._adopt(key, sig[key] if key in sig else 0.0, i)
         b.t[i] = sig.get("t", session.t)
         b.tick[i] = tick
         for key, buf, fill in self._fast:
@@ -369,6 +397,7 @@ class Telemetry:
         now = time.perf_counter()
         if b.n >= b.cap or now - self._last_flush >= self.period:
             self._submit(now)
+        self.capture_s += time.perf_counter() - t0
 
     def _capture_3d(self, session, b: Batch) -> None:
         d, j = session.sim.data, b.n3d
@@ -398,52 +427,76 @@ class Telemetry:
                 self._boards_last = snap
 
     def _submit(self, now: float) -> None:
-        self._todo.put(self._batch)
-        try:
-            b = self._free.get_nowait()
-        except queue.Empty:
-            b = self._new_batch()
+        self.sink.submit(self._batch, self)
+        b = self.sink.take_free() if hasattr(self.sink, "take_free") else None
+        if b is None:
+            try:
+                b = self._free.get_nowait()
+            except queue.Empty:
+                b = self._new_batch()
+        b.reset()
         self._bind(b)
         self._last_flush = now
 
-    def close(self, timeout_s: float = 60.0) -> None:
-        """Send what is buffered, stop the flush thread, finish the MCAP file."""
+    def release(self, b: Batch) -> None:
+        """The sink is done with `b` (any thread)."""
+        self._free.put(b)
+
+    def close(self) -> None:
+        """Hand the last partial batch to the sink (call from the ticking thread or after it stopped)."""
         if self._closed:
             return
         self._closed = True
         if not self._batch.empty:
-            self._todo.put(self._batch)
-        self._todo.put(None)
-        self._thread.join(timeout_s)
-        if self.mcap is not None:
-            self.mcap.close()
-        for e in self.errors[:3]:
-            print(f"footlab: telemetry: {e}", file=sys.stderr)
+            self.sink.submit(self._batch, self)
 
-    # ----- flush thread ----------------------------------------------------------------------------------
-    def _flush_loop(self) -> None:
-        while True:
-            b = self._todo.get()
-            if b is None:
-                return
-            t0 = time.perf_counter()
-            try:
-                self._write(b)
-                if self.mcap is not None:
-                    self.mcap.write_batch(self, b)
-            except Exception as e:  # keep the control loop alive; report at close
-                self.errors.append(f"flush failed: {type(e).__name__}: {e}")
-            self.flush_wall_s += time.perf_counter() - t0
-            self.flushes += 1
-            b.reset()
-            self._free.put(b)
+    def static_info(self, session) -> dict:
+        """What the writer needs once: the table, meshes, body paths, 2D foot geometry (picklable)."""
+        ctrl = session.controller
+        layout, sole = getattr(ctrl, "layout", None), getattr(ctrl, "sole_half", None)
+        return {"table": self.table, "meshes": self.geometry.meshes, "body_paths": self.geometry.body_paths,
+                "pads": None if layout is None else (np.asarray(layout.centres), np.asarray(layout.half_sizes)),
+                "sole_half": None if sole is None else tuple(float(x) for x in sole)}
 
-    def _write(self, b: Batch) -> None:
-        n, rec, out = b.n, self.rec, self._sender
+
+# ----- rerun side (writer process) ----------------------------------------------------------------------------
+class StreamWriter:
+    """Turns batch payloads into rerun chunks: one chunk per entity and batch (and MCAP messages).
+
+    Args:
+        rec: the recording stream (its sinks: file, gRPC server).
+        static: `Telemetry.static_info()`.
+        mcap: an app.mcap_writer.McapWriter or None.
+    """
+
+    def __init__(self, rec: rr.RecordingStream, static: dict, mcap=None):
+        self.rec, self.mcap = rec, mcap
+        self.entities, self.shapes = expand(static["table"])
+        self.scalar_entities = [e for e in self.entities if e.kind in SCALAR_KINDS]
+        self.other_entities = [e for e in self.entities if e.kind not in SCALAR_KINDS]
+        self.body_paths = static["body_paths"]
+        self.out = ChunkSender(rec)
+        self._named: dict[str, tuple] = {}
+        self._boards_logged: dict[str, dict] = {}
+        self.log_static(static)
+
+    def columns(self, e: Entity, p: dict) -> tuple[np.ndarray | None, tuple[str, ...]]:
+        """(n, k) values of the entity's columns present in payload `p`, and their names (None if none)."""
+        cols = [c for c in e.columns if c.key in p["num"]]
+        if not cols:
+            return None, ()
+        n = p["n"]
+        data = np.empty((n, len(cols)))
+        for j, c in enumerate(cols):
+            data[:, j] = p["num"][c.key].reshape(n, -1)[:, c.flat]
+        return data, tuple(c.name for c in cols)
+
+    def write(self, p: dict) -> None:
+        n, rec, out = p["n"], self.rec, self.out
         if n:
-            t = out.time(b.t[:n])
+            t = out.time(p["t"])
             for e in self.scalar_entities:
-                data, names = self.columns(e, b)
+                data, names = self.columns(e, p)
                 if data is None:
                     continue
                 if self._named.get(e.path) != names:
@@ -452,67 +505,63 @@ class Telemetry:
                     self._named[e.path] = names
                 out.scalars(e.path, t, data)
             for e in self.other_entities:
-                if e.columns[0].key in self.seen:
-                    self._write_other(e, b)
-        if b.n3d:
-            t3 = out.time(b.t3d[:b.n3d])
-            for j, path in enumerate(self.geometry.body_paths):
-                out.transforms(path, t3, b.xpos[:b.n3d, j], b.xquat[:b.n3d, j][:, [1, 2, 3, 0]])
-        self._write_events(b)
+                key = e.columns[0].key
+                if key in p["num"] or key in p["obj"]:
+                    self._write_other(e, p)
+        if p["n3d"]:
+            t3 = out.time(p["t3d"])
+            for j, path in enumerate(self.body_paths):
+                out.transforms(path, t3, p["xpos"][:, j], p["xquat"][:, j][:, [1, 2, 3, 0]])
+        self._write_events(p)
+        if self.mcap is not None:
+            self.mcap.write_payload(self, p)
 
-    def columns(self, e: Entity, b: Batch) -> tuple[np.ndarray | None, tuple[str, ...]]:
-        """(n, k) values of the entity's present columns and their names (None when none is present)."""
-        cols = [c for c in e.columns if c.key in self.seen]
-        if not cols:
-            return None, ()
-        data = np.empty((b.n, len(cols)))
-        for j, c in enumerate(cols):
-            data[:, j] = b.num[c.key].reshape(b.cap, -1)[:b.n, c.flat]
-        return data, tuple(c.name for c in cols)
-
-    def _write_other(self, e: Entity, b: Batch) -> None:
+    def _write_other(self, e: Entity, p: dict) -> None:
         key, f = e.columns[0].key, e.columns[0].flat
-        rows = np.flatnonzero(b.tick[:b.n] % e.every == 0)
+        if e.kind == "lines2d":
+            rows_vals = [(r, v) for r, v in p["obj"].get(key, []) if p["tick"][r] % e.every == 0]
+            rows = np.array([r for r, _ in rows_vals], np.int64)
+        else:
+            rows = np.flatnonzero(p["tick"] % e.every == 0)
         if not len(rows):
             return
-        out = self._sender
-        t = out.time(b.t[rows])
+        out = self.out
+        t = out.time(p["t"][rows])
         if e.kind == "tensor":
-            out.send(e.path, t, dict([tensor_column(b.num[key][rows, f]).pair()]))
+            out.send(e.path, t, dict([tensor_column(p["num"][key][rows, f]).pair()]))
         elif e.kind == "points2d":  # foot frame (toe up), or a phase portrait (x right, x-dot up)
-            p = b.num[key][rows, f] if e.foot is not None else b.num[key][rows]
-            ok = np.isfinite(p).all(axis=1)
-            uv = foot_view(p[ok]) if e.foot is not None else p[ok] * [1.0, -1.0]
+            v = p["num"][key][rows, f] if e.foot is not None else p["num"][key][rows]
+            ok = np.isfinite(v).all(axis=1)
+            uv = foot_view(v[ok]) if e.foot is not None else v[ok] * [1.0, -1.0]
             out.points2d(e.path, t, uv.reshape(-1, 2), ok.astype(np.int64))
         elif e.kind == "pads2d":
-            closed = b.num[key][rows, f] > 0.5  # (m, 4)
+            closed = p["num"][key][rows, f] > 0.5  # (m, 4)
             out.colors2d(e.path, t, np.where(closed, 0x2CA02CFF, 0xD9D9D9FF).astype(np.uint32).ravel(),
                          np.full(len(rows), closed.shape[1], np.int64))
         elif e.kind == "lines2d":
             strips, lengths = [], []
-            for r in rows:
-                v = b.obj[key][r]
+            for _, v in rows_vals:
                 segs = [] if v is None or len(v) <= f or v[f] is None else list(v[f])
                 strips += [foot_view(np.asarray(sg, float).reshape(-1, 2)) for sg in segs]
                 lengths.append(len(segs))
             out.strips2d(e.path, t, strips, np.array(lengths, np.int64))
 
-    def _write_events(self, b: Batch) -> None:
+    def _write_events(self, p: dict) -> None:
         import json
 
         rec = self.rec
-        for t, kind, text in b.events:
+        for t, kind, text in p["events"]:
             if kind == "param":
                 continue  # logged from the parameter history, with the old value
             rec.set_time(TIMELINE, duration=float(t))
             level = "ERROR" if kind in ("fall", "sim_diverged") else "INFO"
             rec.log(f"events/{kind}", rr.TextLog(f"{kind}: {text}", level=level))
-        for t, name, old, new in b.params:
+        for t, name, old, new in p["params"]:
             rec.set_time(TIMELINE, duration=float(t))
             rec.log("events/param", rr.TextLog(f"{name}: {old:g} -> {new:g}", level="INFO"))
             rec.log("meta/param_change", rr.TextDocument(json.dumps(
                 {"t": t, "name": name, "old": old, "new": new})))
-        for t, boards in b.boards:
+        for t, boards in p["boards"]:
             rec.set_time(TIMELINE, duration=float(t))
             names = {d["name"] for d in boards}
             for d in boards:
@@ -524,33 +573,30 @@ class Telemetry:
                 rec.log(f"world/boards/{gone}", rr.Clear(recursive=True))
                 del self._boards_logged[gone]
 
-    # ----- static content -------------------------------------------------------------------------------
-    def log_static(self, session) -> None:
+    def log_static(self, static: dict) -> None:
         """The robot meshes, the floor and the 2D foot outlines: once, static."""
         rec = self.rec
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        for m in self.geometry.meshes:
+        for m in static["meshes"]:
             rec.log(m.path, rr.Mesh3D(vertex_positions=m.vertices, triangle_indices=m.faces,
                                       vertex_normals=m.normals, albedo_factor=m.rgba), static=True)
         fv, ff, fn = box_mesh(np.array([20.0, 4.0, 0.0005]))
         rec.log("world/floor", rr.Mesh3D(vertex_positions=fv + [15.0, 0.0, -0.0005], triangle_indices=ff,
                                          vertex_normals=fn, albedo_factor=[0.55, 0.6, 0.65, 1.0]), static=True)
-        ctrl = session.controller
-        layout, sole = getattr(ctrl, "layout", None), getattr(ctrl, "sole_half", None)
         for foot in FEET:
-            if sole is not None:
-                hx, hy = sole
+            if static["sole_half"] is not None:
+                hx, hy = static["sole_half"]
                 corners = np.array([[hx, hy], [hx, -hy], [-hx, -hy], [-hx, hy], [hx, hy]])
                 rec.log(f"feet/{foot}/sole/outline", rr.LineStrips2D([foot_view(corners)],
                                                                      colors=[0x606060FF]), static=True)
-            if layout is not None:
-                half = np.asarray(layout.half_sizes)[:, ::-1]
+            if static["pads"] is not None:
+                centres, half = static["pads"]
                 # Static data would shadow the per-tick colours: only the geometry is static.
-                rec.log(f"feet/{foot}/sole/pads", rr.Boxes2D(centers=foot_view(layout.centres), half_sizes=half),
+                rec.log(f"feet/{foot}/sole/pads", rr.Boxes2D(centers=foot_view(centres), half_sizes=half[:, ::-1]),
                         static=True)
 
     def log_board(self, d: dict) -> None:
-        """A board's mesh and pose at the current time of the flush thread."""
+        """A board's mesh and pose at the stream's current time."""
         v, f, nrm = box_mesh(np.array([d["length"], d["width"], d["height"]]) / 2)
         path = f"world/boards/{d['name']}"
         yaw = d.get("yaw", 0.0)

@@ -20,6 +20,7 @@ See also: `app.meshes` (geoms to meshes), `app.presets` (TOML presets), `app.ben
 from __future__ import annotations
 
 import collections
+import html
 import logging
 import math
 import re
@@ -255,7 +256,7 @@ class Workbench:
         self._synced: dict[str, float] = {}
         self._history_text = ""
         self.session_hooks: list[Callable[[Any], None]] = []
-        self.messages: collections.deque = collections.deque(maxlen=6)
+        self.messages: collections.deque = collections.deque(maxlen=3)
         self.stats = LoopStats()
         self.frames_sent = 0
         self._rerun_url: str | None = None
@@ -432,6 +433,7 @@ class Workbench:
         try:
             lines = [f"{'⚠️' if lv == 'error' else 'ℹ️'} t={tt:.3f} s: {msg}" for tt, lv, msg in self.messages]
             self._gui["messages"].content = "  \n".join(lines)
+            self._gui["messages"].visible = True
             clients = [client] if client is not None else list(self.server.get_clients().values())
             for c in clients:
                 try:
@@ -479,8 +481,8 @@ class Workbench:
         srv.initial_camera.look_at = (0.0, 0.0, 0.6)
         srv.scene.configure_environment_map("warehouse", environment_intensity=0.35)
         srv.scene.configure_default_lights(True, cast_shadow=True)
-        g["status"] = srv.gui.add_markdown("starting…")
-        g["messages"] = srv.gui.add_markdown("")
+        g["status"] = srv.gui.add_html("<div>starting…</div><div>&nbsp;</div><div>&nbsp;</div>")
+        g["messages"] = srv.gui.add_markdown("", visible=False)
         g["rerun"] = srv.gui.add_markdown("", visible=False)
         tabs = srv.gui.add_tab_group()
         with tabs.add_tab("Run", viser.Icon.PLAYER_PLAY):
@@ -913,15 +915,18 @@ class Workbench:
         phase = "-" if step is None else (f"step {step}, " + ("double support" if ds or swing in (None, -1)
                                                                 else f"{FEET[int(swing)]} swing"))
         if status == "fell":
-            state = f"**FELL** ({reason}) — press Reset"
+            state = f"<b style='color:#d00'>fell</b>: {html.escape(reason)} — press Reset"
         elif done:
-            state = "**finished** (end of the plan) — press Reset"
+            state = "<b>finished</b> (end of the plan) — press Reset"
         else:
-            state = "**paused**" if paused else "**walking**"
-        slip = f" · behind real time {st.resyncs}x ({st.resync_s:.1f} s)" if st.resyncs else ""
-        self._gui["status"].content = (
-            f"{self.robot} · {self.scenario} [{s.variant}] — {state}  \n"
-            f"t = {t:.3f} s · RTF {rtf:.2f} · controller {med:.0f} µs · {phase}{slip}")
+            state = "<b>walking</b>" + (" · <b style='color:#c60'>paused</b>" if paused else "")
+        slip = f" · <span style='color:#c60'>behind real time {st.resyncs}x ({st.resync_s:.1f} s)</span>" \
+            if st.resyncs else ""
+        line = "<div style='white-space:nowrap;overflow:hidden;text-overflow:ellipsis'>{}</div>"
+        self._gui["status"].content = "".join(line.format(x) for x in (
+            state,
+            f"t = {t:.3f} s · RTF {rtf:.2f} · controller {med:.0f} µs{slip}",
+            f"{phase} · {self.robot} · {self.scenario} [{s.variant}]"))
         self._sync_param_controls()
         self._update_history()
 

@@ -21,7 +21,7 @@ from controllers import (hume_estimator, hume_internal_force, hume_joint_control
                          hume_tasks, hume_wbosc)
 from controllers import hume_internal_force as hif
 from controllers import hume_wbosc as wb
-from controllers.hume_estimator import LegOdometry, MocapImuEstimator
+from controllers.hume_estimator import BasePosition, LegOdometry, MocapImuEstimator
 from controllers.hume_lipm import analyse
 from controllers.hume_model import HumeModel, full_configuration, full_velocity
 from controllers.hume_pip import FlatSurface, HeightSurface, PipPlanner
@@ -41,8 +41,6 @@ CORE_PARAMS: list[Param] = [
     Param("goal.y", 0.0, -5.0, 5.0, "m", "y_d", "(18)", SECTION, "goal y, relative to the initial CoM"),
     Param("goal.speed", 0.0, -1.0, 1.0, "m/s", "", "Fig. 5", SECTION, "speed of the moving goal along x"),
     Param("goal.x_end", 0.0, -5.0, 10.0, "m", "", "Fig. 5", SECTION, "moving goal stops here (relative; 0 = no limit)"),
-    Param("sm.init_shift", 0.3, 0.0, 0.9, "1", "", "Sec. VI-A", SECTION,
-          "supported start: lateral CoM shift towards the first stance foot, fraction of the way"),
     Param("planner.switch_delay", 0.032, 0.0, 0.1, "s", "", "Fig. 4", SECTION,
           "PIP foot switch after nominal touchdown: land transition + half the dual support (Table II)"),
     Param("internal.f_ref", 0.0, -300.0, 300.0, "N", "F_int,ref", "(4), (10)", SECTION,
@@ -85,6 +83,7 @@ class HumeController:
         self.swing_traj = SwingTrajectory(self.p)
         self.estimator = MocapImuEstimator(self.hm.led_positions_body(), self.p, dt)
         self.odometry = LegOdometry(self.hm)
+        self.base_pos = BasePosition(self.p, dt)
         self.f_int_filter = hif.FirstOrderLowPass(self.p["internal.filter_hz"], dt)
         self.pid: dict[str, wb.TaskPid] = {}
         self.signals: dict[str, object] = {}
@@ -133,7 +132,7 @@ class HumeController:
     def _estimate(self, s: HumeSensorFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q (13,), v (12,), R) from the estimator or, by switch, the simulator's truth."""
         R_est = self.estimator.step(s.t, s.gyro_body, s.mocap)
-        r_rel, J_rel = self.odometry.relative_feet(s.q)
+        self.R_est = R_est
         if self.p["estimator.use_truth"] > 0.5 and s.truth_quat_wxyz is not None:
             w, x, y, z = s.truth_quat_wxyz
             R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
@@ -144,16 +143,19 @@ class HumeController:
             if not self.estimator.initialized:
                 return None, None, None
             R, omega = R_est, s.gyro_body
-            if not self.odometry.anchor:  # start: anchor both feet from the first mocap fit
-                p0 = self.estimator.base_position()
-                for f in (RIGHT, LEFT):
-                    self.odometry.set_anchor(f, p0 + R @ r_rel[f])
-            p_base, v_base = self.odometry.estimate(R, omega, s.q, s.qd, r_rel, J_rel)
-        self._r_rel = r_rel
-        self.R_est = R_est
+            r_rel, J_rel = self.odometry.relative_feet(s.q)
+            v_base = LegOdometry.velocity(R, omega, s.qd, r_rel, J_rel, self.contact_feet())
+            est = self.estimator
+            p_base = self.base_pos.step(s.t, v_base, est.p_base_measured if est.fresh else None, est.t_past)
         q = full_configuration(p_base, R, s.q)
         v = full_velocity(R, v_base, omega, s.qd)
         return q, v, R
+
+    def contact_feet(self) -> tuple[int, ...]:
+        """Feet the state machine has on the ground (for leg odometry)."""
+        if self.sm.phase in (Phase.LIFT, Phase.LAND):
+            return (self.sm.stance,)
+        return (RIGHT, LEFT)
 
     # ----- references ---------------------------------------------------------------------------------
     def goal(self, t: float) -> np.ndarray:
@@ -204,13 +206,7 @@ class HumeController:
         return pid
 
     def _dual_stack(self, hold: bool, t: float) -> TaskStack:
-        com_y = None
-        if self.sm.phase == Phase.INIT:
-            st = self.hm.p_foot[self.sm.stance]
-            mid = 0.5 * (self.hm.p_foot[0] + self.hm.p_foot[1])
-            y_des = mid[1] + self.p["sm.init_shift"] * (st[1] - mid[1])
-            com_y = (y_des, 0.0, 0.0)
-        return hume_tasks.dual_task(self.hm, self.com_height_ref(), self.yaw_des, com_y)
+        return hume_tasks.dual_task(self.hm, self.com_height_ref(), self.yaw_des)
 
     def _hold_stack(self, t: float) -> TaskStack:
         return hume_tasks.hold_task(self.hm, self.hold_com_ref(t))
@@ -266,7 +262,6 @@ class HumeController:
             self.foot_hold = hm.p_foot[sm.swing].copy()
             self.plan = None
         elif ph == Phase.LIFT:
-            self.odometry.release(sm.swing)
             self.swing_traj.start_lift(hm.p_foot[sm.swing])
         elif ph == Phase.LAND:
             p_d, v_d, _ = self.swing_traj.lift(self.p["sm.lift"], self.p["sm.lift"])
@@ -275,7 +270,6 @@ class HumeController:
                 self._run_planner(t)
         elif ph == Phase.LAND_TRANS:
             self.foot_hold = hm.p_foot[sm.swing].copy()
-            self.odometry.set_anchor(sm.swing, hm.p_foot[sm.swing])
             # (2): run the dual-support controller once for f_dual->single of the landed foot
             ts = self._dual_stack(False, t)
             tau_dual, cd = self._wbosc((RIGHT, LEFT), ts, "dual", t, integrate=False)

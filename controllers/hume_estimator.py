@@ -11,8 +11,9 @@ derivative of A only at A = I. The rigid-body kinematics are Ȧ = A [ω_body ×]
 propagate A <- A exp([ω Δt ×]) (the same to first order at A = I). The translation x is held, as in (58).
 
 The position and linear velocity of the floating base are not in Appendix C; the paper computes the CoM velocity
-"from the IMU signal and the joint encoders" (Sec. VI-A). We do leg odometry: the stance feet are anchored in the
-world where they touched down, and p_base = p_foot - R r_foot(q), v_base = -R (ω × r_foot + J_foot(q) q̇).
+"from the IMU signal and the joint encoders" (Sec. VI-A). We do leg odometry for the velocity (stance feet at
+rest: v_base = -R (ω × r_foot + J_foot(q) q̇)) and take the position from the same delayed mocap fit (its
+translation x^k), bridged to the present with the odometry velocity (`BasePosition`).
 """
 from __future__ import annotations
 
@@ -71,13 +72,13 @@ def regressor(pattern: np.ndarray) -> np.ndarray:
 
 
 def affine_fit(pattern: np.ndarray, leds: np.ndarray, visible: np.ndarray, A_prior: np.ndarray,
-               lam: float) -> tuple[np.ndarray, np.ndarray]:
+               lam: float, Rg: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(57): regularised least-squares affine transform (x (3,), A (3, 3)) from the visible LEDs.
 
     pattern: (7, 3) z_i, centred; leds: (7, 3) measured ŷ_i (world); visible: (7,) bool (the knock-out (54));
-    A_prior: Ã(k|k-p) of (58); lam: λ of (55).
+    A_prior: Ã(k|k-p) of (58); lam: λ of (55); Rg: the regressor (53) of `pattern`, if precomputed.
     """
-    Rg = regressor(pattern)
+    Rg = regressor(pattern) if Rg is None else Rg
     rows = np.repeat(visible, 3)  # (K_o ⊗ I3) R
     Rr = np.vstack([Rg[rows], np.hstack([np.zeros((9, 3)), np.eye(9)])])  # (56)
     w = np.concatenate([np.ones(int(rows.sum())), lam * np.ones(9)])  # (55)
@@ -91,9 +92,13 @@ def propagate(R: np.ndarray, gyro_samples: list[tuple[float, np.ndarray]], t0: f
               dt: float) -> np.ndarray:
     """R(t1) from R(t0) with body-frame gyro samples (t_i, ω_i), each held for dt (the corrected (58))."""
     for ti, wi in gyro_samples:
-        a, b = max(ti, t0), min(ti + dt, t1)
-        if b > a:
-            R = R @ _exp3(wi * (b - a))
+        if ti + dt <= t0:
+            continue
+        if ti >= t1:
+            break
+        h = min(ti + dt, t1) - max(ti, t0)
+        if h > 0.0:
+            R = R @ _exp3(wi * h)
     return R
 
 
@@ -107,6 +112,7 @@ class MocapImuEstimator:
     def __init__(self, pattern_body: np.ndarray, values: dict[str, float], dt: float):
         self.centroid_body = pattern_body.mean(axis=0)
         self.pattern = pattern_body - self.centroid_body  # Σ z_i = 0 (App. C)
+        self.Rg = regressor(self.pattern)
         self.values = values
         self.dt = dt
         self.gyro: deque[tuple[float, np.ndarray]] = deque()
@@ -116,18 +122,18 @@ class MocapImuEstimator:
         self.t_past = 0.0
         self.initialized = False
         self.updates = 0
-
-    def base_position(self) -> np.ndarray:
-        """Torso origin in the world from the last mocap fit (5 ms old) and the current orientation."""
-        return self.x_centroid - self.R @ self.centroid_body
+        self.p_base_measured = np.zeros(3)
+        self.fresh = False  # a mocap correction happened in the last step
 
     def step(self, t: float, gyro_body: np.ndarray, mocap: MocapFrame | None) -> np.ndarray:
         """Add this tick's gyro sample (and mocap frame, if one arrived); return the current R."""
         self.gyro.append((t, gyro_body.copy()))
         while self.gyro and self.gyro[0][0] < t - self.values["estimator.history_s"]:
             self.gyro.popleft()
+        self.fresh = False
         if mocap is not None and int(mocap.visible.sum()) >= 3:
             self._correct(mocap, t)
+            self.fresh = True
         elif self.initialized:
             self.R = self.R @ _exp3(gyro_body * self.dt)
         return self.R
@@ -136,31 +142,32 @@ class MocapImuEstimator:
         lam = self.values["estimator.lambda"]
         samples = list(self.gyro)
         if not self.initialized:
-            x, A = affine_fit(self.pattern, f.led_world, f.visible, np.eye(3), 0.0)
+            x, A = affine_fit(self.pattern, f.led_world, f.visible, np.eye(3), 0.0, self.Rg)
             A_hat = closest_rotation_bar_itzhack(A)
             self.initialized = True
         else:
             A_prior = propagate(self.R_past, samples, self.t_past, f.t_measured, self.dt)  # (58), corrected
-            x, A = affine_fit(self.pattern, f.led_world, f.visible, A_prior, lam)  # (57)
+            x, A = affine_fit(self.pattern, f.led_world, f.visible, A_prior, lam, self.Rg)  # (57)
             A_hat = closest_rotation_bar_itzhack(A)
         self.R_past, self.t_past, self.x_centroid = A_hat, f.t_measured, x
+        self.p_base_measured = x - A_hat @ self.centroid_body  # torso origin at t_measured
         self.R = propagate(A_hat, samples, f.t_measured, t + self.dt, self.dt)
         self.updates += 1
 
 
 class LegOdometry:
-    """Base position and linear velocity from the anchored stance feet, joint encoders and the orientation."""
+    """Base linear velocity from the stance feet, joint encoders and the gyro: v = -R (ω × r_f + J_f(q) q̇)."""
 
     def __init__(self, hm: HumeModel):
         self.model = hm.model
         self.data = hm.model.createData()
         self.feet = hm.foot_frames
-        self.anchor: dict[int, np.ndarray] = {}
+        self._q = np.zeros(13)
+        self._q[6] = 1.0
 
     def relative_feet(self, q_act: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(r (2, 3), J (2, 3, 6)): feet relative to the torso and their joint Jacobians, torso frame."""
-        q = np.zeros(13)
-        q[6] = 1.0
+        q = self._q
         q[7:] = q_act
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
@@ -171,17 +178,44 @@ class LegOdometry:
             J[i] = pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)[:3, 6:]
         return r, J
 
-    def set_anchor(self, foot: int, p_world: np.ndarray) -> None:
-        self.anchor[foot] = np.asarray(p_world, float).copy()
+    @staticmethod
+    def velocity(R: np.ndarray, omega_body: np.ndarray, qd_act: np.ndarray, r: np.ndarray, J: np.ndarray,
+                 stance: tuple[int, ...]) -> np.ndarray:
+        """v_base_world (3,) averaged over the stance feet (each assumed at rest)."""
+        w = omega_body
+        acc = np.zeros(3)
+        for f in stance:
+            rf = r[f]
+            acc += np.array([w[1] * rf[2] - w[2] * rf[1], w[2] * rf[0] - w[0] * rf[2], w[0] * rf[1] - w[1] * rf[0]])
+            acc += J[f] @ qd_act
+        return -(R @ acc) / len(stance)
 
-    def release(self, foot: int) -> None:
-        self.anchor.pop(foot, None)
 
-    def estimate(self, R: np.ndarray, omega_body: np.ndarray, q_act: np.ndarray, qd_act: np.ndarray,
-                 r: np.ndarray, J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(p_base_world (3,), v_base_world (3,)) averaged over the anchored feet."""
-        ps, vs = [], []
-        for f, a in self.anchor.items():
-            ps.append(a - R @ r[f])
-            vs.append(-R @ (np.cross(omega_body, r[f]) + J[f] @ qd_act))
-        return np.mean(ps, axis=0), np.mean(vs, axis=0)
+class BasePosition:
+    """Base position: the last mocap fit (delayed) plus the leg-odometry velocity integrated over the delay.
+
+    p(t) = p_mocap(t_k) + ∫_{t_k}^{t} v_odo dt, re-anchored at every mocap frame; between frames p += v_odo dt.
+    This is the position counterpart of Appendix C's delayed-measurement handling (our addition: the paper gives
+    the orientation only; its mocap reports the global LED positions, Sec. III-A).
+    """
+
+    def __init__(self, values: dict[str, float], dt: float):
+        self.values = values
+        self.dt = dt
+        self.history: deque[tuple[float, np.ndarray]] = deque()
+        self.p = np.zeros(3)
+        self.initialized = False
+
+    def step(self, t: float, v_world: np.ndarray, p_mocap: np.ndarray | None, t_mocap: float) -> np.ndarray:
+        self.history.append((t, v_world.copy()))
+        while self.history and self.history[0][0] < t - self.values["estimator.history_s"]:
+            self.history.popleft()
+        if p_mocap is not None:
+            p = p_mocap.copy()
+            for ti, vi in self.history:
+                if ti + self.dt > t_mocap:
+                    p += vi * (min(ti + self.dt, t + self.dt) - max(ti, t_mocap))
+            self.p, self.initialized = p, True
+        elif self.initialized:
+            self.p = self.p + v_world * self.dt
+        return self.p

@@ -2,10 +2,15 @@
 
 Each of Hume's six DSPs closes a torque loop on the spring-deflection torque τ_s of its series-elastic actuator:
 
-    τ_m = τ_des + K_P (τ_des - τ_s) + K_I ∫(τ_des - τ_s) dt - B_m θ̇_m
+    τ_m = β τ_des + K_P (τ_des - τ_s) + K_I ∫(τ_des - τ_s) dt - B_m (θ̇_m - γ q̇)
 
-(feed-forward + proportional torque feedback + integral + motor-velocity feedback, the structure of the passive SEA
-torque controllers of [38] and [2]). τ_m is the motor torque reflected to the joint side, θ̇_m the motor velocity
+(feed-forward β + proportional torque feedback + integral + motor-velocity feedback, the structure of the passive
+SEA torque controllers of [38] and [2]). We calibrate the stance loop to Fig. 7, the only torque-tracking figure of
+the paper: "around 20 N m of torque tracking error" on a stance knee commanded to -60 N m. A pure torque feedback
+(β = 0) with K_P = 2 leaves exactly 60/(1 + 2) = 20 N m at steady state; with β = 1 the error would be friction
+only, a few N m. With γ = 0 the damping is pure motor-velocity feedback; in our plant that
+makes every swing-leg torque lag by B_m q̇ / (1 + K_P) (several N m at swing speeds, more than the swing torques
+themselves), so the default γ = 1 damps the spring-deflection rate θ̇_m - q̇ instead (a torque-rate feedback). τ_m is the motor torque reflected to the joint side, θ̇_m the motor velocity
 reflected to the joint side. Sec. IV-A schedules the gains by the joint's load: stance-leg hip and knee joints run
 proportional + motor-velocity feedback only (integral OFF, the detuned loops that make feed-forward internal forces
 miss); swing-leg joints switch the integral ON to overcome friction and stiction; the abduction joints keep a
@@ -16,7 +21,7 @@ which depend on the unpublished motor, gear and spring constants of Hume's actua
 to a model whose actuator constants differ, so this module keeps Table I's STRUCTURE (which joints, stance vs
 swing, integral on/off, swing gains above stance gains, per-leg asymmetry not reproduced) with dimensionless K_P
 and K_I in [1/s] chosen for the SEA plant of app/hume_sim.py, and records Table I's numbers in the docs.
-The defaults detune the stance loops to a torque bandwidth of about 10 Hz, as in Fig. 7's ~20 N m stance errors.
+Swing gains keep Table I's swing/stance ratios (hip x1.36, knee x2.26, abduction x1.09).
 
 See also: app/hume_sim.py (the SEA plant this runs in, every physics substep).
 """
@@ -33,32 +38,37 @@ CLASS_OF_JOINT = np.array([0, 1, 2, 0, 1, 2])  # HUME_JOINTS -> JOINT_CLASSES
 # Table I (DSP units), kept for reference: stance K_P,τ abduction 2.84, hip 43, knee 22; K_I,τ 0.15, 0, 0.
 # Swing K_P,τ abduction 3.09, hip 58.57 (R) / 32.70 (L), knee 49.75 (R) / 26.1 (L); K_I,τ 0.19, 5.86/3.48, 6.85/4.15.
 PARAMS: list[Param] = [
-    Param("joint.kp_stance_abduction", 1.0, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
+    Param("joint.feedforward", 0.0, 0.0, 1.0, "1", "β", "Fig. 2", SECTION,
+          "feed-forward share of τ_des in the motor command (0: pure torque feedback, which with K_P = 2 gives the "
+          "~20 N m stance error at 60 N m of Fig. 7)"),
+    Param("joint.kp_stance_abduction", 2.0, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
           "stance abduction torque P gain (Table I: 2.84 DSP units)"),
-    Param("joint.kp_stance_hip", 1.0, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
+    Param("joint.kp_stance_hip", 3.0, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
           "stance hip torque P gain (Table I: 43 DSP units)"),
-    Param("joint.kp_stance_knee", 1.0, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
-          "stance knee torque P gain (Table I: 22 DSP units)"),
-    Param("joint.ki_stance_abduction", 10.0, 0.0, 200.0, "1/s", "K_I,τ", "Fig. 2", SECTION,
+    Param("joint.kp_stance_knee", 2.0, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
+          "stance knee torque P gain (Table I: 22 DSP units; Fig. 7: ~20 N m error at 60 N m)"),
+    Param("joint.ki_stance_abduction", 20.0, 0.0, 500.0, "1/s", "K_I,τ", "Fig. 2", SECTION,
           "stance abduction torque integral gain (Table I: 0.15, nonzero)"),
-    Param("joint.ki_stance_hip", 0.0, 0.0, 200.0, "1/s", "K_I,τ", "Sec. IV-A", SECTION,
+    Param("joint.ki_stance_hip", 0.0, 0.0, 500.0, "1/s", "K_I,τ", "Sec. IV-A", SECTION,
           "stance hip torque integral gain: OFF in stance (Table I: 0)"),
-    Param("joint.ki_stance_knee", 0.0, 0.0, 200.0, "1/s", "K_I,τ", "Sec. IV-A", SECTION,
+    Param("joint.ki_stance_knee", 0.0, 0.0, 500.0, "1/s", "K_I,τ", "Sec. IV-A", SECTION,
           "stance knee torque integral gain: OFF in stance (Table I: 0)"),
-    Param("joint.kp_swing_abduction", 2.0, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
-          "swing abduction torque P gain (Table I: 3.09)"),
-    Param("joint.kp_swing_hip", 2.0, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
-          "swing hip torque P gain (Table I: 58.57 R / 32.70 L)"),
-    Param("joint.kp_swing_knee", 2.0, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
-          "swing knee torque P gain (Table I: 49.75 R / 26.1 L)"),
-    Param("joint.ki_swing_abduction", 30.0, 0.0, 200.0, "1/s", "K_I,τ", "Sec. IV-A", SECTION,
+    Param("joint.kp_swing_abduction", 2.2, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
+          "swing abduction torque P gain (Table I: 3.09, x1.09 of stance)"),
+    Param("joint.kp_swing_hip", 4.0, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
+          "swing hip torque P gain (Table I: 58.57 R / 32.70 L, x1.36 of stance)"),
+    Param("joint.kp_swing_knee", 4.5, 0.0, 20.0, "1", "K_P,τ", "Fig. 2", SECTION,
+          "swing knee torque P gain (Table I: 49.75 R / 26.1 L, x2.26 of stance)"),
+    Param("joint.ki_swing_abduction", 60.0, 0.0, 500.0, "1/s", "K_I,τ", "Sec. IV-A", SECTION,
           "swing abduction torque integral gain: ON in swing (Table I: 0.19)"),
-    Param("joint.ki_swing_hip", 30.0, 0.0, 200.0, "1/s", "K_I,τ", "Sec. IV-A", SECTION,
+    Param("joint.ki_swing_hip", 100.0, 0.0, 500.0, "1/s", "K_I,τ", "Sec. IV-A", SECTION,
           "swing hip torque integral gain: ON in swing (Table I: 5.86 R / 3.48 L)"),
-    Param("joint.ki_swing_knee", 30.0, 0.0, 200.0, "1/s", "K_I,τ", "Sec. IV-A", SECTION,
+    Param("joint.ki_swing_knee", 100.0, 0.0, 500.0, "1/s", "K_I,τ", "Sec. IV-A", SECTION,
           "swing knee torque integral gain: ON in swing (Table I: 6.85 R / 4.15 L)"),
-    Param("joint.motor_damping", 5.0, 0.0, 50.0, "N m s/rad", "B_m", "Sec. IV-A", SECTION,
-          "motor-velocity feedback gain (joint side): damps the SEA resonance"),
+    Param("joint.motor_damping", 12.0, 0.0, 100.0, "N m s/rad", "B_m", "Sec. IV-A", SECTION,
+          "motor-velocity feedback gain (joint side): damps the SEA resonance (ζ ≈ 0.35 at K_P = 2)"),
+    Param("joint.damping_joint_comp", 1.0, 0.0, 1.0, "1", "γ", "Sec. IV-A", SECTION,
+          "motor-velocity feedback acts on θ̇_m - γ q̇: γ = 0 pure motor velocity, 1 spring-deflection rate (default)"),
     Param("joint.integral_limit", 20.0, 0.0, 200.0, "N m", "", "Fig. 2", SECTION,
           "anti-windup bound of K_I ∫e per joint"),
 ]
@@ -74,7 +84,6 @@ class SeaTorqueController:
     def __init__(self, values: dict[str, float]):
         self.values = values
         self.integral = np.zeros(6)
-        self._stance_prev = np.ones(6, bool)
 
     def gains(self, stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(K_P (6,), K_I (6,)) for the stance mask (6,) bool: the gain schedule of Sec. IV-A."""
@@ -92,12 +101,15 @@ class SeaTorqueController:
         self.integral[:] = 0.0
 
     def motor_torque(self, tau_des: np.ndarray, tau_spring: np.ndarray, motor_vel: np.ndarray,
-                     stance: np.ndarray, kp: np.ndarray, ki: np.ndarray, dt: float) -> np.ndarray:
-        """τ_m of the module docstring for one DSP sample of length dt [s]. All (6,), joint side."""
+                     joint_vel: np.ndarray, kp: np.ndarray, ki: np.ndarray, dt: float) -> np.ndarray:
+        """τ_m of the module docstring for one DSP sample of length dt [s]. All (6,), joint side.
+
+        Anti-windup: the integral is bounded so that |K_I ∫e| <= joint.integral_limit, and it is cleared on joints
+        whose K_I is off (stance hip and knee).
+        """
         e = tau_des - tau_spring
-        self.integral += np.where(ki > 0.0, e * dt, 0.0)
-        lim = self.values["joint.integral_limit"]
-        i_term = np.clip(ki * self.integral, -lim, lim)
-        # anti-windup: hold the integrator where its term saturates, and forget it where K_I is off
-        self.integral = np.where(ki > 0.0, i_term / np.maximum(ki, 1e-12), 0.0)
-        return tau_des + kp * e + i_term - self.values["joint.motor_damping"] * motor_vel
+        bound = self.values["joint.integral_limit"] / np.maximum(ki, 1e-9)
+        self.integral = np.minimum(np.maximum(self.integral + e * dt, -bound), bound) * (ki > 0.0)
+        p = self.values
+        rate = motor_vel - p["joint.damping_joint_comp"] * joint_vel
+        return p["joint.feedforward"] * tau_des + kp * e + ki * self.integral - p["joint.motor_damping"] * rate

@@ -60,6 +60,9 @@ class HumeModel:
         self.torso_frame = self.model.getFrameId("imu")
         self.led_frames = [self.model.getFrameId(f"led{i}") for i in range(7)]
         self.zero_v = np.zeros(NV)
+        self.J_foot = np.zeros((2, 3, NV))
+        self.Jdqd_foot = np.zeros((2, 3))
+        self.p_foot = np.zeros((2, 3))
         self.q = pin.neutral(self.model)
         self.v = np.zeros(NV)
 
@@ -70,25 +73,19 @@ class HumeModel:
         pin.computeAllTerms(m, d, q, v)
         pin.updateFramePlacements(m, d)
         self.A = d.M.copy()
-        self.Ainv = pin.computeMinverse(m, d, q).copy()
-        self.Ainv = np.triu(self.Ainv) + np.triu(self.Ainv, 1).T
+        self.Ainv = pin.computeMinverse(m, d, q).copy()  # pinocchio 3+ fills both triangles
         self.nle = d.nle.copy()
         self.J_com = d.Jcom.copy()
         self.com = d.com[0].copy()
         self.com_vel = d.vcom[0].copy()
-        self.J_foot = np.empty((2, 3, NV))
-        self.Jdqd_foot = np.empty((2, 3))
-        self.p_foot = np.empty((2, 3))
+        J_foot, Jdqd, p_foot = self.J_foot, self.Jdqd_foot, self.p_foot
         for i, fid in enumerate(self.foot_frames):
-            J = pin.getFrameJacobian(m, d, fid, LWA)
-            dJ = pin.getFrameJacobianTimeVariation(m, d, fid, LWA)
-            self.J_foot[i] = J[:3]
-            self.Jdqd_foot[i] = dJ[:3] @ v
-            self.p_foot[i] = d.oMf[fid].translation
+            J_foot[i] = pin.getFrameJacobian(m, d, fid, LWA)[:3]
+            Jdqd[i] = pin.getFrameJacobianTimeVariation(m, d, fid, LWA)[:3] @ v
+            p_foot[i] = d.oMf[fid].translation
         Jt = pin.getFrameJacobian(m, d, self.torso_frame, LWA)
-        dJt = pin.getFrameJacobianTimeVariation(m, d, self.torso_frame, LWA)
-        self.J_ang = Jt[3:].copy()
-        self.Jdqd_ang = dJt[3:] @ v
+        self.J_ang = Jt[3:]
+        self.Jdqd_ang = pin.getFrameJacobianTimeVariation(m, d, self.torso_frame, LWA)[3:] @ v
         self.R_body = d.oMf[self.torso_frame].rotation.copy()
         # CoM drift J̇_com q̇: the CoM acceleration at zero joint acceleration (classical, world frame).
         pin.centerOfMass(m, d, q, v, self.zero_v)

@@ -22,11 +22,13 @@ PARAMS: list[Param] = [
     Param("sm.lift", 0.145, 0.05, 0.5, "s", "", "Fig. 6a", SECTION, "lifting phase (Table II)"),
     Param("sm.land", 0.15, 0.05, 0.5, "s", "", "Fig. 6a", SECTION, "landing phase, nominal (Table II)"),
     Param("sm.dual", 0.016, 0.0, 0.5, "s", "", "Fig. 6a", SECTION, "dual support (Table II)"),
-    Param("sm.init", 0.5, 0.0, 5.0, "s", "", "Sec. VI-A", SECTION, "supported dual support before the first step"),
+    Param("sm.init", 0.8, 0.0, 5.0, "s", "", "Sec. VI-A", SECTION, "supported dual support before the first step"),
     Param("sm.min_land_fraction", 0.4, 0.0, 1.0, "1", "", "Sec. V", SECTION,
           "landing ends at contact only after this fraction of the nominal landing time"),
     Param("sm.max_land_overrun", 0.3, 0.0, 2.0, "s", "", "Sec. V", SECTION,
           "time past the (extended) landing end without contact before the step is declared failed"),
+    Param("balance.init_shift", 0.3, 0.0, 0.9, "1", "", "Sec. VI-A", SECTION,
+          "start pose: lateral CoM offset towards the first stance foot, fraction of the half stance width"),
     Param("sm.first_stance", 0, 0, 1, "1", "", "Sec. VI-A", SECTION, "first stance foot (0 right, 1 left)", kind="int"),
 ]
 

@@ -43,8 +43,7 @@ class ConstrainedDynamics(NamedTuple):
     Jdqd_s: np.ndarray  # (k,) J̇_s q̇
     Lambda_s: np.ndarray  # (k, k) Λ_s = (J_s A^-1 J_s^T)^-1
     Jbar_s: np.ndarray  # (n, k) J̄_s = A^-1 J_s^T Λ_s
-    Ns: np.ndarray  # (n, n) N_s = I - J̄_s J_s (33)
-    P: np.ndarray  # (n, n) N_s A^-1 = A^-1 N_s^T
+    P: np.ndarray  # (n, n) N_s A^-1 = A^-1 N_s^T, N_s = I - J̄_s J_s (33); N_s itself is never needed
     Phi: np.ndarray  # (6, 6) Φ* = U N_s A^-1 N_s^T U^T
     Phi_pinv: np.ndarray  # (6, 6)
     L_star: np.ndarray  # (6, 6) L* = I - U N_s \bar{U N_s} (38)
@@ -60,21 +59,40 @@ def psd_pinv(S: np.ndarray, rtol: float = PINV_RTOL) -> tuple[np.ndarray, np.nda
     return pinv, Vn @ Vn.T
 
 
+def internal_null_vector(hm: HumeModel, feet: tuple[int, ...]) -> np.ndarray | None:
+    """Unit vector spanning null(Φ*) in dual support, else None.
+
+    Φ* τ = 0 iff U^T τ = J_s^T λ for some λ (null(N_s A^-1) = range(J_s^T)), i.e. τ = J_s,act^T λ with a λ that
+    exerts no net wrench on the base: for two point feet the opposite pair λ = (x̂, -x̂) along the foot-to-foot line.
+    """
+    if len(feet) != 2:
+        return None
+    d = hm.p_foot[feet[0]] - hm.p_foot[feet[1]]
+    x_hat = d / np.linalg.norm(d)
+    n = hm.J_foot[feet[0]][:, 6:].T @ x_hat - hm.J_foot[feet[1]][:, 6:].T @ x_hat
+    return n / np.linalg.norm(n)
+
+
 def constrained_dynamics(hm: HumeModel, feet: Sequence[int]) -> ConstrainedDynamics:
     """(29)-(33) and L* (38) for the feet in contact (indices 0 = right, 1 = left)."""
     feet = tuple(feet)
     Ainv = hm.Ainv
-    Js = np.vstack([hm.J_foot[f] for f in feet])
-    Jdqd = np.concatenate([hm.Jdqd_foot[f] for f in feet])
+    Js = hm.J_foot[feet[0]] if len(feet) == 1 else np.vstack([hm.J_foot[f] for f in feet])
+    Jdqd = hm.Jdqd_foot[feet[0]] if len(feet) == 1 else np.concatenate([hm.Jdqd_foot[f] for f in feet])
     AiJt = Ainv @ Js.T  # (n, k)
     Lambda = np.linalg.inv(Js @ AiJt)  # (30)
     Jbar = AiJt @ Lambda  # (30)
-    Ns = np.eye(NV) - Jbar @ Js  # (33)
-    P = Ainv - Jbar @ (Js @ Ainv)  # N_s A^-1
-    P = 0.5 * (P + P.T)
+    P = Ainv - Jbar @ AiJt.T  # N_s A^-1 (symmetric)
     Phi = P[6:, 6:]
-    Phi_pinv, L_star = psd_pinv(Phi)
-    return ConstrainedDynamics(feet, Js, Jdqd, Lambda, Jbar, Ns, P, Phi, Phi_pinv, L_star)
+    n = internal_null_vector(hm, feet)
+    if n is None:  # single support: Φ* is invertible, no internal forces
+        Phi_pinv = np.linalg.inv(Phi)
+        L_star = np.zeros((NA, NA))
+    else:  # Φ*^+ = (Φ* + n n^T)^-1 - n n^T for the unit null vector n
+        nn = np.outer(n, n)
+        Phi_pinv = np.linalg.inv(Phi + nn) - nn
+        L_star = nn  # (38): I - Φ* Φ*^+
+    return ConstrainedDynamics(feet, Js, Jdqd, Lambda, Jbar, P, Phi, Phi_pinv, L_star)
 
 
 def reaction_forces(cd: ConstrainedDynamics, hm: HumeModel, tau: np.ndarray) -> np.ndarray:
@@ -101,7 +119,10 @@ def task_terms(cd: ConstrainedDynamics, hm: HumeModel, J_task: np.ndarray, Jdqd_
     """Λ*, μ* + p* of (36) for the task (J_task (m, n), J̇_task q̇ (m,))."""
     Js_star = task_jacobian_star(cd, J_task)
     inv_lam = Js_star @ cd.Phi @ Js_star.T
-    Lambda_star, _ = psd_pinv(0.5 * (inv_lam + inv_lam.T))
+    try:
+        Lambda_star = np.linalg.inv(inv_lam)
+    except np.linalg.LinAlgError:  # a task direction outside the controllable space
+        Lambda_star, _ = psd_pinv(0.5 * (inv_lam + inv_lam.T))
     drift = J_task @ (cd.P @ hm.nle + cd.Jbar_s @ cd.Jdqd_s) - Jdqd_task
     return TaskTerms(Js_star, Lambda_star, Lambda_star @ drift)
 

@@ -20,9 +20,9 @@ from controllers.params import Param
 
 SECTION = "Hybrid position/force control"
 PARAMS = [
-    Param("hybrid.delta", 0.032, 0.02, 0.1, "s", "δ", "(6), (8)", SECTION, "force error time constant"),
+    Param("hybrid.delta", 0.032, 0.02, 0.06, "s", "δ", "(6), (8)", SECTION, "force error time constant"),
     Param("hybrid.K_x", 10.0, 2.0, 30.0, "1/s", "K_x", "(9), (10)", SECTION, "position-control gain in swing"),
-    Param("hybrid.c_z", 4.1e7, 2.0e7, 8.0e7, "N/m^3", "c_z", "(13)", SECTION,
+    Param("hybrid.c_z", 4.1e7, 3.0e7, 8.0e7, "N/m^3", "c_z", "(13)", SECTION,
           "ground stiffness per contact area (calibrated on the simulated contact)"),
     Param("hybrid.t_blend", 0.04, 0.02, 0.1, "s", "", "b_f in (5)", SECTION,
           "ramp time of b_f after touchdown and before lift-off"),

@@ -1,0 +1,69 @@
+"""`footlab` through its CLI: a short flat walk, parameter listing and clear one-line errors. Does not test
+the recording (tests/test_telemetry.py does)."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def footlab(*args, check=True):
+    p = subprocess.run([sys.executable, "-m", "app.cli", *args], capture_output=True, text=True, timeout=600)
+    if check and p.returncode != 0:
+        raise AssertionError(p.stderr)
+    return p
+
+
+def last_json(p):
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def test_short_flat_walk_json():
+    r = last_json(footlab("run", "--robot", "lola", "--scenario", "flat", "--set", "pattern.n_steps=4", "--json",
+                          "--no-record"))
+    for key in ("robot", "scenario", "variant", "status", "fall_time_s", "sim_time_s", "steps", "distance_m",
+                "max_abs_sagittal_incl_deg", "max_abs_frontal_incl_deg", "rtf", "controller_step_us"):
+        assert key in r
+    assert r["status"] == "ok" and r["fall_time_s"] is None
+    assert r["steps"] >= 4
+    assert r["distance_m"] == pytest.approx(4 * 0.4, rel=0.1)
+    assert r["max_abs_sagittal_incl_deg"] < 3 and r["max_abs_frontal_incl_deg"] < 3
+    assert set(r["controller_step_us"]) == {"median", "p99"}
+
+
+@pytest.mark.parametrize("setting, fragment", [
+    ("hybrid.delta=5", "hybrid.delta=5 is out of range; allowed [0.02, 0.06] s"),
+    ("board.height=0.05", "unknown parameter 'board.height'"),
+    ("nope=1", "unknown parameter 'nope'"),
+    ("hybrid.delta=abc", "hybrid.delta: 'abc' is not a number"),
+])
+def test_bad_set_is_one_clear_line(setting, fragment):
+    p = footlab("run", "--scenario", "flat", "--set", setting, "--no-record", check=False)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], p.stderr
+    assert "Traceback" not in p.stderr
+
+
+def test_scenario_parameter_accepted_and_range_checked():
+    p = footlab("run", "--scenario", "step_down", "--set", "board.height=0.2", "--no-record", check=False)
+    assert p.returncode == 2 and "board.height=0.2 is out of range" in p.stderr
+
+
+def test_params_lists_every_parameter_with_metadata():
+    r = last_json(footlab("params", "--robot", "lola", "--json"))
+    names = {row["name"] for row in r["params"]}
+    for name in ("hybrid.delta", "hybrid.c_z", "balance.kp_y", "early_contact.F_th", "partial.g_p", "com_accel.g_c"):
+        assert name in names
+    for row in r["params"]:
+        assert {"value", "lo", "hi", "unit", "symbol", "equation"} <= set(row)
+        assert row["lo"] <= row["value"] <= row["hi"]
+
+
+def test_scenarios_listing():
+    r = last_json(footlab("scenarios", "--json"))
+    names = {s["name"] for s in r["scenarios"]}
+    assert {"flat", "flat_long", "early_contact", "heel_only", "toe_only", "step_down", "uneven",
+            "impact_sweep"} <= names
+    step_down = next(s for s in r["scenarios"] if s["name"] == "step_down")
+    assert any(p["name"] == "board.height" for p in step_down["params"])

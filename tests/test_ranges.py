@@ -1,0 +1,14 @@
+"""A range is a promise: with every force-control gain at either end of its declared range (all else default,
+all methods on) LOLA still walks a few steps on flat ground. Slow-ish (about a minute on two cores)."""
+from concurrent.futures import ProcessPoolExecutor
+
+from app.range_check import force_control_params, walk_with
+
+
+def test_every_force_control_gain_walks_at_both_range_ends():
+    jobs = [(p.name, v) for p in force_control_params() for v in (p.lo, p.hi)]
+    assert len(jobs) > 20
+    with ProcessPoolExecutor(2) as ex:
+        results = list(ex.map(walk_with, *zip(*jobs), [4] * len(jobs)))
+    failed = [(r["param"], r["value"], r["max_incl_deg"]) for r in results if r["status"] != "ok"]
+    assert not failed, failed

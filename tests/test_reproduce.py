@@ -1,0 +1,205 @@
+"""Smoke tests of `footlab reproduce` (app/reproduce.py) on synthetic results: the claim rows, their pass/miss
+logic, table.md, results.json and the PNG figures. One very short real run checks that a worker returns the
+series the figures read. Not tested here: the full scenario runs (that is `footlab reproduce` itself).
+"""
+from __future__ import annotations
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from app import reproduce as rp
+
+DT = 0.001
+
+
+def fake_series(t_imp: float, fall: float | None, amp: float, foot: int = 1, t_end: float = 10.0) -> dict:
+    """Tracker-like series: a bump of the sagittal inclination of height `amp` [deg] after the impact."""
+    t = np.arange(6.0, fall if fall is not None else t_end, DT)
+    n = len(t)
+    bump = np.where(t >= t_imp, np.exp(-((t - t_imp - 0.3) / 0.15) ** 2), 0.0)
+    incl = np.zeros((n, 2))
+    incl[:, 1] = np.radians(amp) * bump
+    incl[:, 0] = -np.radians(0.5 * amp) * bump
+    fz = np.zeros((n, 2))
+    fz[:, foot] = np.where(t >= t_imp, 600.0 * (1 - np.exp(-(t - t_imp) / 0.05)), 0.0)
+    code = np.zeros((n, 2, 2), dtype=np.int8)
+    code[t >= t_imp, foot, 0] = np.where(np.arange((t >= t_imp).sum()) % 50 < 25, 12, 4)
+    code[t >= t_imp, foot, 1] = 12
+    code[t >= t_imp + 0.5, foot, 1] = 15
+    dw = np.zeros((n, 2, 3))
+    dw[:, foot, 1] = 0.05 * bump
+    a_ec = np.zeros((n, 2))
+    a_ec[(t >= t_imp) & (t < t_imp + 0.2), foot] = 1.0
+    b = np.zeros((n, 2))
+    b[:, foot] = np.clip((t - t_imp) / 0.05, 0, 1)
+    rho = np.zeros((n, 2))
+    rho[:, foot] = np.clip((t - t_imp - 0.1) / 0.2, 0, 1)
+    rho[:, 1 - foot] = 1 - rho[:, foot]
+    w_id = -0.6 * np.sin(np.clip((t - t_imp + 0.1) / 0.3, 0, 1) * np.pi)
+    ec = {"t": t, "a_ec": a_ec[:, foot], "w_id_z": w_id, "ff_raw_z": -a_ec[:, foot] * w_id,
+          "ff_z": -a_ec[:, foot] * w_id * 0.9, "rho_planned": rho[:, foot], "rho_mod": rho[:, foot] * 0.9,
+          "foot": foot}
+    return {"t": t, "incl": incl, "fz": fz, "fz_d": fz * 0.9, "code": code, "dw": dw, "a_ec": a_ec, "b": b,
+            "rho": rho, "ddz": np.zeros(n), "foot_z": np.zeros((n, 2)), "foot": foot,
+            "touchdowns": np.array([[t_imp - 0.1, 1.0], [t_imp + 0.7, 0.0]]), "ec": ec}
+
+
+def fake_run(key: str, fall: float | None = None, t_imp: float = 7.9, amp: float = 3.0, series=True, **metrics):
+    res = {"status": "fell" if fall is not None else "ok", "fall_time_s": fall,
+           "fall_reason": "torso inclination" if fall is not None else "", "steps": 11, "impact_time_s": t_imp,
+           "max_abs_sagittal_incl_deg": amp, **metrics}
+    sc, v = key.split("/")
+    return {"key": key, "scenario": sc, "variant": v, "sets": {}, "error": None, "wall_s": 1.0, "result": res,
+            "series": fake_series(t_imp, fall, amp) if series else None}
+
+
+def paper_like_runs(with_sweep: bool = True) -> dict:
+    """Synthetic results that reproduce every claim of the paper."""
+    runs = [
+        fake_run("flat/ref", series=False),
+        fake_run("early_contact/ref", amp=3.1, ec_delta_sagittal_deg=3.1, ec_delta_frontal_deg=3.7,
+                 force_peaks_after_impact=2, impact_velocity_mps=0.6),
+        fake_run("early_contact/new", amp=1.2, ec_delta_sagittal_deg=1.2, ec_delta_frontal_deg=1.6,
+                 force_peaks_after_impact=1, impact_velocity_mps=0.6),
+        fake_run("heel_only/ref", fall=8.253, amp=15.0),
+        fake_run("heel_only/new", amp=4.0),
+        fake_run("step_down_6cm/ref", fall=9.5, amp=20.0),
+        fake_run("step_down_6cm/new", amp=5.0),
+        fake_run("step_down_4cm/ref", amp=8.0, max_forward_incl_deg=8.0, max_left_incl_deg=2.0),
+        fake_run("step_down_4cm/new", amp=4.2, max_forward_incl_deg=4.24, max_left_incl_deg=1.6),
+        fake_run("toe_only/ref", amp=5.0, max_abs_sagittal_incl_deg=5.0),
+        fake_run("toe_only/new", amp=3.6, max_abs_sagittal_incl_deg=3.6),
+        fake_run("uneven/ref", fall=7.0, series=False, plate_crossed=False),
+        fake_run("uneven/new", series=False, plate_crossed=True),
+    ]
+    if with_sweep:
+        pts = [{"target_mps": 0.7, "impact_velocity_mps": 0.7, "status": "ok"},
+               {"target_mps": 1.1, "impact_velocity_mps": 1.08, "status": "fell"}]
+        runs += [fake_run("impact_sweep/ref", series=False, max_compensated_impact_velocity_mps=0.7, points=pts),
+                 fake_run("impact_sweep/new", series=False, max_compensated_impact_velocity_mps=1.08)]
+    return {r["key"]: r for r in runs}
+
+
+IDS = ["ec_sagittal", "ec_frontal", "ec_force_peaks", "ec_impact_velocity", "heel_only", "step_down_6cm",
+       "step_down_4cm_forward", "step_down_4cm_left", "toe_only_sagittal", "uneven", "impact_sweep", "flat_ref"]
+
+
+def test_rows_of_a_paper_like_result_all_pass():
+    rows = {r["id"]: r for r in rp.build_rows(paper_like_runs())}
+    assert list(rows) == IDS
+    for rid in ("ec_sagittal", "ec_frontal", "ec_force_peaks", "heel_only", "step_down_6cm",
+                "step_down_4cm_forward", "step_down_4cm_left", "toe_only_sagittal", "uneven", "flat_ref"):
+        assert rows[rid]["result"] == "pass", rows[rid]
+    for rid in ("ec_sagittal", "ec_frontal", "ec_force_peaks", "heel_only", "step_down_6cm", "toe_only_sagittal",
+                "impact_sweep"):
+        assert rows[rid]["direction_match"] is True, rid
+    assert rows["ec_sagittal"]["paper_ref"] == "3.1°" and rows["ec_sagittal"]["paper_new"].startswith("1.2°")
+    assert rows["ec_frontal"]["paper_ref"] == "3.7°" and rows["ec_frontal"]["paper_new"].startswith("1.6°")
+    assert rows["ec_sagittal"]["values"]["change_pct"] == pytest.approx(100 * (1.2 - 3.1) / 3.1)
+    assert rows["ec_force_peaks"]["note"].startswith("ref bounces")
+    assert "8.253" in rows["heel_only"]["paper_ref"] and "8.253" in rows["heel_only"]["ours_ref"]
+    assert rows["step_down_4cm_forward"]["paper_new"] == "-47 %"
+    assert rows["step_down_4cm_forward"]["values"]["change_pct"] == pytest.approx(-47.0)
+    assert rows["step_down_4cm_left"]["paper_new"] == "-20 %" and rows["toe_only_sagittal"]["paper_new"] == "-28 %"
+    assert rows["impact_sweep"]["ours_new"] == "1.08 m/s" and rows["impact_sweep"]["ours_ref"] == "0.70 m/s"
+    assert "1.08" in rows["impact_sweep"]["paper_new"]
+    assert rows["impact_sweep"]["note"] == "ref points (impact m/s: status): 0.70 ok, 1.08 fell"
+
+
+def test_rows_report_misses_and_missing_runs():
+    runs = paper_like_runs(with_sweep=False)
+    runs["early_contact/new"]["result"].update(ec_delta_sagittal_deg=2.0, force_peaks_after_impact=1)  # -35 %
+    runs["early_contact/ref"]["result"]["force_peaks_after_impact"] = 1
+    runs["heel_only/new"]["result"].update(status="fell", fall_time_s=9.0)
+    runs["step_down_4cm/new"]["result"]["max_forward_incl_deg"] = 6.5  # -19 %: direction right, bar missed
+    runs["uneven/new"]["result"]["plate_crossed"] = False
+    runs["flat/ref"]["result"]["status"] = "fell"
+    del runs["toe_only/new"]
+    rows = {r["id"]: r for r in rp.build_rows(runs)}
+    assert rows["ec_sagittal"]["result"] == "miss" and rows["ec_sagittal"]["direction_match"] is True
+    assert rows["ec_force_peaks"]["result"] == "pass" and rows["ec_force_peaks"]["note"].startswith("both show one")
+    assert rows["ec_force_peaks"]["direction_match"] is None
+    assert rows["heel_only"]["result"] == "miss" and "heel_only" in rows
+    assert rows["step_down_4cm_forward"]["result"] == "miss"
+    assert rows["step_down_4cm_forward"]["direction_match"] is True
+    assert rows["uneven"]["result"] == "miss" and rows["flat_ref"]["result"] == "miss"
+    assert rows["toe_only_sagittal"]["result"] == "n/a" and rows["toe_only_sagittal"]["ours_new"] == "n/a"
+    assert rows["impact_sweep"]["ours_new"] == "not run" and "not registered" in rows["impact_sweep"]["note"]
+
+
+def test_a_run_that_raised_is_named_on_its_rows():
+    runs = paper_like_runs()
+    runs["toe_only/new"].update(result=None, series=None, error="RuntimeError: boom")
+    rows = {r["id"]: r for r in rp.build_rows(runs)}
+    assert "toe_only/new: RuntimeError: boom" in rows["toe_only_sagittal"]["note"]
+    assert "boom" not in rows["heel_only"]["note"]
+
+
+def test_outputs_table_json_and_figures(tmp_path):
+    runs = paper_like_runs()
+    rows = rp.build_rows(runs)
+    paths = rp.write_outputs(runs, rows, tmp_path, quick=True, jobs=rp.plan_jobs(True, {"flat": None}))
+    table = (tmp_path / "table.md").read_text()
+    claims = [ln for ln in table.splitlines() if ln.startswith("| ") and ln[2].isdigit()]
+    assert len(claims) == len(IDS)
+    assert "| 3.1° |" in table and "| pass |" in table and "toe_only/new" in table
+    raw = json.loads((tmp_path / "results.json").read_text())
+    assert raw["runs"]["early_contact/new"]["result"]["ec_delta_sagittal_deg"] == 1.2
+    assert "series" not in raw["runs"]["early_contact/new"] and len(raw["rows"]) == len(IDS)
+    names = sorted(p.split("/")[-1] for p in paths["figures"])
+    assert names == sorted(rp.FIGURES)
+    for name in names:
+        data = (tmp_path / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
+
+
+def test_figures_skip_missing_runs(tmp_path):
+    runs = {k: v for k, v in paper_like_runs().items() if k.startswith("toe_only/")}
+    written = rp.write_figures(runs, tmp_path)
+    assert [p.name for p in written] == ["fig17_toe_only_sagittal.png"]
+
+
+def test_plan_jobs_and_the_optional_sweep():
+    def custom_run(variant, sets, seed=0, duration=None, speeds=(0.4, 0.6, 0.8, 0.9, 1.0, 1.1, 1.2)):
+        return {}
+
+    sweep = SimpleNamespace(custom_run=custom_run)
+    names = {"flat", "early_contact", "heel_only", "toe_only", "step_down", "uneven"}
+    jobs = rp.plan_jobs(False, dict.fromkeys(names))
+    keys = [j.key for j in jobs]
+    assert len(keys) == 13 and len(set(keys)) == 13 and "flat/ref" in keys and "flat/new" not in keys
+    sd = {j.key: j.sets for j in jobs if j.scenario == "step_down"}
+    assert sd["step_down_6cm/ref"] == {"board.height": "0.06"} and sd["step_down_4cm/new"] == {"board.height": "0.04"}
+    quick = rp.plan_jobs(True, {**dict.fromkeys(names), "impact_sweep": sweep})
+    qk = {j.key: j for j in quick}
+    assert len(quick) == 15 and qk["impact_sweep/new"].quick and quick[0].scenario == "impact_sweep"
+    assert rp._sweep_kwargs(sweep, qk["impact_sweep/new"]) == {"speeds": (0.4, 0.9, 1.2)}
+    assert rp._sweep_kwargs(sweep, rp.Job("impact_sweep/new", "impact_sweep", "new")) == {}
+    assert all(j.sets["pattern.n_steps"] == "10" for j in quick)
+    assert qk["early_contact/new"].extras and not qk["heel_only/new"].extras
+
+
+def test_hume_without_its_module_exits_2(monkeypatch, capsys):
+    real = rp.importlib.util.find_spec
+    monkeypatch.setattr(rp.importlib.util, "find_spec",
+                        lambda name, *a: None if name == "app.hume_reproduce" else real(name, *a))
+    cmd = SimpleNamespace(robot="hume", out="unused", json=False, quick=True)
+    assert rp.main(cmd) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "hume" in err[0]
+
+
+def test_one_short_worker_run_returns_the_figure_series():
+    out = rp.run_job(rp.Job("early_contact/new", "early_contact", "new", {"pattern.n_steps": "10"}, duration=0.5,
+                            extras=True))
+    assert out["error"] is None, out["error"]
+    s = out["series"]
+    assert out["result"]["status"] == "ok" and len(s["t"]) >= 490
+    for k in ("incl", "fz", "code", "dw", "a_ec", "b", "rho"):
+        assert len(s[k]) == len(s["t"]), k
+    assert set(s["ec"]) >= {"t", "a_ec", "w_id_z", "ff_raw_z", "ff_z", "rho_planned", "rho_mod", "foot"}
+    assert len(s["ec"]["t"]) == len(s["t"]) and np.all(np.isfinite(s["ec"]["rho_planned"]))
+    assert s["touchdowns"].shape[1] == 2 and len(s["touchdowns"]) > 5
