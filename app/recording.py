@@ -63,8 +63,12 @@ class RunMeta:
 
 
 def recording_path(session, root: Path | None = None, suffix: str = ".rrd", when: float | None = None) -> Path:
-    """A new file `<root>/<YYYYmmdd-HHMMSS>-<robot>-<scenario>-<variant>.rrd` (a -2, -3 ... suffix if taken)."""
-    root = Path(root) if root is not None else RECORDINGS_DIR
+    """A new file `<root>/<YYYYmmdd-HHMMSS>-<robot>-<scenario>-<variant>.rrd` (a -2, -3 ... suffix if taken).
+
+    `root` defaults to $FOOTLAB_RECORDINGS_DIR, else recordings/ of the checkout."""
+    import os
+
+    root = Path(root or os.environ.get("FOOTLAB_RECORDINGS_DIR") or RECORDINGS_DIR)
     root.mkdir(parents=True, exist_ok=True)
     stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(when))
     base = f"{stamp}-{session.robot}-{session.scenario.name}-{session.variant}"
@@ -75,28 +79,29 @@ def recording_path(session, root: Path | None = None, suffix: str = ".rrd", when
 
 
 class Recorder:
-    """Records one session: the `Telemetry` observer captures in the loop's thread into batches that live in
-    shared memory; a writer process turns them into rerun (and MCAP) data, with a file sink and optionally a
-    loopback gRPC server for the live viewer.
+    """Records one session: the `Telemetry` observer captures in the loop's thread; a writer process turns the
+    batches into rerun (and MCAP) data, with a file sink and optionally a loopback gRPC server (live view).
 
-    Per batch only a small message crosses the pipe (counts, events, object signals), sent by a small thread
-    so the loop never blocks; the writer hands the batch back when done. The writer ignores SIGINT/SIGTERM and
-    finishes its files when told to (`close`) or when the pipe closes because this process died (even by
-    SIGKILL): a recording always ends with a footer and holds everything up to the last batch sent.
+    A small sender thread pickles each batch (numpy copies, about 0.1 ms per 100 ms) into a pipe to the
+    writer, so the loop never blocks and never shares a GIL with rerun. The writer is a plain
+    `python -c` subprocess (no re-import of the caller's main module). It ignores SIGINT/SIGTERM and finishes
+    its files when told to (`close`) or when the pipe closes because this process died, even by SIGKILL: a
+    recording always ends with a footer and holds everything up to the last batch sent.
 
     Args:
         session: the session to record; the telemetry observer is appended to `session.observers`.
         path: the .rrd file, or None (live only).
         mcap: also write `path` with suffix .mcap.
-        grpc_port: also serve the stream on rerun+http://127.0.0.1:<port>/proxy (live view).
+        grpc_port: also serve the stream on rerun+http://127.0.0.1:<port>/proxy (a gRPC server sink).
+        grpc_url: also stream to this rerun gRPC server (a client sink), e.g. the live viewer's.
         layout: blueprint name in layouts/ (default: the scenario's).
+        optimize: compact the .rrd when it is finished (`optimize`).
         telemetry: keyword arguments for `Telemetry` (flush_period_s, capacity, every3d).
     """
 
     def __init__(self, session, path: Path | None, mcap: bool = False, grpc_port: int | None = None,
-                 layout: str | None = None, **telemetry):
+                 grpc_url: str | None = None, layout: str | None = None, optimize: bool = True, **telemetry):
         import atexit
-        import multiprocessing as mp
         import queue
         import threading
 
@@ -104,60 +109,30 @@ class Recorder:
         self.mcap_path = self.path.with_suffix(".mcap") if mcap and self.path is not None else None
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.grpc_uri = f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy" if grpc_port is not None else ""
+        self.grpc_uri = (f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy" if grpc_port is not None
+                         else grpc_url or "")
         self.meta = RunMeta.of(session)
-        self._shm: dict = {}
-        self._batches: dict = {}
-        self._free: list = []
         self.stats: dict = {}
         self.closed = False
-        ctx = mp.get_context("spawn")
-        self._tx, child_rx = ctx.Pipe(duplex=False)[::-1]
-        child_tx_free, self._rx_free = ctx.Pipe(duplex=False)[::-1]
         self.telemetry = Telemetry(session, self, **telemetry)
         config = {"path": None if self.path is None else str(self.path),
                   "mcap_path": None if self.mcap_path is None else str(self.mcap_path),
-                  "grpc_port": grpc_port, "recording_id": str(uuid.uuid4()), "robot": session.robot,
+                  "grpc_port": grpc_port, "grpc_url": grpc_url, "recording_id": str(uuid.uuid4()), "robot": session.robot,
                   "scenario": session.scenario.name, "layout": layout or getattr(session.scenario, "layout", None),
                   "name": f"{session.robot} {session.scenario.name} [{session.variant}]",
                   "meta": self.meta.to_json(), "static": self.telemetry.static_info(session),
-                  "layout_args": self.telemetry.layout_args()}
-        self.process = ctx.Process(target=writer_main, args=(child_rx, child_tx_free, config),
-                                   name="footlab-recorder")
-        self.process.start()
-        child_rx.close()
-        child_tx_free.close()
+                  "optimize": optimize}
+        self.process, self._tx, self._rx = _start_writer()
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._queue.put(("config", config))
         self._sender = threading.Thread(target=self._send_loop, name="footlab-recorder-pipe", daemon=True)
         self._sender.start()
         session.observers.append(self.telemetry)
         atexit.register(self.close)
 
-    # ----- Telemetry sink (control thread) ---------------------------------------------------------------
-    def new_batch(self, telemetry):
-        """A batch whose numeric arrays live in a new shared-memory block."""
-        from multiprocessing import shared_memory
-
-        from app.telemetry import Batch, batch_layout
-
-        _, size = batch_layout(*telemetry.layout_args())
-        shm = shared_memory.SharedMemory(create=True, size=max(size, 1))
-        self._shm[shm.name] = shm
-        b = Batch(*telemetry.layout_args(), buffer=shm.buf, name=shm.name)
-        self._batches[shm.name] = b
-        return b
-
-    def take_free(self):
-        """A batch the writer is done with, or None (never blocks)."""
-        try:
-            while self._rx_free.poll():
-                self._free.append(self._batches[self._rx_free.recv()])
-        except (EOFError, OSError):
-            pass
-        return self._free.pop() if self._free else None
-
     def submit(self, batch, telemetry) -> None:
-        self._queue.put(("batch", batch.name, batch.message(telemetry.seen)))
+        """Telemetry sink: queue a full batch (returns at once)."""
+        self._queue.put(batch)
 
     def _send_loop(self) -> None:
         broken = False
@@ -165,6 +140,9 @@ class Recorder:
             item = self._queue.get()
             if item is None:
                 return
+            if not isinstance(item, tuple):
+                batch, item = item, ("batch", item.payload(self.telemetry.seen))
+                self.telemetry.release(batch)
             if not broken:
                 try:
                     self._tx.send(item)
@@ -182,59 +160,93 @@ class Recorder:
         if self.telemetry in self.session.observers:
             self.session.observers.remove(self.telemetry)
         self.telemetry.close()
-        self._queue.put(("close", "", None if result is None else json.dumps(result, default=float)))
+        self._queue.put(("close", None if result is None else json.dumps(result, default=float)))
         self._queue.put(None)
         self._sender.join(timeout_s)
-        t_end = time.monotonic() + timeout_s
         try:
-            while time.monotonic() < t_end and self._rx_free.poll(max(0.0, t_end - time.monotonic())):
-                msg = self._rx_free.recv()
-                if isinstance(msg, tuple) and msg[0] == "done":
-                    self.stats = msg[1]
-                    break
+            if self._rx.poll(timeout_s):
+                self.stats = self._rx.recv()[1]
         except (EOFError, OSError):
             pass
-        self.process.join(max(1.0, t_end - time.monotonic()))
-        if self.process.is_alive():
-            self.process.terminate()
-            self.process.join(5.0)
+        try:
+            self.process.wait(timeout_s)
+        except Exception:
+            self.process.kill()
+            self.process.wait(5.0)
         self._tx.close()
-        self._rx_free.close()
-        self._batches.clear()
-        self.telemetry._batch = None
-        self.telemetry._fast = self.telemetry._sess = self.telemetry._obj = []
-        for shm in self._shm.values():
-            try:
-                shm.close()
-                shm.unlink()
-            except (BufferError, FileNotFoundError):
-                pass
+        self._rx.close()
         for e in self.stats.get("errors", [])[:3]:
             print(f"footlab: recording: {e}", file=sys.stderr)
 
 
-def writer_main(rx, tx_free, config: dict) -> None:
+def optimize(path: Path, timeout_s: float = 300.0) -> str:
+    """Compact the chunks of a finished .rrd in place (`rerun rrd optimize`: about 40 % smaller, 10x fewer
+    chunks). Keeps the original if anything fails. Returns "ok" or the reason it was skipped."""
+    import os
+    import subprocess
+
+    from app.telemetry import rerun_binary
+
+    tmp = path.with_name(path.name + ".optimizing")
+    try:
+        r = subprocess.run([rerun_binary(), "rrd", "optimize", str(path), "-o", str(tmp)], capture_output=True,
+                           timeout=timeout_s, env=dict(os.environ, RERUN_ANALYTICS="0"))
+        if r.returncode != 0 or not tmp.exists() or tmp.stat().st_size == 0:
+            return f"skipped (rerun rrd optimize exit {r.returncode})"
+        os.replace(tmp, path)
+        return "ok"
+    except (OSError, subprocess.SubprocessError) as e:
+        return f"skipped ({type(e).__name__})"
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _start_writer():
+    """(Popen, send connection, receive connection) of a new writer process."""
+    import os
+    import subprocess
+    from multiprocessing.connection import Connection
+
+    to_child_r, to_child_w = os.pipe()
+    to_parent_r, to_parent_w = os.pipe()
+    root = str(Path(__file__).resolve().parents[1])
+    env = dict(os.environ, RERUN_ANALYTICS="0", PYTHONPATH=os.pathsep.join(
+        [root] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])))
+    code = f"from app.recording import writer_main; writer_main({to_child_r}, {to_parent_w})"
+    proc = subprocess.Popen([sys.executable, "-c", code], pass_fds=(to_child_r, to_parent_w), env=env,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, close_fds=True)
+    os.close(to_child_r)
+    os.close(to_parent_w)
+    return proc, Connection(to_child_w, readable=False), Connection(to_parent_r, writable=False)
+
+
+def writer_main(rx_fd: int, tx_fd: int) -> None:
     """The writer process: rerun stream with its sinks, metadata, StreamWriter; runs until close or EOF."""
     import signal
-    from multiprocessing import shared_memory
+    from multiprocessing.connection import Connection
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    from app.telemetry import Batch, StreamWriter
+    from app.telemetry import StreamWriter
     from layouts import blueprint_for
 
+    rx, tx = Connection(rx_fd, writable=False), Connection(tx_fd, readable=False)
+    _, config = rx.recv()
     rec = rr.RecordingStream(APP_ID, recording_id=config["recording_id"])
     sinks: list = []
     if config["path"]:
         sinks.append(rr.FileSink(config["path"]))
     if config["grpc_port"] is not None:
         sinks.append(rr.GrpcServerSink(bind_ip="127.0.0.1", port=int(config["grpc_port"])))
+    if config.get("grpc_url"):
+        sinks.append(rr.GrpcSink(config["grpc_url"]))
     rec.set_sinks(*sinks, default_blueprint=blueprint_for(config["robot"], config["scenario"], config["layout"]))
     rec.set_log_tick_enabled(False)
     rec.set_log_time_enabled(False)
     rec.send_recording_name(config["name"])
     rec.log("meta/run", rr.TextDocument(config["meta"]), static=True)
-    mcap, shms, batches = None, {}, {}
+    mcap = None
     stats: dict = {"batches": 0, "write_s": 0.0, "errors": []}
     try:
         if config["mcap_path"]:
@@ -244,7 +256,7 @@ def writer_main(rx, tx_free, config: dict) -> None:
         writer = StreamWriter(rec, config["static"], mcap)
         while True:
             try:
-                kind, name, body = rx.recv()
+                kind, body = rx.recv()
             except (EOFError, OSError):
                 break  # the session's process is gone: finish what we have
             if kind == "close":
@@ -253,31 +265,21 @@ def writer_main(rx, tx_free, config: dict) -> None:
                 break
             t0 = time.perf_counter()
             try:
-                if name not in batches:
-                    shms[name] = shared_memory.SharedMemory(name=name)
-                    batches[name] = Batch(*config["layout_args"], buffer=shms[name].buf, name=name)
-                writer.write(batches[name].payload(body))
+                writer.write(body)
             except Exception as e:  # keep recording; report at close
                 stats["errors"].append(f"batch failed: {type(e).__name__}: {e}")
             stats["write_s"] += time.perf_counter() - t0
             stats["batches"] += 1
-            try:
-                tx_free.send(name)
-            except (BrokenPipeError, OSError):
-                pass
     finally:
         if mcap is not None:
             mcap.close()
         rec.flush(timeout_sec=30.0)
         rec.disconnect()
-        batches.clear()
-        for shm in shms.values():
-            try:
-                shm.close()
-            except BufferError:
-                pass
+        if config["path"] and config.get("optimize", True):
+            stats["optimize"] = optimize(Path(config["path"]))
+        stats["cpu_s"] = time.process_time()
         try:
-            tx_free.send(("done", stats))
+            tx.send(("done", stats))
         except (BrokenPipeError, OSError):
             pass
 
@@ -322,6 +324,45 @@ def time_seconds(batch, timeline: str = "t") -> np.ndarray:
     if timeline not in batch.schema.names:
         return np.zeros(0)
     return batch.column(timeline).cast(pa.int64()).to_numpy(zero_copy_only=False) / 1e9
+
+
+def entity_components(chunks) -> dict[str, set[str]]:
+    """Entity path -> the components logged on it (static or not), e.g. {"/feet/left/F_z": {"Scalars:scalars"}}."""
+    out: dict[str, set[str]] = {}
+    for ch in chunks:
+        names = {n for n in ch.to_record_batch().schema.names if ":" in n}
+        out.setdefault(ch.entity_path, set()).update(names)
+    return out
+
+
+def scalar_series(chunks, entity: str) -> tuple[np.ndarray, np.ndarray]:
+    """(t (n,) [s], values (n, k)) of an entity's `Scalars`, in time order (rows of all its chunks)."""
+    ts, vs = [], []
+    for ch in chunks:
+        if ch.entity_path != entity or ch.is_static:
+            continue
+        rb = ch.to_record_batch()
+        if "Scalars:scalars" not in rb.schema.names:
+            continue
+        ts.append(time_seconds(rb))
+        col = rb.column("Scalars:scalars")
+        vs.append(np.array(col.to_pylist(), float).reshape(len(col), -1))
+    if not ts:
+        return np.zeros(0), np.zeros((0, 0))
+    t, v = np.concatenate(ts), np.concatenate(vs)
+    order = np.argsort(t, kind="stable")
+    return t[order], v[order]
+
+
+def series_names(chunks, entity: str) -> list[str]:
+    """The static `SeriesLines:names` of an entity (the last logged)."""
+    names: list[str] = []
+    for ch in chunks:
+        if ch.entity_path == entity and ch.is_static:
+            rb = ch.to_record_batch()
+            if "SeriesLines:names" in rb.schema.names:
+                names = rb.column("SeriesLines:names").to_pylist()[-1]
+    return names
 
 
 def _texts(chunk) -> list[tuple[float, str]]:

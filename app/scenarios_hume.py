@@ -29,7 +29,7 @@ def _wedge_params(angle_deg: float, f_ref: float) -> tuple[Param, ...]:
     return (
         Param("wedge.angle_deg", angle_deg, 5.0, 60.0, "deg", "", "Sec. VI-B", SEC, "wedge face inclination"),
         Param("wedge.half_span", 0.22, 0.1, 0.4, "m", "", "Fig. 8a", SEC, "half the fore-aft distance between the feet"),
-        Param("wedge.foot_y", 0.05, 0.0, 0.15, "m", "", "Fig. 8a", SEC, "lateral offset of each foot from the plane"),
+        Param("wedge.foot_y", 0.0, 0.0, 0.15, "m", "", "Fig. 8a", SEC, "lateral offset of each foot from the plane"),
         Param("wedge.contact_z", 0.12, 0.0, 0.3, "m", "", "Fig. 8a", SEC, "height of the foot contacts on the faces"),
         Param("wedge.friction", 0.6, 0.1, 2.0, "1", "μ", "Sec. VI-B", SEC, "foot-wedge friction coefficient"),
         Param("push.start", 1e9, 0.0, 1e9, "s", "", "Fig. 8c", SEC, "first push (then +2.5 s, +5 s); 1e9 = none"),

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import queue
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
@@ -239,14 +240,14 @@ def batch_layout(cap: int, shapes: dict, n_bodies: int, every3d: int) -> tuple[l
 
 
 class Batch:
-    """Preallocated buffers for up to `cap` ticks: numeric keys float64 (in `buffer` if given, e.g. shared
-    memory), object keys at their decimated ticks, events, parameter edits and board snapshots."""
+    """Preallocated buffers for up to `cap` ticks: numeric keys float64 (one contiguous buffer), object keys at
+    their decimated ticks, events, parameter edits and board snapshots."""
 
-    def __init__(self, cap: int, shapes: dict, n_bodies: int, every3d: int, buffer=None, name: str = ""):
-        self.cap, self.name = cap, name
+    def __init__(self, cap: int, shapes: dict, n_bodies: int, every3d: int):
+        self.cap = cap
         layout, size = batch_layout(cap, shapes, n_bodies, every3d)
-        buffer = bytearray(size) if buffer is None else buffer
-        arrays = {n: np.ndarray(shape, dt, buffer=buffer, offset=off) for n, shape, dt, off in layout}
+        self.buffer = np.empty(size, np.uint8)
+        arrays = {n: np.ndarray(shape, dt, buffer=self.buffer, offset=off) for n, shape, dt, off in layout}
         self.t, self.tick, self.t3d = arrays["t"], arrays["tick"], arrays["t3d"]  # [s], [1], [s]
         self.xpos, self.xquat = arrays["xpos"], arrays["xquat"]  # world frame [m]; w, x, y, z
         self.num = {k[4:]: a for k, a in arrays.items() if k.startswith("num:")}
@@ -274,12 +275,13 @@ class Batch:
                         for k, a in self.obj.items() if k in seen},
                 "events": list(self.events), "params": list(self.params), "boards": list(self.boards)}
 
-    def payload(self, msg: dict) -> dict:
-        """The writer's view of a batch: `msg` plus the filled part of the numeric arrays (no copies)."""
+    def payload(self, seen: set[str]) -> dict:
+        """The writer's input: `message()` plus copies of the filled part of the numeric arrays."""
+        msg = self.message(seen)
         n, m = msg["n"], msg["n3d"]
-        return {**msg, "t": self.t[:n], "tick": self.tick[:n], "num": {k: self.num[k][:n] for k in msg["seen"]
-                                                                       if k in self.num},
-                "t3d": self.t3d[:m], "xpos": self.xpos[:m], "xquat": self.xquat[:m]}
+        return {**msg, "t": self.t[:n].copy(), "tick": self.tick[:n].copy(),
+                "num": {k: self.num[k][:n].copy() for k in msg["seen"] if k in self.num},
+                "t3d": self.t3d[:m].copy(), "xpos": self.xpos[:m].copy(), "xquat": self.xquat[:m].copy()}
 
 
 def _snapshot(v):
@@ -301,9 +303,7 @@ class Telemetry:
     """Session observer: copies the signal table, link poses, boards and events of every tick into batches.
 
     Every `flush_period_s` of wall time (or when a batch is full) the batch goes to `sink.submit(batch,
-    telemetry)`, which must return at once. A sink may also provide `new_batch(telemetry)` (e.g. batches in
-    shared memory) and `take_free()` (a batch it is done with, or None); otherwise it hands batches back with
-    `release(batch)`. The sink of a recording is app.recording.Recorder: a writer process does the rerun/MCAP
+    telemetry)`, which must return at once and hand the batch back later with `telemetry.release(batch)`. The sink of a recording is app.recording.Recorder: a writer process does the rerun/MCAP
     work (StreamWriter), so the control loop pays only for the copies here (about 10-20 us a tick).
 
     Args:
@@ -338,16 +338,10 @@ class Telemetry:
         self._boards_last = self._batch.boards[-1][1]
         self._last_flush = time.perf_counter()
         self._closed = False
+        self._lock = threading.Lock()  # close() may come from another thread than the ticking one
 
     def _new_batch(self) -> Batch:
-        make = getattr(self.sink, "new_batch", None)
-        if make is not None:
-            return make(self)
         return Batch(self.capacity, self.shapes, len(self.geometry.body_ids), self.every3d)
-
-    def layout_args(self) -> tuple:
-        """(capacity, shapes, n_bodies, every3d): what `Batch`/`batch_layout` need, for a writer elsewhere."""
-        return self.capacity, self.shapes, len(self.geometry.body_ids), self.every3d
 
     def _bind(self, b: Batch) -> None:
         self._batch = b
@@ -363,16 +357,26 @@ class Telemetry:
         if shape is not None:
             arr = np.asarray(value)
             if arr.shape != shape or arr.dtype.kind not in "biuf":
-                if key not in self.warned:
-                    self.warned.add(key)
-                    print(f"footlab: telemetry: signal {key!r} has shape {arr.shape} dtype {arr.dtype}, the table "
-                          f"declares {shape}; not logged", file=sys.stderr)
+                self._warn(key, value)
                 return
             self._batch.num[key][:i] = np.nan
         self.seen.add(key)
         self._bind(self._batch)
 
+    def _warn(self, key: str, value) -> None:
+        if key not in self.warned:
+            self.warned.add(key)
+            arr = np.asarray(value, dtype=object) if value is not None else None
+            got = "absent" if arr is None else f"shape {arr.shape}"
+            print(f"footlab: telemetry: signal {key!r} is {got}, the table declares {self.shapes[key]}; "
+                  f"not logged while it differs", file=sys.stderr)
+
     def __call__(self, session) -> None:
+        with self._lock:
+            if not self._closed:
+                self._capture(session)
+
+    def _capture(self, session) -> None:
         t0 = time.perf_counter()
         sig = session.controller.signals
         b, i, tick = self._batch, self._batch.n, self._tick
@@ -383,7 +387,11 @@ class Telemetry:
         b.t[i] = sig.get("t", session.t)
         b.tick[i] = tick
         for key, buf, fill in self._fast:
-            buf[i] = sig.get(key, fill)
+            try:
+                buf[i] = sig.get(key, fill)
+            except (ValueError, TypeError):  # the value changed shape or type: a gap, and one warning
+                buf[i] = np.nan
+                self._warn(key, sig.get(key))
         for key, buf, fn in self._sess:
             buf[i] = fn(session)
         for key, arr, every in self._obj:
@@ -410,30 +418,28 @@ class Telemetry:
 
     def _capture_events(self, session, b: Batch, tick: int) -> None:
         ev = session.events
-        board_changed = False
+        board_t = None
         if len(ev) != self._n_events:
             new = ev[self._n_events:]
             b.events.extend(new)
             self._n_events = len(ev)
-            board_changed = any(k == "board" for _, k, _ in new)
+            board_t = min((t for t, k, _ in new if k == "board"), default=None)
         hist = session.params.history
         if len(hist) != self._n_hist:
             b.params.extend(hist[self._n_hist:])
             self._n_hist = len(hist)
-        if board_changed or tick % 100 == 0:
+        if board_t is not None or tick % 100 == 0:
             snap = [bd.as_dict() for bd in session.terrain.boards]
-            if snap != self._boards_last:
-                b.boards.append((session.t, snap))
+            if snap != self._boards_last:  # stamped with the time of the edit when an event names it
+                b.boards.append((session.t if board_t is None else board_t, snap))
                 self._boards_last = snap
 
     def _submit(self, now: float) -> None:
         self.sink.submit(self._batch, self)
-        b = self.sink.take_free() if hasattr(self.sink, "take_free") else None
-        if b is None:
-            try:
-                b = self._free.get_nowait()
-            except queue.Empty:
-                b = self._new_batch()
+        try:
+            b = self._free.get_nowait()
+        except queue.Empty:
+            b = self._new_batch()
         b.reset()
         self._bind(b)
         self._last_flush = now
@@ -443,12 +449,13 @@ class Telemetry:
         self._free.put(b)
 
     def close(self) -> None:
-        """Hand the last partial batch to the sink (call from the ticking thread or after it stopped)."""
-        if self._closed:
-            return
-        self._closed = True
-        if not self._batch.empty:
-            self.sink.submit(self._batch, self)
+        """Hand the last partial batch to the sink; later ticks are ignored (any thread)."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            if not self._batch.empty:
+                self.sink.submit(self._batch, self)
 
     def static_info(self, session) -> dict:
         """What the writer needs once: the table, meshes, body paths, 2D foot geometry (picklable)."""
@@ -460,6 +467,23 @@ class Telemetry:
 
 
 # ----- rerun side (writer process) ----------------------------------------------------------------------------
+def thin_flat_runs(data: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
+    """Rows to keep of (n, k) `data`: all but the interior of runs of identical rows (NaN equals NaN).
+
+    Dropping a row equal to both neighbours changes neither a line plot (linear or step) nor any latest-at
+    value, so codes, switches, blending factors and other piecewise-constant series cost a few rows instead of
+    1000 a second. `prev` is the last row of the previous batch (None at the start). The last row is kept.
+    """
+    n = len(data)
+    same = (data[1:] == data[:-1]) | (np.isnan(data[1:]) & np.isnan(data[:-1]))
+    eq_prev = np.empty(n, bool)
+    eq_prev[1:] = same.all(axis=1)
+    eq_prev[0] = prev is not None and bool(((data[0] == prev) | (np.isnan(data[0]) & np.isnan(prev))).all())
+    eq_next = np.zeros(n, bool)
+    eq_next[:-1] = eq_prev[1:]
+    return ~(eq_prev & eq_next)
+
+
 class StreamWriter:
     """Turns batch payloads into rerun chunks: one chunk per entity and batch (and MCAP messages).
 
@@ -477,6 +501,7 @@ class StreamWriter:
         self.body_paths = static["body_paths"]
         self.out = ChunkSender(rec)
         self._named: dict[str, tuple] = {}
+        self._last: dict[str, np.ndarray] = {}
         self._boards_logged: dict[str, dict] = {}
         self.log_static(static)
 
@@ -494,7 +519,6 @@ class StreamWriter:
     def write(self, p: dict) -> None:
         n, rec, out = p["n"], self.rec, self.out
         if n:
-            t = out.time(p["t"])
             for e in self.scalar_entities:
                 data, names = self.columns(e, p)
                 if data is None:
@@ -503,7 +527,10 @@ class StreamWriter:
                     mode = "StepAfter" if e.kind == "step" else "Linear"
                     rec.log(e.path, rr.SeriesLines(names=list(names), interpolation_mode=mode), static=True)
                     self._named[e.path] = names
-                out.scalars(e.path, t, data)
+                    self._last.pop(e.path, None)
+                keep = thin_flat_runs(data, self._last.get(e.path))
+                self._last[e.path] = data[-1].copy()
+                out.scalars(e.path, out.time(p["t"][keep]), data[keep])
             for e in self.other_entities:
                 key = e.columns[0].key
                 if key in p["num"] or key in p["obj"]:
@@ -922,20 +949,24 @@ def viewer_url(web_port: int, grpc_uri: str) -> str:
     return f"http://127.0.0.1:{web_port}/?url={quote(grpc_uri, safe='')}"
 
 
-def start_web_viewer(web_port: int, grpc_uri: str, timeout_s: float = 15.0):
-    """Serve the rerun web viewer on 127.0.0.1:web_port, connected to `grpc_uri`. Returns the Popen."""
+def start_rerun_server(grpc_port: int, web_port: int, files: tuple = (), memory_limit: str = "1GiB",
+                       timeout_s: float = 20.0):
+    """The rerun CLI as a loopback gRPC proxy (127.0.0.1:grpc_port) plus web viewer (127.0.0.1:web_port)
+    connected to it, serving `files` (.rrd) and whatever SDK streams send to `rr.GrpcSink(grpc_uri(grpc_port))`.
+    Returns the Popen."""
     import os
     import subprocess
     import urllib.request
 
     env = dict(os.environ, RERUN_ANALYTICS="0")
-    proc = subprocess.Popen([rerun_binary(), "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port",
-                             str(web_port), grpc_uri], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, env=env)
+    proc = subprocess.Popen([rerun_binary(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
+                             "--web-viewer-port", str(web_port), "--server-memory-limit", memory_limit,
+                             *[str(f) for f in files]],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     t_end = time.monotonic() + timeout_s
     while time.monotonic() < t_end:
         if proc.poll() is not None:
-            raise RuntimeError(f"the rerun web viewer exited at start (port {web_port} in use?)")
+            raise RuntimeError(f"the rerun web viewer exited at start (ports {grpc_port}/{web_port} in use?)")
         try:
             urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=1).close()
             return proc
@@ -943,6 +974,15 @@ def start_web_viewer(web_port: int, grpc_uri: str, timeout_s: float = 15.0):
             time.sleep(0.1)
     stop_process(proc)
     raise RuntimeError(f"the rerun web viewer did not answer on 127.0.0.1:{web_port} within {timeout_s:g} s")
+
+
+def start_rerun_server_for_file(path, grpc_port: int, web_port: int):
+    """(Popen, gRPC uri) of a loopback rerun server and web viewer showing the recording `path`."""
+    return start_rerun_server(grpc_port, web_port, files=(path,)), grpc_uri(grpc_port)
+
+
+def grpc_uri(grpc_port: int) -> str:
+    return f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy"
 
 
 def stop_process(proc, timeout_s: float = 5.0) -> None:
@@ -957,39 +997,65 @@ def stop_process(proc, timeout_s: float = 5.0) -> None:
         proc.wait(timeout_s)
 
 
-@dataclass
-class LiveView:
-    """What `start_live_viewer` started. `url` opens the live viewer; `close()` ends both and the recording."""
+class LiveViewer:
+    """The live rerun web viewer of `footlab serve`, on loopback, across sessions.
 
-    url: str
-    grpc_uri: str
-    recorder: object  # app.recording.Recorder
-    viewer: object  # subprocess.Popen of the web viewer
+    One rerun server (gRPC proxy + web viewer, both on 127.0.0.1) lives as long as the viewer; `attach`
+    starts a recorder for a session that streams to it (and to recordings/ when `record`), closing the
+    previous session's. Each session is its own recording in the viewer.
+
+    Attributes:
+        url: the page to open or embed: http://127.0.0.1:<web_port>/?url=<grpc uri>.
+        grpc_uri: where SDK streams connect.
+        recorder: the current session's app.recording.Recorder (None before the first attach).
+    """
+
+    def __init__(self, grpc_port: int = 9876, web_port: int = 9090, record: bool = True, mcap: bool = False):
+        import threading
+
+        self.grpc_uri = grpc_uri(grpc_port)
+        self.url = viewer_url(web_port, self.grpc_uri)
+        self.record, self.mcap = record, mcap
+        self.recorder = None
+        self._lock = threading.Lock()
+        self.server = start_rerun_server(grpc_port, web_port)
 
     @property
     def recording_path(self):
-        return self.recorder.path
+        return None if self.recorder is None else self.recorder.path
 
-    def close(self, result: dict | None = None) -> None:
-        self.recorder.close(result)
-        stop_process(self.viewer)
+    def attach(self, session) -> None:
+        """Record and stream `session` (use as a workbench session hook); ends the previous session's."""
+        from app import recording
+
+        with self._lock:
+            old = self.recorder
+            self.recorder = recording.Recorder(session, recording.recording_path(session) if self.record else None,
+                                               mcap=self.mcap and self.record, grpc_url=self.grpc_uri)
+        if old is not None:
+            old.close(old.session.result())
+
+    def close(self) -> None:
+        with self._lock:
+            rec, self.recorder = self.recorder, None
+        if rec is not None:
+            rec.close(rec.session.result())
+        stop_process(self.server)
 
 
-def start_live_viewer(session, grpc_port: int = 9876, web_port: int = 9090, record: bool = True,
-                      mcap: bool = False) -> LiveView:
-    """Stream `session` live to a loopback gRPC server (and to recordings/ unless `record` is False), and serve
-    the rerun web viewer on 127.0.0.1:web_port connected to it, with the scenario's blueprint.
+def start_live_viewer(session=None, grpc_port: int = 9876, web_port: int = 9090, record: bool = True,
+                      mcap: bool = False) -> LiveViewer:
+    """Serve the rerun web viewer on 127.0.0.1:web_port, fed from a loopback gRPC proxy on grpc_port, and
+    stream `session` to it (and to recordings/ unless `record` is False), with the scenario's blueprint.
 
-    Returns a `LiveView`; `.url` is the page to open or embed. Call `.close(result)` when the session ends
-    (from the ticking thread or after it stopped).
+    Returns the `LiveViewer`: `.url` is the page to open or embed; `.attach(new_session)` switches to a new
+    session (a workbench session hook); `.close()` ends the recording and the viewer.
     """
-    from app import recording
-
-    rec = recording.Recorder(session, recording.recording_path(session) if record else None,
-                             mcap=mcap and record, grpc_port=grpc_port)
-    try:
-        proc = start_web_viewer(web_port, rec.grpc_uri)
-    except Exception:
-        rec.close()
-        raise
-    return LiveView(viewer_url(web_port, rec.grpc_uri), rec.grpc_uri, rec, proc)
+    lv = LiveViewer(grpc_port, web_port, record, mcap)
+    if session is not None:
+        try:
+            lv.attach(session)
+        except Exception:
+            lv.close()
+            raise
+    return lv

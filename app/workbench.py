@@ -912,7 +912,7 @@ class Workbench:
         w0, t0 = self._rtf_window[0]
         rtf = (t - t0) / (now - w0) if now - w0 > 0.2 else float("nan")
         step, swing, ds = sig.get("step"), sig.get("swing"), sig.get("ds")
-        phase = "-" if step is None else (f"step {step}, " + ("double support" if ds or swing in (None, -1)
+        phase = "standing" if step is None or step < 0 else (f"step {step}, " + ("double support" if ds or swing in (None, -1)
                                                                 else f"{FEET[int(swing)]} swing"))
         if status == "fell":
             state = f"<b style='color:#d00'>fell</b>: {html.escape(reason)} — press Reset"
@@ -922,13 +922,17 @@ class Workbench:
             state = "<b>walking</b>" + (" · <b style='color:#c60'>paused</b>" if paused else "")
         slip = f" · <span style='color:#c60'>behind real time {st.resyncs}x ({st.resync_s:.1f} s)</span>" \
             if st.resyncs else ""
-        line = "<div style='white-space:nowrap;overflow:hidden;text-overflow:ellipsis'>{}</div>"
+        line = "<div style='white-space:nowrap;overflow:hidden;text-overflow:ellipsis;padding:0 0.6em'>{}</div>"
         self._gui["status"].content = "".join(line.format(x) for x in (
             state,
-            f"t = {t:.3f} s · RTF {rtf:.2f} · controller {med:.0f} µs{slip}",
+            f"t = {t:.3f} s · RTF {_fmt(rtf, '.2f')} · controller {_fmt(med, '.0f')} µs{slip}",
             f"{phase} · {self.robot} · {self.scenario} [{s.variant}]"))
         self._sync_param_controls()
         self._update_history()
+
+
+def _fmt(x: float, spec: str) -> str:
+    return format(x, spec) if math.isfinite(x) else "-"
 
 
 def _recent_median(times: Any, n: int = 500) -> float:

@@ -33,18 +33,22 @@ PARAMS = [
           "CoM height feedback on the desired normal force; used only while the CoM-acceleration method is off"),
     Param("balance.d_height", 300.0, 100.0, 600.0, "N s/m", "", "Balance control (original design)", SECTION,
           "CoM height rate feedback on the desired normal force (same condition)"),
+    Param("balance.torque_from_measured_load", 1.0, 0.0, 1.0, "1", "", "distribution", SECTION,
+          "foot torques = desired CoP offset x measured (not desired) normal force", kind="bool"),
     Param("balance.cop_margin", 0.02, 0.0, 0.04, "m", "", "distribution", SECTION,
           "distance kept between a foot's desired CoP and the sole edge"),
 ]
 
 
 class Distribution(NamedTuple):
-    """Output of one tick. lambda_d_torso: (2, 3) [T_x, T_y, F_z] per foot about its TCP; rho: (2,) loads."""
+    """Output of one tick. lambda_d_torso: (2, 3) [T_x, T_y, F_z] per foot about its TCP; rho: (2,) loads;
+    cop_offset: (2,) the desired CoP of each loaded foot relative to its TCP [m] (the same for both feet)."""
 
     lambda_d_torso: np.ndarray
     rho: np.ndarray
     delta_T_com: np.ndarray
     cop_desired: np.ndarray
+    cop_offset: np.ndarray
 
 
 def balance_torque(p: dict, incl: np.ndarray, incl_rate: np.ndarray) -> np.ndarray:
@@ -98,4 +102,14 @@ def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_x
     for f in range(2):
         Fz = rho[f] * F[2]
         lam[f] = (ry * Fz, -rx * Fz, Fz)
-    return Distribution(lam, rho, np.zeros(3), p_d)
+    return Distribution(lam, rho, np.zeros(3), p_d, np.array([rx, ry]))
+
+
+def torques_from_measured_load(lam_d: np.ndarray, cop_offset: np.ndarray, fz_measured: np.ndarray) -> None:
+    """Our choice for the foot torques of λ_f,d: the desired CoP offset times the *measured* normal force,
+    T_x = r_y F_z,m, T_y = −r_x F_z,m (in place). Equal to the desired-load form once F_z tracks, but a foot that
+    is still in the air (a late contact) gets no torque demand, so the tilt loop (8) does not wind up the foot
+    angle before it lands. The paper's distribution heuristic (ref. 21) is not given; see `distribute`."""
+    fz = np.maximum(fz_measured, 0.0)
+    lam_d[:, 0] = cop_offset[1] * fz
+    lam_d[:, 1] = -cop_offset[0] * fz

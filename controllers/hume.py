@@ -53,6 +53,10 @@ CORE_PARAMS: list[Param] = [
           "end of ellipse tracking; after it the CoM holds an impedance task (Fig. 8c)"),
     Param("hold.impedance_kx", 30.0, 0.0, 1000.0, "1/s^2", "", "Fig. 8c", SECTION,
           "CoM_x stiffness of the impedance phase (low horizontally; CoM_z keeps its gains)"),
+    Param("hold.control_yaw", 1.0, 0.0, 1.0, "1", "", "Sec. VI-B", SECTION,
+          "add body yaw to Sec. VI-B's task (our addition): the planarizer holds yaw, and leaving this 5th "
+          "controllable direction free lets the WBOSC command a yaw-moment pair that spreads the feet sideways "
+          "on the wedge faces", kind="bool"),
     Param("safety.max_tilt_deg", 35.0, 5.0, 80.0, "deg", "", "", SECTION, "torso tilt that stops the run (fell)"),
     Param("safety.min_com_height", 0.55, 0.2, 0.9, "m", "", "", SECTION, "CoM height above the stance foot that stops the run"),
 ]
@@ -192,7 +196,7 @@ class HumeController:
     def _pid(self, group: str, names: tuple[str, ...]) -> wb.TaskPid:
         key = group + ":" + ",".join(names)
         p = self.p
-        pref = {"init": "dual", "dual": "dual", "single": "single", "hold": "dual"}[group]
+        pref = {"init": "dual", "dual": "dual", "single": "single", "hold": "hold"}[group]
         K = [p[f"wbosc.{pref}.{n}.kp"] for n in names]
         I = [p[f"wbosc.{pref}.{n}.ki"] for n in names]
         D = [p[f"wbosc.{pref}.{n}.kd"] for n in names]
@@ -202,6 +206,7 @@ class HumeController:
         if key not in self.pid:
             self.pid[key] = wb.TaskPid(names, K, I, D)
         pid = self.pid[key]
+        pid.i_limit = p["wbosc.integral_limit"]
         pid.K[:], pid.I[:], pid.D[:] = K, I, D  # live edits apply at once
         return pid
 
@@ -209,7 +214,8 @@ class HumeController:
         return hume_tasks.dual_task(self.hm, self.com_height_ref(), self.yaw_des)
 
     def _hold_stack(self, t: float) -> TaskStack:
-        return hume_tasks.hold_task(self.hm, self.hold_com_ref(t))
+        yaw = self.yaw_des if self.p["hold.control_yaw"] > 0.5 else None
+        return hume_tasks.hold_task(self.hm, self.hold_com_ref(t), yaw)
 
     def _single_stack(self, t: float) -> TaskStack:
         sm, ph = self.sm, self.sm.phase
@@ -261,6 +267,10 @@ class HumeController:
             self.f_d2s = hif.dual_to_single_force(cd, hm, self.tau_dual_last, sm.swing)
             self.foot_hold = hm.p_foot[sm.swing].copy()
             self.plan = None
+            for pid in self.pid.values():  # the swing-foot integrals belong to the previous swing foot
+                for i, n in enumerate(pid.names):
+                    if n.startswith("foot_"):
+                        pid.integral[i] = 0.0
         elif ph == Phase.LIFT:
             self.swing_traj.start_lift(hm.p_foot[sm.swing])
         elif ph == Phase.LAND:

@@ -100,18 +100,22 @@ def single_task(hm: HumeModel, swing: int, com_z_des: tuple[float, float, float]
     return TaskStack(("com_z", "pitch", "roll", "foot_x", "foot_y", "foot_z"), J, Jd, e, ed, acc)
 
 
-def hold_task(hm: HumeModel, com_des: tuple[np.ndarray, np.ndarray, np.ndarray]) -> TaskStack:
-    """[CoM_x, CoM_z, pitch, roll] (Sec. VI-B) with the CoM's desired (p, v, a) (3,) each, world frame."""
-    Jo, Jdo, eo, edo = orientation_rows(hm, None)
-    idx = [1, 0]
+def hold_task(hm: HumeModel, com_des: tuple[np.ndarray, np.ndarray, np.ndarray], yaw_des: float | None = None) -> TaskStack:
+    """[CoM_x, CoM_z, pitch, roll] (Sec. VI-B) with the CoM's desired (p, v, a) (3,) each, world frame.
+
+    yaw_des given: append a yaw row (our addition, see controllers/hume.py `hold.control_yaw`).
+    """
+    Jo, Jdo, eo, edo = orientation_rows(hm, yaw_des)
+    idx = [1, 0] if yaw_des is None else [1, 0, 2]
     rows = [0, 2]
     p, v, a = com_des
     J = np.vstack([hm.J_com[rows], Jo[idx]])
     Jd = np.concatenate([hm.Jdqd_com[rows], Jdo[idx]])
     e = np.concatenate([p[rows] - hm.com[rows], eo[idx]])
     ed = np.concatenate([v[rows] - hm.com_vel[rows], edo[idx]])
-    acc = np.concatenate([a[rows], np.zeros(2)])
-    return TaskStack(("com_x", "com_z", "pitch", "roll"), J, Jd, e, ed, acc)
+    acc = np.concatenate([a[rows], np.zeros(len(idx))])
+    names = ("com_x", "com_z", "pitch", "roll") + (() if yaw_des is None else ("yaw",))
+    return TaskStack(names, J, Jd, e, ed, acc)
 
 
 def cubic(p0: np.ndarray, v0: np.ndarray, p1: np.ndarray, v1: np.ndarray, T: float,

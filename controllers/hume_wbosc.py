@@ -214,6 +214,14 @@ PARAMS: list[Param] = (
     + _gain("single.foot_x", 220.0, 35.0, 35.0, "swing foot x (Table I)")
     + _gain("single.foot_y", 237.0, 40.0, 40.0, "swing foot y (Table I)")
     + _gain("single.foot_z", 400.0, 35.0, 60.0, "swing foot z (Table I)")
-    + _gain("dual.com_x", 200.0, 20.0, 20.0, "wedges: CoM x (not in Table I; our choice, as CoM_z)")
-    + _gain("dual.com_y", 100.0, 10.0, 20.0, "supported start: lateral CoM shift (not in Table I; our choice)")
+    # Sec. VI-B's wedge task [CoM_x, CoM_z, q_Ry, q_Rx] has no published gains: Table I's K and D, with larger
+    # integral gains (our choice; stable for D K > I) so the detuned stance torque loops' deficit is integrated
+    # out within about a second instead of the K/I = 13.5 s of Table I's CoM_z.
+    + _gain("hold.com_x", 200.0, 150.0, 20.0, "wedges: CoM x (not in Table I; our choice)")
+    + _gain("hold.com_z", 270.0, 150.0, 20.0, "wedges: CoM z (Table I K; I, D our choice)")
+    + _gain("hold.pitch", 200.0, 100.0, 15.0, "wedges: body pitch (Table I K, D; I our choice)")
+    + _gain("hold.roll", 210.0, 100.0, 10.0, "wedges: body roll (Table I K, D; I our choice)")
+    + _gain("hold.yaw", 100.0, 0.0, 10.0, "wedges: body yaw (the 5th controllable direction; our addition)")
+    + [Param("wbosc.integral_limit", 0.3, 0.0, 5.0, "m s", "", "(36)", SECTION,
+             "anti-windup bound of each task's ∫e dt (m s or rad s)")]
 )

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from controllers import balance, hybrid_control, walking_pattern
-from controllers.balance import balance_torque, distribute, height_force
+from controllers.balance import balance_torque, distribute, height_force, torques_from_measured_load
 from controllers.com_acceleration import ComAcceleration
 from controllers.contact_model import PadLayout, v_full
 from controllers.early_contact import EarlyContact
@@ -212,6 +212,8 @@ class LolaController:
         com_plan = pat.com[k]
         dist = distribute(p, F_mod, T_id + dT, com_plan, tcp_xy, rho, contact_plan, self.sole_half)
         lam_d = dist.lambda_d_torso
+        if p["balance.torque_from_measured_load"]:
+            torques_from_measured_load(lam_d, dist.cop_offset, lam[:, 2])
         # The plan's own share of λ_f,d (no feedback), differentiated for λ̇_f,d in (8): precomputed, or
         # online while an early contact modifies the loads.
         if rho[0] == pat.rho[k, 0]:

@@ -6,7 +6,7 @@
      app/hume_sim.py (MjSpec). timestep = half the 0.667 ms servo period (two physics substeps per tick). -->
 <mujoco model="hume_scene">
   <include file="hume.xml"/>
-  <option timestep="0.00033333333" integrator="implicitfast" cone="elliptic"/>
+  <option timestep="0.00033333333" integrator="implicitfast" cone="elliptic" impratio="10"/>
   <visual>
     <global offwidth="1280" offheight="720"/>
   </visual>

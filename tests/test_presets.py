@@ -51,7 +51,7 @@ def test_document_is_plain_toml_with_tables_and_comments(params) -> None:
     assert doc["partial"]["enabled"] is True
     assert isinstance(doc["pattern"]["n_steps"], int)
     line = next(ln for ln in text.splitlines() if ln.startswith("delta = "))
-    assert "δ" in line and "[s]" in line and "(6), (8)" in line and "[0.02, 0.1]" in line
+    assert "δ" in line and "[s]" in line and "(6), (8)" in line and "[0.02, 0.06]" in line
 
 
 def test_partial_preset_and_dotted_keys(params) -> None:
