@@ -50,6 +50,8 @@ class Signal:
         every: log every n-th tick only (2D views and tensors: the plots keep the full rate).
         default: value used while the key is absent (None: the signal is skipped until it appears).
         unit: SI unit, for the reader.
+        event: if set, each rising edge (0 -> nonzero) of a series also logs a TextLog "<event>: <series>" at
+            events/<event> (e.g. early-contact detections), unless the session reports such events itself.
     """
 
     key: str
@@ -61,6 +63,7 @@ class Signal:
     every: int = 1
     default: float | None = None
     unit: str = ""
+    event: str = ""
 
 
 # Foot-frame 2D views are drawn toe up: view u = -y_foot, v = -x_foot (rerun's 2D y axis points down).
@@ -86,7 +89,7 @@ LOLA_SIGNALS: tuple[Signal, ...] = (
     Signal("rho", (2,), "feet/{foot}/rho", series="rho"),
     Signal("b", (2,), "feet/{foot}/b", series="b_f"),
     Signal("a_ec", (2,), "feet/{foot}/a_ec", series="a_ec"),
-    Signal("ec_detected", (2,), "feet/{foot}/ec_detected", "step", series="ec_detected"),
+    Signal("ec_detected", (2,), "feet/{foot}/ec_detected", "step", series="ec_detected", event="early_contact"),
     Signal("dw", (2, 3), "feet/{foot}/dw", series=("sin_gamma_x", "sin_gamma_y", "z"), unit="1, 1, m"),
     Signal("dw_dot", (2, 3), "feet/{foot}/dw_dot", series=("gamma_x", "gamma_y", "z"), unit="1/s, 1/s, m/s"),
     # Contact states (Fig. 12): bit codes 0-15 and the raw pad switches.
@@ -164,6 +167,7 @@ class Entity:
     every: int
     columns: list[Column]
     foot: int | None = None
+    event: str = ""
 
 
 def expand(table: tuple[Signal, ...]) -> tuple[list[Entity], dict[str, tuple[int, ...] | None]]:
@@ -177,7 +181,7 @@ def expand(table: tuple[Signal, ...]) -> tuple[list[Entity], dict[str, tuple[int
         for path, cols, foot in _expand_row(s):
             e = ents.get(path)
             if e is None:
-                ents[path] = Entity(path, s.kind, s.every, list(cols), foot)
+                ents[path] = Entity(path, s.kind, s.every, list(cols), foot, s.event)
             elif e.kind != s.kind or e.every != s.every or s.kind not in SCALAR_KINDS:
                 raise ValueError(f"entity {path}: rows of different kinds or rates, or a non-scalar kind twice")
             else:
@@ -502,6 +506,7 @@ class StreamWriter:
         self.out = ChunkSender(rec)
         self._named: dict[str, tuple] = {}
         self._last: dict[str, np.ndarray] = {}
+        self._session_events: dict[str, bool] = {}
         self._boards_logged: dict[str, dict] = {}
         self.log_static(static)
 
@@ -528,7 +533,10 @@ class StreamWriter:
                     rec.log(e.path, rr.SeriesLines(names=list(names), interpolation_mode=mode), static=True)
                     self._named[e.path] = names
                     self._last.pop(e.path, None)
-                keep = thin_flat_runs(data, self._last.get(e.path))
+                prev = self._last.get(e.path)
+                keep = thin_flat_runs(data, prev)
+                if e.event and not self._session_events.get(e.event):
+                    self._edge_events(e, p["t"], data, prev, names)
                 self._last[e.path] = data[-1].copy()
                 out.scalars(e.path, out.time(p["t"][keep]), data[keep])
             for e in self.other_entities:
@@ -542,6 +550,16 @@ class StreamWriter:
         self._write_events(p)
         if self.mcap is not None:
             self.mcap.write_payload(self, p)
+
+    def _edge_events(self, e: Entity, t: np.ndarray, data: np.ndarray, prev: np.ndarray | None, names) -> None:
+        """TextLogs at the rising edges of the entity's series (Signal.event)."""
+        before = np.vstack([np.zeros((1, data.shape[1])) if prev is None else prev[None], data[:-1]])
+        on = (np.nan_to_num(data) != 0) & (np.nan_to_num(before) == 0)
+        where = e.path.split("/")[1] if e.path.startswith("feet/") else ""
+        for i, j in zip(*np.nonzero(on)):
+            self.rec.set_time(TIMELINE, duration=float(t[i]))
+            self.rec.log(f"events/{e.event}", rr.TextLog(
+                f"{e.event.replace('_', ' ')}: {where + ' foot ' if where else ''}{names[j]}", level="INFO"))
 
     def _write_other(self, e: Entity, p: dict) -> None:
         key, f = e.columns[0].key, e.columns[0].flat
@@ -580,6 +598,7 @@ class StreamWriter:
         for t, kind, text in p["events"]:
             if kind == "param":
                 continue  # logged from the parameter history, with the old value
+            self._session_events[kind] = True
             rec.set_time(TIMELINE, duration=float(t))
             level = "ERROR" if kind in ("fall", "sim_diverged") else "INFO"
             rec.log(f"events/{kind}", rr.TextLog(f"{kind}: {text}", level=level))

@@ -43,9 +43,8 @@ class LolaKinematics:
     def task_state(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[pin.SE3]]:
         """FK for the IK buffer: returns (com_world (3,), R_torso (3,3), [SE3 of l_tcp, r_tcp])."""
         m, d = self.model, self.data_ik
-        pin.computeJointJacobians(m, d, q)
+        pin.jacobianCenterOfMass(m, d, q, False)  # also runs FK and fills the joint Jacobians data.J
         pin.updateFramePlacements(m, d)
-        pin.jacobianCenterOfMass(m, d, q, False)
         return d.com[0].copy(), d.oMf[self.torso_id].rotation.copy(), [d.oMf[i] for i in self.tcp_ids]
 
     def ik_step(self, q: np.ndarray, com_d: np.ndarray, com_vel_d: np.ndarray, foot_pos_d: np.ndarray,

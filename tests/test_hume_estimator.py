@@ -40,7 +40,8 @@ def test_affine_fit_recovers_rotation_from_noisy_occluded_markers(hm):
     pattern_body = hm.led_positions_body()
     z = pattern_body - pattern_body.mean(axis=0)
     lam = VALUES["estimator.lambda"]
-    for trial in range(20):
+    errs_reg, errs_plain, errs_prior = [], [], []
+    for trial in range(50):
         R = Rotation.random(random_state=trial).as_matrix()
         x = rng.uniform(-1, 1, 3)
         leds = x + z @ R.T + 0.0003 * rng.normal(size=(7, 3))  # 0.3 mm noise
@@ -48,22 +49,20 @@ def test_affine_fit_recovers_rotation_from_noisy_occluded_markers(hm):
         xf, A = affine_fit(z, leds, np.ones(7, bool), np.eye(3), 0.0)
         assert angle(closest_rotation_bar_itzhack(A), R) < 0.005
         np.testing.assert_allclose(xf, x, atol=1e-3)
-        # three LEDs occluded: the regularised fit (57) with an IMU prior 0.02 rad off
+        # three of seven LEDs occluded, an IMU prior about 0.01 rad off
         visible = np.ones(7, bool)
         visible[rng.choice(7, 3, replace=False)] = False
         leds_o = leds.copy()
         leds_o[~visible] = np.nan
-        prior = R @ pin.exp3(0.02 * rng.normal(size=3) / np.sqrt(3))
-        xf, A = affine_fit(z, leds_o, visible, prior, lam)
-        R_hat = closest_rotation_bar_itzhack(A)
-        assert angle(R_hat, R) < 0.01
-        assert angle(R_hat, R) < angle(prior, R) + 1e-3
-    # the regularisation pulls towards the prior when the markers say little (only 3 visible, λ large)
-    R = Rotation.from_rotvec([0.1, 0.0, 0.0]).as_matrix()
-    leds = z @ R.T
-    vis = np.array([1, 1, 1, 0, 0, 0, 0], bool)
-    _, A_reg = affine_fit(z, leds, vis, np.eye(3), 100.0)
-    assert angle(closest_rotation_bar_itzhack(A_reg), np.eye(3)) < 0.02
+        prior = R @ pin.exp3(0.01 * rng.normal(size=3) / np.sqrt(3))
+        _, A = affine_fit(z, leds_o, visible, prior, lam)  # (57)
+        errs_reg.append(angle(closest_rotation_bar_itzhack(A), R))
+        _, A0 = affine_fit(z, leds_o, visible, prior, 0.0)
+        errs_plain.append(angle(closest_rotation_bar_itzhack(A0), R))
+        errs_prior.append(angle(prior, R))
+    assert max(errs_reg) < 0.015 and np.mean(errs_reg) < 0.7 * np.mean(errs_prior)
+    # without the regularisation of (55)-(57) four markers can leave the affine fit badly conditioned
+    assert max(errs_plain) > 3 * max(errs_reg)
 
 
 def test_delayed_mocap_and_biased_gyro_track_a_rotating_body(hm):

@@ -68,12 +68,13 @@ def test_every_signal_is_recorded(early):
         want[f"/feet/{f}/sole/outline"] = "LineStrips2D:strips"
     want["/world/robot/torso"] = "Transform3D:translation"
     want["/world/robot/r_foot"] = "Transform3D:quaternion"
-    want["/world/robot/torso/geom1"] = "Mesh3D:vertex_positions"
     want["/world/boards/board0"] = "Mesh3D:vertex_positions"
     want["/meta/run"] = "TextDocument:text"
     want["/meta/result"] = "TextDocument:text"
     missing = {e: c for e, c in want.items() if c not in comps.get(e, set())}
     assert not missing, missing
+    meshes = [e for e, c in comps.items() if e.startswith("/world/robot/") and "Mesh3D:vertex_positions" in c]
+    assert {e.split("/")[3] for e in meshes} >= {"torso", "l_foot", "r_foot", "l_shank", "r_thigh"}
     for e, names in (("/torso/incl/sagittal", ["measured", "desired"]), ("/feet/left/F_z", ["desired", "measured"]),
                      ("/feet/right/code", ["raw", "enhanced"]), ("/com/height", ["measured", "reference"])):
         assert recording.series_names(chunks, e) == names
@@ -83,11 +84,12 @@ def test_every_signal_is_recorded(early):
 def test_the_blueprint_is_the_scenarios(early):
     from rerun.chunk import RrdReader
 
-    res, chunks, _ = early
-    assert RrdReader(res["recording"]).blueprints()
-    views = {json.dumps(rb_row) for ch in chunks if ch.entity_path.startswith("/view/")
-             for rb_row in ch.to_record_batch().to_pylist()}
-    assert any("Fig. 8" in v for v in views) or any("Fig. 7" in v for v in views)
+    res, _, _ = early
+    reader = RrdReader(res["recording"])
+    (bp,) = reader.blueprints()
+    names = {str(v) for ch in reader.stream(store=bp).to_chunks()
+             for row in ch.to_record_batch().to_pylist() for k, v in row.items() if "display_name" in k}
+    assert any("Fig. 7" in n for n in names) and any("Fig. 8" in n for n in names)  # layouts/lola.py::early_contact
 
 
 def test_values_equal_what_the_controller_computed(early):

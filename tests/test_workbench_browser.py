@@ -111,10 +111,14 @@ def folder(page, title: str) -> None:
     click(page.get_by_text(title, exact=True))
 
 
+def control_of(page, label: str, what: str = "*[@role='slider']"):
+    """The control (xpath step `what`) in the GUI row whose label contains `label` (viser's labels are
+    not tied to their inputs, so get_by_label does not find them)."""
+    return page.locator(f"xpath=//label[contains(., '{label}')]/ancestor::div[.//{what}][1]//{what}").first
+
+
 def slider_of(page, label: str):
-    """The slider in the GUI row whose label contains `label`."""
-    return page.locator(f"xpath=//label[contains(., '{label}')]/ancestor::div[.//*[@role='slider']][1]"
-                        f"//*[@role='slider']").first
+    return control_of(page, label)
 
 
 def sim_t(wb) -> float:
@@ -159,7 +163,7 @@ def test_gain_slider_sets_registry_and_history(wb, page) -> None:
 
 def test_out_of_range_value_refused_in_page(wb, page) -> None:
     tab(page, "Gains")
-    box = page.get_by_label("Set KEY=VALUE")
+    box = control_of(page, "Set KEY=VALUE", "input")
     box.fill("hybrid.delta=5")
     box.press("Enter")
     page.get_by_text("out of range").first.wait_for()
