@@ -87,8 +87,11 @@ def test_the_blueprint_is_the_scenarios(early):
     res, _, _ = early
     reader = RrdReader(res["recording"])
     (bp,) = reader.blueprints()
-    names = {str(v) for ch in reader.stream(store=bp).to_chunks()
-             for row in ch.to_record_batch().to_pylist() for k, v in row.items() if "display_name" in k}
+    names = set()
+    for ch in reader.stream(store=bp).to_chunks():
+        rb = ch.to_record_batch()
+        for col in (c for c in rb.schema.names if "display_name" in c):
+            names.update(str(v) for v in rb.column(col).to_pylist())
     assert any("Fig. 7" in n for n in names) and any("Fig. 8" in n for n in names)  # layouts/lola.py::early_contact
 
 
