@@ -87,7 +87,9 @@ class HumeSession:
             contacts = feet - FOOT_RADIUS * self._wedge_normals(v)
             add_wedges(self.spec, np.radians(v["wedge.angle_deg"]), contacts, v["wedge.friction"])
         self.sim = HumeSim(self.spec.compile(), v, seed)
-        self.controller = HumeController(str(HUME_ROBOT), self.params, self._surface(v), self._ground_height(v))
+        edges = (v["platform.x"], v["platform.x"] + v["platform.length"]) if "platform.x" in v else ()
+        self.controller = HumeController(str(HUME_ROBOT), self.params, self._surface(v), self._ground_height(v),
+                                         edges_x=edges)
         q = self.controller.initial_configuration(feet, com)
         tau0 = self.controller.static_torque(q)
         self.sim.set_configuration(q[:3], np.array([q[6], q[3], q[4], q[5]]), q[7:], tau0)
@@ -211,11 +213,12 @@ class HumeSession:
             w[3:5] = (-SUPPORT_KR * rv - SUPPORT_DR * (R @ d.qvel[3:6]))[:2]
         ps = v.get("push.start", 1e9)
         if self.t >= ps:
-            dirs = [np.array([-1.0, 0, 0]), np.array([0, 0, -1.0]), np.array([1.0, 0, 0])]
-            for k, dvec in enumerate(dirs):
+            pushes = [np.array([-v["push.force"], 0, 0]), np.array([0, 0, -v["push.down_force"]]),
+                      np.array([v["push.force"], 0, 0])]  # backward, downward, forward (Fig. 8c)
+            for k, f in enumerate(pushes):
                 t0 = ps + 2.5 * k
                 if t0 <= self.t < t0 + v["push.duration"]:
-                    w[:3] += v["push.force"] * dvec
+                    w[:3] += f
         return w
 
     # ----- the loop ---------------------------------------------------------------------------------

@@ -242,10 +242,14 @@ class McapWriter:
         items = [(t, kind, f"{kind}: {text}") for t, kind, text in p["events"] if kind != "param"]
         items += [(t, "param", f"param {name}: {old:g} -> {new:g}") for t, name, old, new in p["params"]]
         for t, kind, text in items:
-            ns = int(round(t * 1e9))
-            m = self.Log(level=4 if kind in ("fall", "sim_diverged") else 2, message=text, name=f"footlab.{kind}")
-            m.timestamp.FromNanoseconds(ns)
-            self.w.add_message(self.ch_log, log_time=ns, data=m.SerializeToString(), publish_time=ns)
+            self.log(t, kind, text)
+
+    def log(self, t: float, kind: str, text: str) -> None:
+        """One `foxglove.Log` on /events at sim time `t` [s]; falls and divergences at level ERROR."""
+        ns = int(round(t * 1e9))
+        m = self.Log(level=4 if kind in ("fall", "sim_diverged") else 2, message=text, name=f"footlab.{kind}")
+        m.timestamp.FromNanoseconds(ns)
+        self.w.add_message(self.ch_log, log_time=ns, data=m.SerializeToString(), publish_time=ns)
 
     def close(self) -> None:
         if self.closed:

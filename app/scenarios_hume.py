@@ -33,7 +33,10 @@ def _wedge_params(angle_deg: float, f_ref: float) -> tuple[Param, ...]:
         Param("wedge.contact_z", 0.12, 0.0, 0.3, "m", "", "Fig. 8a", SEC, "height of the foot contacts on the faces"),
         Param("wedge.friction", 0.6, 0.1, 2.0, "1", "μ", "Sec. VI-B", SEC, "foot-wedge friction coefficient"),
         Param("push.start", 1e9, 0.0, 1e9, "s", "", "Fig. 8c", SEC, "first push (then +2.5 s, +5 s); 1e9 = none"),
-        Param("push.force", 40.0, 0.0, 300.0, "N", "", "Fig. 8c", SEC, "push magnitude (backward, downward, forward)"),
+        Param("push.force", 20.0, 0.0, 300.0, "N", "", "Fig. 8c", SEC,
+              "horizontal push magnitude (backward, then forward); at torso height it shifts about 45 N of load "
+              "between the feet"),
+        Param("push.down_force", 40.0, 0.0, 300.0, "N", "", "Fig. 8c", SEC, "downward push magnitude"),
         Param("push.duration", 0.4, 0.05, 2.0, "s", "", "Fig. 8c", SEC, "duration of each push"),
         Param("metrics.settle", 2.0, 0.0, 20.0, "s", "", "Fig. 8-9", SEC, "start of the hold phase used by the metrics"),
     )
@@ -63,7 +66,7 @@ register(Scenario(
         Param("platform.x", 0.6, 0.2, 3.0, "m", "", "Fig. 5", SEC, "near edge of the platform, from the start"),
         Param("platform.length", 1.0, 0.3, 3.0, "m", "", "Fig. 5", SEC, "platform length along x"),
         Param("platform.height", 0.07, 0.01, 0.15, "m", "", "Fig. 5", SEC, "platform height (7 cm in the paper)"),
-        Param("platform.ramp", 0.3, 0.05, 1.0, "m", "", "Fig. 5", SEC,
+        Param("platform.ramp", 0.5, 0.05, 1.0, "m", "", "Fig. 5", SEC,
               "length of each sinusoidal CoM-height segment, centred on the platform edge"),
         Param("metrics.settle", 0.0, 0.0, 20.0, "s", "", "", SEC, "start of the phase used by the metrics"),
     ), overrides={"goal.speed": 0.12, "goal.x_end": 2.2}, variants=NO_VARIANTS, terrain=platform_terrain,

@@ -558,8 +558,10 @@ class StreamWriter:
         where = e.path.split("/")[1] if e.path.startswith("feet/") else ""
         for i, j in zip(*np.nonzero(on)):
             self.rec.set_time(TIMELINE, duration=float(t[i]))
-            self.rec.log(f"events/{e.event}", rr.TextLog(
-                f"{e.event.replace('_', ' ')}: {where + ' foot ' if where else ''}{names[j]}", level="INFO"))
+            text = f"{e.event.replace('_', ' ')}: {where + ' foot ' if where else ''}{names[j]}"
+            self.rec.log(f"events/{e.event}", rr.TextLog(text, level="INFO"))
+            if self.mcap is not None:
+                self.mcap.log(float(t[i]), e.event, text)
 
     def _write_other(self, e: Entity, p: dict) -> None:
         key, f = e.columns[0].key, e.columns[0].flat

@@ -27,6 +27,7 @@ import re
 import threading
 import time
 import traceback
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -802,7 +803,8 @@ class Workbench:
         boxes, geoms = self._robot_boxes(s)
         hit = overlapping(board_aabb(b, margin), boxes)
         if hit.any():
-            names = sorted({s.sim.model.geom(geoms[i]).name or f"geom {geoms[i]}" for i in np.flatnonzero(hit)})
+            m = s.sim.model
+            names = sorted({m.body(int(m.geom_bodyid[geoms[i]])).name for i in np.flatnonzero(hit)})
             raise ValueError(f"board refused: it would intersect the robot ({', '.join(names[:4])}"
                              f"{', ...' if len(names) > 4 else ''}) at its current pose")
 
@@ -1242,13 +1244,15 @@ class _Scene:
         if not len(snap.body_pos) or not self.wb._gui["follow"].value:
             return
         target = snap.body_pos[0, :2]
-        for c in list(self.srv.get_clients().values()):
-            try:
-                shift = target - np.asarray(c.camera.look_at)[:2]
-                if np.linalg.norm(shift) > 2e-3:
-                    c.camera.position = np.asarray(c.camera.position) + np.array([shift[0], shift[1], 0.0])
-            except Exception:  # noqa: BLE001 - camera not known yet, or the tab is gone
-                pass
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")  # a tab just closed
+            for c in list(self.srv.get_clients().values()):
+                try:
+                    shift = target - np.asarray(c.camera.look_at)[:2]
+                    if np.linalg.norm(shift) > 2e-3:
+                        c.camera.position = np.asarray(c.camera.position) + np.array([shift[0], shift[1], 0.0])
+                except Exception:  # noqa: BLE001 - camera not known yet, or the tab is gone
+                    pass
 
     # ----- boards: scene items and their GUI -----
     def _sync_boards(self, boards: list[dict]) -> None:

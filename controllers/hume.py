@@ -57,6 +57,8 @@ CORE_PARAMS: list[Param] = [
           "add body yaw to Sec. VI-B's task (our addition): the planarizer holds yaw, and leaving this 5th "
           "controllable direction free lets the WBOSC command a yaw-moment pair that spreads the feet sideways "
           "on the wedge faces", kind="bool"),
+    Param("swing.edge_margin", 0.05, 0.0, 0.2, "m", "", "Sec. V", SECTION,
+          "closest-step rule extended to the terrain: footsteps keep this distance from platform edges"),
     Param("safety.max_tilt_deg", 35.0, 5.0, 80.0, "deg", "", "", SECTION, "torso tilt that stops the run (fell)"),
     Param("safety.min_com_height", 0.55, 0.2, 0.9, "m", "", "", SECTION, "CoM height above the stance foot that stops the run"),
 ]
@@ -75,13 +77,15 @@ class HumeController:
     """Hume's central controller. Construct, place the robot at `initial_configuration()`, then `step()` per tick."""
 
     def __init__(self, robot_path: str, params: ParamSet, surface: HeightSurface | None = None,
-                 ground_height: Callable[[float, float], float] | None = None, dt: float = SERVO_DT):
+                 ground_height: Callable[[float, float], float] | None = None, dt: float = SERVO_DT,
+                 edges_x: tuple[float, ...] = ()):
         self.dt = dt
         self.params = params
         self.p = params.values
         self.hm = HumeModel(robot_path)
         self.surface = surface or FlatSurface(self.p["com.height"])
         self.ground_height = ground_height or (lambda x, y: 0.0)
+        self.edges_x = tuple(edges_x)  # x of terrain steps (the platform's edges), known like the height surface
         self.sm = StepStateMachine(self.p)
         self.planner = PipPlanner(self.p)
         self.swing_traj = SwingTrajectory(self.p)
@@ -96,6 +100,9 @@ class HumeController:
         self.f_d2s = np.zeros(3)
         self.foot_hold = np.zeros(3)
         self.plan: hume_pip.PlanResult | None = None
+        self.t_plan = 0.0
+        self._pip_path = np.zeros((0, 3))
+        self._com_ref = (0.0, 0.0, 0.0)
         self.fall_time: float | None = None
         self.fall_reason = ""
         self.t0: float | None = None
@@ -272,7 +279,11 @@ class HumeController:
                     if n.startswith("foot_"):
                         pid.integral[i] = 0.0
         elif ph == Phase.LIFT:
-            self.swing_traj.start_lift(hm.p_foot[sm.swing])
+            # lift above the highest terrain within reach (the platform ahead or behind), not just the lift-off point
+            pf = hm.p_foot[sm.swing]
+            reach = self.p["planner.max_reach_x"]
+            top = max(self.ground_height(x, pf[1]) for x in np.linspace(pf[0] - reach, pf[0] + reach, 17))
+            self.swing_traj.start_lift(pf, max(0.0, top + FOOT_RADIUS - pf[2]))
         elif ph == Phase.LAND:
             p_d, v_d, _ = self.swing_traj.lift(self.p["sm.lift"], self.p["sm.lift"])
             self.swing_traj.start_land(p_d, v_d)
@@ -297,16 +308,30 @@ class HumeController:
         side = 1.0 if sm.swing == LEFT else -1.0
         goal = self.goal(t - (self.t0 or 0.0))
         plan = self.planner.plan(hm.com[:2], hm.com_vel[:2], stance, t_sw, goal, side, self.surface)
+        plan = plan._replace(footstep=self.avoid_edges(plan.footstep))
         ground = self.ground_height(plan.footstep[0], plan.footstep[1])
         if abs(ground + FOOT_RADIUS - stance[2]) > 1e-3:  # landing on another level: replan with that pivot height
             plan = self.planner.plan(hm.com[:2], hm.com_vel[:2], stance, t_sw, goal, side, self.surface,
                                      landing_z=ground + FOOT_RADIUS)
+            plan = plan._replace(footstep=self.avoid_edges(plan.footstep))
             ground = self.ground_height(plan.footstep[0], plan.footstep[1])
         self.plan = plan
+        self.t_plan = t
+        xy = np.vstack([plan.path_before[:, 1:3], plan.path_after[:, 1:3]])
+        self._pip_path = np.column_stack([xy, [self.surface.value(x, y) for x, y in xy]])
         sm.planned = True
         if sm.phase == Phase.LIFT:
             sm.extend_landing(plan.extension)
         self.swing_traj.p_target = np.array([plan.footstep[0], plan.footstep[1], ground + FOOT_RADIUS])
+
+    def avoid_edges(self, xy: np.ndarray) -> np.ndarray:
+        """Closest step at least `swing.edge_margin` from every terrain edge (a point foot on an edge slips)."""
+        m = self.p["swing.edge_margin"]
+        out = xy.copy()
+        for e in self.edges_x:
+            if abs(out[0] - e) < m:
+                out[0] = e - m if out[0] < e else e + m
+        return out
 
     # ----- the servo tick -----------------------------------------------------------------------------
     def step(self, s: HumeSensorFrame) -> HumeCommand:
@@ -359,6 +384,7 @@ class HumeController:
                 stance_mask[3 * sw: 3 * sw + 3] = False
         self.tau_last = tau
         self._check_fall(t, R, s)
+        self._com_ref = self.com_height_ref()
         self._signals(t, s, ts, tau, f_act, f_ref, R)
         return HumeCommand(tau, stance_mask, stop=self.fall_time is not None)
 
@@ -376,21 +402,41 @@ class HumeController:
         if reason:
             self.fall_time, self.fall_reason = t, reason
 
+    def _pip_prediction(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The plan's predicted CoM state (x, ẋ), (y, ẏ) at time t (path before the switch, then after)."""
+        plan = self.plan
+        if plan is None:
+            return np.full(2, np.nan), np.full(2, np.nan)
+        tau = t - self.t_plan
+        path = plan.path_before
+        if tau > path[-1, 0]:
+            tau -= path[-1, 0]
+            path = plan.path_after
+        i = min(int(round(tau / self.p["planner.integration_dt"])), len(path) - 1)
+        row = path[max(i, 0)]
+        return np.array([row[1], row[3]]), np.array([row[2], row[4]])
+
     def _signals(self, t: float, s: HumeSensorFrame, ts: TaskStack, tau: np.ndarray, f_act: float, f_ref: float,
                  R: np.ndarray) -> None:
-        hm, sm = self.hm, self.sm
+        """Named signals of this tick for telemetry (app/telemetry.py HUME_SIGNALS) and the workbench overlays."""
+        hm, sm, plan = self.hm, self.sm, self.plan
         incl = np.array([math.atan2(R[2, 1], R[2, 2]), math.atan2(-R[2, 0], math.hypot(R[2, 1], R[2, 2]))])
-        plan = self.plan
-        self.signals = {
+        px, py = self._pip_prediction(t)
+        sig = {
             "t": t, "phase": int(sm.phase), "phase_name": sm.phase.name, "stance": sm.stance, "steps": sm.steps,
             "com": hm.com.copy(), "com_xy": hm.com[:2].copy(), "com_vel_xy": hm.com_vel[:2].copy(),
-            "com_z_des": self.com_height_ref()[0], "task_names": ts.names, "task_err": ts.e.copy(),
-            "tau_cmd": tau.copy(), "tau_meas": s.tau_spring.copy(), "incl": incl, "R_est": self.R_est,
-            "R_used": R.copy(), "f_int_ref": f_ref, "f_int_act": f_act, "contact": s.contact.copy(),
-            "feet": hm.p_foot.copy(), "goal": self.goal(t - (self.t0 or 0.0)),
-            "footstep_next": None if plan is None else plan.footstep.copy(),
+            "com_z_des": self._com_ref[0], "task_names": ts.names, "task_err": ts.e,
+            "tau_cmd": tau, "tau_meas": s.tau_spring, "incl": incl, "R_est": self.R_est, "R_used": R,
+            "f_int_ref": f_ref, "f_int_act": f_act, "contact": s.contact, "feet": hm.p_foot.copy(),
+            "pip_pred_x": px, "pip_pred_y": py,
+            "pip_act_x": np.array([hm.com[0], hm.com_vel[0]]), "pip_act_y": np.array([hm.com[1], hm.com_vel[1]]),
+            "footstep_next": None if plan is None else plan.footstep,
+            "footstep": self.swing_traj.p_target if plan is not None else np.full(3, np.nan),
+            "next_footstep": self.swing_traj.p_target if plan is not None else None,
             "pip_pred": None if plan is None else {"before": plan.path_before, "after": plan.path_after,
                                                    "switch": plan.switch_state, "extension": plan.extension},
+            "pip_com_path": self._pip_path if plan is not None else np.zeros((0, 3)),
         }
         if self.hold:
-            self.signals["com_ref"] = self.hold_com_ref(t)[0]
+            sig["com_ref"] = self.hold_com_ref(t)[0]
+        self.signals = sig

@@ -33,7 +33,8 @@ PARAMS: list[Param] = [
           "controller uses the simulator's base state instead of the estimate (comparison switch)", kind="bool"),
     Param("estimator.lambda", 0.02, 0.0, 10.0, "m^2", "λ", "(55)", SECTION,
           "weight of the IMU-propagated prior on the 9 entries of A (LED residuals are in m^2)"),
-    Param("estimator.history_s", 0.1, 0.01, 1.0, "s", "", "(58)", SECTION, "length of the stored gyro history"),
+    Param("estimator.history_s", 0.05, 0.01, 1.0, "s", "", "(58)", SECTION,
+          "length of the stored gyro history (must cover the mocap delay plus dropped frames)"),
 ]
 
 
@@ -77,14 +78,16 @@ def affine_fit(pattern: np.ndarray, leds: np.ndarray, visible: np.ndarray, A_pri
 
     pattern: (7, 3) z_i, centred; leds: (7, 3) measured ŷ_i (world); visible: (7,) bool (the knock-out (54));
     A_prior: Ã(k|k-p) of (58); lam: λ of (55); Rg: the regressor (53) of `pattern`, if precomputed.
+    Solved through the normal equations R_r^T W R_r θ = R_r^T W (ŷ; θ̃) of (56)-(57).
     """
     Rg = regressor(pattern) if Rg is None else Rg
     rows = np.repeat(visible, 3)  # (K_o ⊗ I3) R
-    Rr = np.vstack([Rg[rows], np.hstack([np.zeros((9, 3)), np.eye(9)])])  # (56)
-    w = np.concatenate([np.ones(int(rows.sum())), lam * np.ones(9)])  # (55)
-    rhs = np.concatenate([leds[visible].reshape(-1), A_prior.reshape(-1)])
-    RtW = Rr.T * w
-    theta = np.linalg.solve(RtW @ Rr + 1e-12 * np.eye(12), RtW @ rhs)  # (57)
+    Rv = Rg[rows]
+    N = Rv.T @ Rv
+    N[3:, 3:] += lam * np.eye(9)  # the λ I_9 block of (55)-(56)
+    rhs = Rv.T @ leds[visible].reshape(-1)
+    rhs[3:] += lam * A_prior.reshape(-1)
+    theta = np.linalg.solve(N + 1e-12 * np.eye(12), rhs)  # (57)
     return theta[:3], theta[3:].reshape(3, 3)
 
 
@@ -103,7 +106,16 @@ def propagate(R: np.ndarray, gyro_samples: list[tuple[float, np.ndarray]], t0: f
 
 
 def _exp3(phi: np.ndarray) -> np.ndarray:
-    return pin.exp3(phi)
+    """Rodrigues' formula (pin.exp3 without the call overhead)."""
+    x, y, z = phi
+    th2 = x * x + y * y + z * z
+    if th2 < 1e-16:
+        return np.array([[1.0, -z, y], [z, 1.0, -x], [-y, x, 1.0]])
+    th = np.sqrt(th2)
+    a, b = np.sin(th) / th, (1.0 - np.cos(th)) / th2
+    return np.array([[1.0 - b * (y * y + z * z), -a * z + b * x * y, a * y + b * x * z],
+                     [a * z + b * x * y, 1.0 - b * (x * x + z * z), -a * x + b * y * z],
+                     [-a * y + b * x * z, a * x + b * y * z, 1.0 - b * (x * x + y * y)]])
 
 
 class MocapImuEstimator:
@@ -212,9 +224,10 @@ class BasePosition:
             self.history.popleft()
         if p_mocap is not None:
             p = p_mocap.copy()
-            for ti, vi in self.history:
-                if ti + self.dt > t_mocap:
-                    p += vi * (min(ti + self.dt, t + self.dt) - max(ti, t_mocap))
+            for ti, vi in reversed(self.history):
+                if ti + self.dt <= t_mocap:
+                    break
+                p += vi * (min(ti + self.dt, t + self.dt) - max(ti, t_mocap))
             self.p, self.initialized = p, True
         elif self.initialized:
             self.p = self.p + v_world * self.dt

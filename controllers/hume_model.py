@@ -23,11 +23,32 @@ def quat_wxyz_to_xyzw(qw: np.ndarray) -> np.ndarray:
     return np.array([qw[1], qw[2], qw[3], qw[0]])
 
 
+def rotation_to_quat_xyzw(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) of a rotation matrix (Shepperd's method, largest pivot)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0.0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s]
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q = [0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q = [(R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s]
+    q = np.array(q)
+    return q / np.linalg.norm(q)
+
+
 def full_configuration(pos_world: np.ndarray, R_world_body: np.ndarray, q_act: np.ndarray) -> np.ndarray:
     """Pinocchio configuration (13,) from base position, base rotation matrix and joint angles."""
-    quat = pin.Quaternion(R_world_body)
-    quat.normalize()
-    return np.concatenate([pos_world, quat.coeffs(), q_act])
+    out = np.empty(13)
+    out[:3] = pos_world
+    out[3:7] = rotation_to_quat_xyzw(R_world_body)
+    out[7:] = q_act
+    return out
 
 
 def full_velocity(R_world_body: np.ndarray, linvel_world: np.ndarray, angvel_body: np.ndarray,

@@ -26,6 +26,8 @@ PARAMS: list[Param] = [
     Param("swing.lift_height", 0.07, 0.01, 0.3, "m", "", "Sec. VI-A", SECTION, "swing foot lift above its lift-off point"),
     Param("swing.landing_speed", 0.15, 0.0, 1.0, "m/s", "", "Sec. VI-A", SECTION,
           "downward foot speed at the end of the landing cubic (and after it, until contact)"),
+    Param("swing.xy_fraction", 0.7, 0.3, 1.0, "1", "", "Sec. VI-A", SECTION,
+          "x and y reach the footstep at this fraction of the landing time, z at its end (clears platform edges)"),
 ]
 
 
@@ -145,9 +147,10 @@ class SwingTrajectory:
         self.p_land_start = np.zeros(3)
         self.v_land_start = np.zeros(3)
 
-    def start_lift(self, p_foot: np.ndarray) -> None:
+    def start_lift(self, p_foot: np.ndarray, extra_height: float = 0.0) -> None:
+        """Start lifting from p_foot; the apex is lift_height (+ extra_height, for terrain within reach) above it."""
         self.p_liftoff = p_foot.copy()
-        self.p_apex = p_foot + np.array([0.0, 0.0, self.values["swing.lift_height"]])
+        self.p_apex = p_foot + np.array([0.0, 0.0, self.values["swing.lift_height"] + extra_height])
         self.p_target = self.p_liftoff.copy()
 
     def lift(self, t: float, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -157,5 +160,12 @@ class SwingTrajectory:
         self.p_land_start, self.v_land_start = p_start.copy(), v_start.copy()
 
     def land(self, t: float, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cubic in z over T; cubic in x, y over xy_fraction T (then held), so the foot descends last."""
         v1 = np.array([0.0, 0.0, -self.values["swing.landing_speed"]])
-        return cubic(self.p_land_start, self.v_land_start, self.p_target, v1, T, t)
+        p, v, a = cubic(self.p_land_start, self.v_land_start, self.p_target, v1, T, t)
+        Txy = self.values["swing.xy_fraction"] * T
+        pxy, vxy, axy = cubic(self.p_land_start, self.v_land_start, self.p_target, np.zeros(3), Txy, min(t, Txy))
+        if t >= Txy:
+            vxy, axy = np.zeros(3), np.zeros(3)
+        p[:2], v[:2], a[:2] = pxy[:2], vxy[:2], axy[:2]
+        return p, v, a

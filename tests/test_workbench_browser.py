@@ -71,10 +71,9 @@ def browser():
 def page(wb, browser):
     pg = browser.new_page(viewport={"width": 1280, "height": 800})
     pg.set_default_timeout(WALL_LIMIT * 1000)
-    pg.goto(wb.url)
+    pg.goto(wb.url + "/?fixedDpr=0.75")  # software WebGL: fewer pixels, faster page
     pg.wait_for_selector("canvas")
     pg.get_by_text("Connected").wait_for()
-    settle(pg)
     ARTIFACTS.mkdir(exist_ok=True)
     yield pg
     pg.close()
@@ -85,7 +84,7 @@ RAF_FPS = """() => new Promise(r => { let n = 0; const t0 = performance.now();
   requestAnimationFrame(f); })"""
 
 
-def settle(page, limit: float = 30.0) -> None:
+def settle(page, limit: float = 20.0) -> None:
     """Wait until the page draws at 10 frames/s or more: software WebGL compiles its shaders first."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < limit and page.evaluate(RAF_FPS) < 10:
@@ -192,11 +191,21 @@ def test_pause_single_step_resume(wb, page) -> None:
 
 
 def test_drop_board_under_right_foot(wb, page) -> None:
+    """Paused as the left foot lifts off (the right foot stands), so the board goes where the right foot
+    lands after its next swing whatever the page's latency; then resumed until that touchdown."""
     tab(page, "Boards")
-    hits: list[float] = []
+    page.get_by_role("button", name="Drop board under right foot").wait_for()
     names_before = {b.name for b in wb.session.terrain.boards}
+    hits: list[float] = []
+    swing0 = [wb.session.controller.signals.get("swing")]
 
-    def observer(s) -> None:  # runs in the sim thread after every tick
+    def pause_at_left_liftoff(s) -> None:
+        sw = s.controller.signals.get("swing")
+        if sw == 0 and swing0[0] != 0:
+            wb.paused = True
+        swing0[0] = sw
+
+    def touch(s) -> None:
         new = [b.name for b in s.terrain.boards if b.name not in names_before]
         if not new or hits:
             return
@@ -208,11 +217,18 @@ def test_drop_board_under_right_foot(wb, page) -> None:
             pair = {int(c.geom1), int(c.geom2)}
             if board in pair and pair & pads and np.asarray(s.controller.signals["pads_raw"])[1].any():
                 hits.append(s.t)
+                wb.paused = True  # hold the touchdown for the screenshot
                 return
 
     with wb.lock:
-        wb.session.observers.append(observer)
-    t_drop = sim_t(wb)
+        wb.session.observers.append(pause_at_left_liftoff)
+    wait_for(lambda: wb.paused, "the left foot to lift off")
+    with wb.lock:
+        wb.session.observers.remove(pause_at_left_liftoff)
+        wb.session.observers.append(touch)
+        t_drop = wb.session.t
+        from app.workbench import next_touchdown
+        k_td, p_td = next_touchdown(wb.session.pattern, t_drop, 1)
     button(page, "Drop board under right foot")
     board = wait_for(lambda: [b for b in wb.session.terrain.boards if b.name not in names_before],
                      "the board in the session")[0]
@@ -220,12 +236,18 @@ def test_drop_board_under_right_foot(wb, page) -> None:
     g = m.geom(board.name).id
     assert m.geom_bodyid[g] == 0 and m.geom_size[g][2] == pytest.approx(board.height / 2)
     np.testing.assert_allclose(m.geom_pos[g][:2], [board.x, board.y])
+    np.testing.assert_allclose([board.x, board.y], p_td[:2], err_msg="centred on the planned touchdown")
     assert board.y < 0, "under the right foot's track"
-    wait_for(lambda: hits, "the right foot's pads to touch the board", limit=WALL_LIMIT)
-    assert hits[0] - t_drop < 2.0, "the next touchdown of the right foot"
+    wb._set_paused(False)  # Play through the page is tested above; here the Boards tab stays open
+    wait_for(lambda: hits, "the right foot's pads to touch the board")
+    t_td = k_td * wb.session.pattern.dt
+    assert t_td - 0.2 < hits[0] < t_td + 0.05, "at the planned touchdown (a 3 cm board: a little early)"
     page.get_by_text(board.name).first.wait_for()
-    time.sleep(0.3)
+    time.sleep(0.5)
     page.screenshot(path=str(ARTIFACTS / "workbench_board_drop.png"))
+    with wb.lock:
+        wb.session.observers.remove(touch)
+    wb._set_paused(False)
 
 
 def test_bad_preset_refused_in_page(wb, page, tmp_path) -> None:
@@ -235,9 +257,9 @@ def test_bad_preset_refused_in_page(wb, page, tmp_path) -> None:
     n_hist = len(wb.session.params.history)
     path = tmp_path / "bad.toml"
     path.write_text("[balance]\nkp_x = 1600\n[bogus]\ngain = 1\n")
-    with page.expect_file_chooser() as fc:
-        button(page, "Load preset")
-    fc.value.set_files(str(path))
+    page.get_by_role("button", name="Load preset").wait_for()
+    # The button's hidden file input: what the file chooser fills when a person picks the file.
+    page.locator("input[type=file]").first.set_input_files(str(path))
     page.get_by_text("Preset refused").first.wait_for()
     page.get_by_text("bogus.gain").first.wait_for()
     assert wb.session.params.values == before, "a refused preset changes nothing"

@@ -1,0 +1,71 @@
+"""`footlab bench --robot hume`: where the time of one 0.667 ms Hume servo tick goes, in one process.
+
+Runs the `balance` scenario (continuous stepping, estimator in the loop) for `cmd.seconds` of simulated time after
+the supported start and reports: the bare physics time per tick (the `sim.substeps` mj_step calls), the SEA
+integration + sensors + physics (`HumeSim.step` + `read`), the full loop per tick (sensors + controller + SEAs +
+physics, no GUI, no logging), the real-time factor at the 0.667 ms servo period and the controller step's median
+and p99. Prints figures; asserts nothing (speed lives here, not in the tests). Targets of issue 6: RTF >= 3,
+controller p99 < 667 us.
+"""
+from __future__ import annotations
+
+import time
+
+import mujoco
+import numpy as np
+
+from app import cli
+
+
+def bench_hume(seconds: float, scenario: str = "balance") -> dict:
+    from app.hume_runner import HumeSession
+
+    sess = HumeSession(scenario, None, {}, duration=seconds + 1.0)
+    dt = 0.000667
+    while sess.t < 0.9 and sess.tick():  # past the supported start, so the timing covers stepping
+        pass
+    sess.times.n = 0
+    n = int(round(seconds / dt))
+    loop = np.empty(n)
+    for i in range(n):
+        t0 = time.perf_counter()
+        if not sess.tick():
+            loop = loop[:i]
+            break
+        loop[i] = time.perf_counter() - t0
+    ctrl_med, ctrl_p99 = sess.times.stats()
+    m, d = sess.sim.model, sess.sim.data
+    k = int(sess.sim.substeps)
+    bare = np.empty(min(len(loop), 3000))
+    for i in range(len(bare)):
+        t0 = time.perf_counter()
+        for _ in range(k):
+            mujoco.mj_step(m, d)
+        bare[i] = time.perf_counter() - t0
+    simstep = np.empty(min(len(loop), 3000))
+    for i in range(len(simstep)):
+        t0 = time.perf_counter()
+        sess.sim.read()
+        sess.sim.step()
+        simstep[i] = time.perf_counter() - t0
+    loop_us, bare_us, sim_us = (float(np.mean(x) * 1e6) for x in (loop, bare, simstep))
+    return {
+        "robot": "hume", "scenario": scenario, "sim_seconds": float(len(loop) * dt), "status": sess.status,
+        "steps": int(sess.controller.sm.steps), "servo_period_us": dt * 1e6, "physics_substeps": k,
+        "mj_step_us_per_tick": bare_us, "sim_adapter_us_per_tick": sim_us, "loop_us_per_tick": loop_us,
+        "loop_over_mj_step": loop_us / bare_us, "rtf": dt * 1e6 / loop_us,
+        "controller_step_us": {"median": ctrl_med, "p99": ctrl_p99},
+        "targets": {"rtf": 3.0, "controller_p99_us": 667.0},
+    }
+
+
+def main(cmd: cli.Bench) -> int:
+    r = bench_hume(cmd.seconds)
+    text = (f"hume bench over {r['sim_seconds']:.1f} s of stepping ({r['steps']} steps, {r['status']}): "
+            f"mj_step x{r['physics_substeps']} {r['mj_step_us_per_tick']:.1f} us/tick, sensors + SEAs + physics "
+            f"{r['sim_adapter_us_per_tick']:.1f} us/tick, full loop {r['loop_us_per_tick']:.1f} us/tick "
+            f"({r['loop_over_mj_step']:.1f}x mj_step), real-time factor {r['rtf']:.2f} (target 3), controller "
+            f"median {r['controller_step_us']['median']:.0f} us, p99 {r['controller_step_us']['p99']:.0f} us "
+            f"(target < 667 us, servo period {r['servo_period_us']:.0f} us)")
+    cli.emit(r, cmd.json, text)
+    return 0
