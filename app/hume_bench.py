@@ -53,6 +53,8 @@ def bench_hume(seconds: float, scenario: str = "balance") -> dict:
         "robot": "hume", "scenario": scenario, "sim_seconds": float(len(loop) * dt), "status": sess.status,
         "steps": int(sess.controller.sm.steps), "servo_period_us": dt * 1e6, "physics_substeps": k,
         "mj_step_us_per_tick": bare_us, "sim_adapter_us_per_tick": sim_us, "loop_us_per_tick": loop_us,
+        "loop_us_per_tick_median": float(np.median(loop) * 1e6),
+        "rtf_at_median_tick": dt / float(np.median(loop)),
         "loop_over_mj_step": loop_us / bare_us, "rtf": dt * 1e6 / loop_us,
         "controller_step_us": {"median": ctrl_med, "p99": ctrl_p99},
         "targets": {"rtf": 3.0, "controller_p99_us": 667.0},
@@ -64,7 +66,8 @@ def main(cmd: cli.Bench) -> int:
     text = (f"hume bench over {r['sim_seconds']:.1f} s of stepping ({r['steps']} steps, {r['status']}): "
             f"mj_step x{r['physics_substeps']} {r['mj_step_us_per_tick']:.1f} us/tick, sensors + SEAs + physics "
             f"{r['sim_adapter_us_per_tick']:.1f} us/tick, full loop {r['loop_us_per_tick']:.1f} us/tick "
-            f"({r['loop_over_mj_step']:.1f}x mj_step), real-time factor {r['rtf']:.2f} (target 3), controller "
+            f"({r['loop_over_mj_step']:.1f}x mj_step; median tick {r['loop_us_per_tick_median']:.0f} us), real-time factor "
+            f"{r['rtf']:.2f} (target 3; {r['rtf_at_median_tick']:.2f} at the median tick), controller "
             f"median {r['controller_step_us']['median']:.0f} us, p99 {r['controller_step_us']['p99']:.0f} us "
             f"(target < 667 us, servo period {r['servo_period_us']:.0f} us)")
     cli.emit(r, cmd.json, text)

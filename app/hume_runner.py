@@ -189,7 +189,7 @@ class HumeSession:
                 self.com_err_max = max(self.com_err_max, abs(com[2] - ctl.surface.value(com[0], com[1])))
         if self.hold:
             F = sim.foot_contact_wrenches_world()
-            feet = np.array([sim.data.site_xpos[sim.model.site("r_foot").id], sim.data.site_xpos[sim.model.site("l_foot").id]])
+            feet = sim.data.site_xpos[sim.foot_sites]
             W = wb.w_int(feet[RIGHT], feet[LEFT])
             self.f_int_true = float(W[0] @ F.reshape(-1))
             ref = ctl.signals.get("f_int_ref", float("nan"))

@@ -126,6 +126,8 @@ class HumeSim:
         self.act = np.array([m.actuator(n).id for n in HUME_JOINTS])
         self.torso_id = m.body("torso").id
         self.led_sites = np.array([m.site(f"led{i}").id for i in range(N_LEDS)])
+        self.foot_sites = np.array([m.site("r_foot").id, m.site("l_foot").id])
+        self.foot_geom_ids = (m.geom("r_foot").id, m.geom("l_foot").id)
 
         def adr(name: str) -> slice:
             s = m.sensor(name)
@@ -137,6 +139,7 @@ class HumeSim:
         self.foot_geoms = {m.geom("r_foot").id, m.geom("l_foot").id}
         self.body_geoms = {m.geom(n).id for n in ("torso_collision", "r_thigh_collision", "l_thigh_collision",
                                                   "r_knee_collision", "l_knee_collision")}
+        self._body_geom_arr = np.array(sorted(self.body_geoms))
         self.dt_phys = float(m.opt.timestep)
         self.substeps = int(self.values["sim.substeps"])
         self.model.opt.timestep = SERVO_DT / self.substeps
@@ -182,7 +185,7 @@ class HumeSim:
         m, d = self.model, self.data
         out = np.zeros((2, 3))
         f6 = np.zeros(6)
-        rf, lf = m.geom("r_foot").id, m.geom("l_foot").id
+        rf, lf = self.foot_geom_ids
         for i in range(d.ncon):
             c = d.contact[i]
             if c.geom1 in (rf, lf) or c.geom2 in (rf, lf):
@@ -194,12 +197,12 @@ class HumeSim:
         return out
 
     def non_foot_contact(self) -> bool:
+        """A collision geom other than a foot touches the terrain (fall detection)."""
         d = self.data
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if c.geom1 in self.body_geoms or c.geom2 in self.body_geoms:
-                return True
-        return False
+        if d.ncon == 0:
+            return False
+        g = np.concatenate([d.contact.geom1[: d.ncon], d.contact.geom2[: d.ncon]])
+        return bool(np.isin(g, self._body_geom_arr).any())
 
     def _mocap(self, t: float) -> MocapFrame | None:
         """Sample the LEDs at 480 Hz; deliver each frame `delay` later (FIFO)."""

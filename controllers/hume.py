@@ -53,10 +53,9 @@ CORE_PARAMS: list[Param] = [
           "end of ellipse tracking; after it the CoM holds an impedance task (Fig. 8c)"),
     Param("hold.impedance_kx", 30.0, 0.0, 1000.0, "1/s^2", "", "Fig. 8c", SECTION,
           "CoM_x stiffness of the impedance phase (low horizontally; CoM_z keeps its gains)"),
-    Param("hold.control_yaw", 1.0, 0.0, 1.0, "1", "", "Sec. VI-B", SECTION,
-          "add body yaw to Sec. VI-B's task (our addition): the planarizer holds yaw, and leaving this 5th "
-          "controllable direction free lets the WBOSC command a yaw-moment pair that spreads the feet sideways "
-          "on the wedge faces", kind="bool"),
+    Param("hold.control_yaw", 0.0, 0.0, 1.0, "1", "", "Sec. VI-B", SECTION,
+          "also control body yaw in the wedge hold (off = the paper's [CoM_x, CoM_z, q_Ry, q_Rx]; the planarizer "
+          "holds yaw, and with it on the torques differ by < 0.1 N m in our runs)", kind="bool"),
     Param("swing.edge_margin", 0.05, 0.0, 0.2, "m", "", "Sec. V", SECTION,
           "closest-step rule extended to the terrain: footsteps keep this distance from platform edges"),
     Param("safety.max_tilt_deg", 35.0, 5.0, 80.0, "deg", "", "", SECTION, "torso tilt that stops the run (fell)"),
@@ -125,7 +124,7 @@ class HumeController:
         """Joint torques (6,) that hold the robot still at q in dual support (the SEA preload of the start)."""
         self.hm.update(q, np.zeros(12))
         cd = wb.constrained_dynamics(self.hm, (RIGHT, LEFT))
-        ts = self._dual_stack(hold=self.hold, t=0.0) if not self.hold else self._hold_stack(0.0)
+        ts = self._hold_stack(0.0) if self.hold else self._dual_stack()
         terms = wb.task_terms(cd, self.hm, ts.J, ts.Jdqd)
         tau = terms.J_star.T @ wb.task_force(terms, np.zeros(len(ts.J)))
         f_ref = self.p["internal.f_ref"] if self.hold else 0.0
@@ -217,7 +216,8 @@ class HumeController:
         pid.K[:], pid.I[:], pid.D[:] = K, I, D  # live edits apply at once
         return pid
 
-    def _dual_stack(self, hold: bool, t: float) -> TaskStack:
+    def _dual_stack(self) -> TaskStack:
+        """Sec. VI-A dual support [CoM_z, yaw, pitch, roll]; yaw is corrected towards the start yaw."""
         return hume_tasks.dual_task(self.hm, self.com_height_ref(), self.yaw_des)
 
     def _hold_stack(self, t: float) -> TaskStack:
@@ -292,12 +292,10 @@ class HumeController:
         elif ph == Phase.LAND_TRANS:
             self.foot_hold = hm.p_foot[sm.swing].copy()
             # (2): run the dual-support controller once for f_dual->single of the landed foot
-            ts = self._dual_stack(False, t)
+            ts = self._dual_stack()
             tau_dual, cd = self._wbosc((RIGHT, LEFT), ts, "dual", t, integrate=False)
             tau_dual = tau_dual + self._internal_torque(cd, tau_dual, None, 0.0)[0]
             self.f_d2s = hif.dual_to_single_force(cd, hm, tau_dual, sm.swing)
-        elif ph == Phase.DUAL:
-            self.yaw_des = self.yaw_des  # yaw is corrected towards the start yaw (Sec. VI-A)
 
     def _run_planner(self, t: float) -> None:
         sm, hm, p = self.sm, self.hm, self.p
@@ -358,7 +356,7 @@ class HumeController:
             self._run_planner(t)
         f_act = f_ref = float("nan")
         if ph in (Phase.INIT, Phase.DUAL):
-            ts = self._dual_stack(False, t)
+            ts = self._dual_stack()
             tau, cd = self._wbosc((RIGHT, LEFT), ts, "init" if ph == Phase.INIT else "dual", t)
             ti, f_act, f_ref = self._internal_torque(cd, tau, s, 0.0)
             tau = tau + ti

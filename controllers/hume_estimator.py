@@ -91,17 +91,24 @@ def affine_fit(pattern: np.ndarray, leds: np.ndarray, visible: np.ndarray, A_pri
     return theta[:3], theta[3:].reshape(3, 3)
 
 
-def propagate(R: np.ndarray, gyro_samples: list[tuple[float, np.ndarray]], t0: float, t1: float,
-              dt: float) -> np.ndarray:
-    """R(t1) from R(t0) with body-frame gyro samples (t_i, ω_i), each held for dt (the corrected (58))."""
-    for ti, wi in gyro_samples:
-        if ti + dt <= t0:
-            continue
+def propagate(R: np.ndarray, gyro_samples, t0: float, t1: float, dt: float) -> np.ndarray:
+    """R(t1) from R(t0) with body-frame gyro samples (t_i, ω_i[, exp(ω_i dt)]), each held for dt (the corrected
+    (58)). gyro_samples is ordered by time; a cached full-sample increment exp(ω_i dt) is used when given."""
+    start = len(gyro_samples)
+    while start > 0 and gyro_samples[start - 1][0] + dt > t0:
+        start -= 1
+    for i in range(start, len(gyro_samples)):
+        sample = gyro_samples[i]
+        ti, wi = sample[0], sample[1]
         if ti >= t1:
             break
-        h = min(ti + dt, t1) - max(ti, t0)
-        if h > 0.0:
-            R = R @ _exp3(wi * h)
+        a, b = max(ti, t0), min(ti + dt, t1)
+        if b <= a:
+            continue
+        if len(sample) > 2 and a == ti and b == ti + dt:
+            R = R @ sample[2]
+        else:
+            R = R @ _exp3(wi * (b - a))
     return R
 
 
@@ -139,7 +146,8 @@ class MocapImuEstimator:
 
     def step(self, t: float, gyro_body: np.ndarray, mocap: MocapFrame | None) -> np.ndarray:
         """Add this tick's gyro sample (and mocap frame, if one arrived); return the current R."""
-        self.gyro.append((t, gyro_body.copy()))
+        E = _exp3(gyro_body * self.dt)  # one increment per sample, reused by every propagation
+        self.gyro.append((t, gyro_body.copy(), E))
         while self.gyro and self.gyro[0][0] < t - self.values["estimator.history_s"]:
             self.gyro.popleft()
         self.fresh = False
@@ -147,12 +155,12 @@ class MocapImuEstimator:
             self._correct(mocap, t)
             self.fresh = True
         elif self.initialized:
-            self.R = self.R @ _exp3(gyro_body * self.dt)
+            self.R = self.R @ E
         return self.R
 
     def _correct(self, f: MocapFrame, t: float) -> None:
         lam = self.values["estimator.lambda"]
-        samples = list(self.gyro)
+        samples = self.gyro
         if not self.initialized:
             x, A = affine_fit(self.pattern, f.led_world, f.visible, np.eye(3), 0.0, self.Rg)
             A_hat = closest_rotation_bar_itzhack(A)

@@ -114,8 +114,9 @@ class StepStateMachine:
             if swing_contact and e >= p["sm.min_land_fraction"] * self.land_duration:
                 self.steps += 1
                 self._enter(Phase.LAND_TRANS, t)
-            elif e > self.land_duration + p["sm.max_land_overrun"]:
-                self.failed = True
+            else:
+                if e > self.land_duration + p["sm.max_land_overrun"]:
+                    self.failed = True
                 return None
         elif ph == Phase.LAND_TRANS and e >= p["sm.transition"] - 1e-9:
             self.stance = self.swing  # the landed foot becomes the stance foot of the next step

@@ -105,7 +105,7 @@ def single_task(hm: HumeModel, swing: int, com_z_des: tuple[float, float, float]
 def hold_task(hm: HumeModel, com_des: tuple[np.ndarray, np.ndarray, np.ndarray], yaw_des: float | None = None) -> TaskStack:
     """[CoM_x, CoM_z, pitch, roll] (Sec. VI-B) with the CoM's desired (p, v, a) (3,) each, world frame.
 
-    yaw_des given: append a yaw row (our addition, see controllers/hume.py `hold.control_yaw`).
+    yaw_des given: append a yaw row (an option, off by default as in the paper: `hold.control_yaw`).
     """
     Jo, Jdo, eo, edo = orientation_rows(hm, yaw_des)
     idx = [1, 0] if yaw_des is None else [1, 0, 2]
@@ -122,18 +122,21 @@ def hold_task(hm: HumeModel, com_des: tuple[np.ndarray, np.ndarray, np.ndarray],
 
 def cubic(p0: np.ndarray, v0: np.ndarray, p1: np.ndarray, v1: np.ndarray, T: float,
           t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cubic Hermite segment from (p0, v0) to (p1, v1) over T [s], evaluated at t (clamped): (p, v, a)."""
-    s = min(max(t / T, 0.0), 1.0)
-    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
-    d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
-    a00, a10, a01, a11 = 12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2
-    p = h00 * p0 + h10 * T * v0 + h01 * p1 + h11 * T * v1
-    v = (d00 * p0 + d10 * T * v0 + d01 * p1 + d11 * T * v1) / T
-    a = (a00 * p0 + a10 * T * v0 + a01 * p1 + a11 * T * v1) / T**2
-    if t > T:  # continue at the end velocity
-        p = p1 + v1 * (t - T)
-        v, a = v1.copy(), np.zeros(3)
-    return p, v, a
+    """Cubic Hermite segment from (p0, v0) to (p1, v1) over T [s], evaluated at t (clamped): (p, v, a).
+
+    Past T it continues at the end velocity v1 (the landing continues down until contact).
+    """
+    if t > T:
+        return p1 + v1 * (t - T), v1.copy(), np.zeros(3)
+    s = max(t / T, 0.0)
+    s2, s3 = s * s, s * s * s
+    basis = np.array([
+        [2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * T, -2 * s3 + 3 * s2, (s3 - s2) * T],  # position
+        [(6 * s2 - 6 * s) / T, 3 * s2 - 4 * s + 1, (-6 * s2 + 6 * s) / T, 3 * s2 - 2 * s],  # velocity
+        [(12 * s - 6) / T**2, (6 * s - 4) / T, (-12 * s + 6) / T**2, (6 * s - 2) / T],  # acceleration
+    ])
+    out = basis @ np.vstack([p0, v0, p1, v1])
+    return out[0], out[1], out[2]
 
 
 class SwingTrajectory:

@@ -27,7 +27,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from controllers.hume_model import NV, HumeModel
+from controllers.hume_model import HumeModel
 from controllers.params import Param
 
 NA = 6  # actuated joints
@@ -221,7 +221,7 @@ PARAMS: list[Param] = (
     + _gain("hold.com_z", 270.0, 150.0, 20.0, "wedges: CoM z (Table I K; I, D our choice)")
     + _gain("hold.pitch", 200.0, 100.0, 15.0, "wedges: body pitch (Table I K, D; I our choice)")
     + _gain("hold.roll", 210.0, 100.0, 10.0, "wedges: body roll (Table I K, D; I our choice)")
-    + _gain("hold.yaw", 100.0, 0.0, 10.0, "wedges: body yaw (the 5th controllable direction; our addition)")
+    + _gain("hold.yaw", 100.0, 0.0, 10.0, "wedges: body yaw, only with hold.control_yaw (our option)")
     + [Param("wbosc.integral_limit", 0.3, 0.0, 5.0, "m s", "", "(36)", SECTION,
              "anti-windup bound of each task's ∫e dt (m s or rad s)")]
 )

@@ -178,3 +178,19 @@ def test_feet_and_switches(models):
         assert m.sensor(f"{f}_foot_touch").type == mujoco.mjtSensor.mjSENS_TOUCH
     assert m.nu == 6 and all(m.actuator(j).trntype == mujoco.mjtTrn.mjTRN_JOINT for j in HUME_JOINTS)
     assert all(m.site(f"led{i}").id >= 0 for i in range(7))
+
+
+def test_configuration_from_rotation_matches_pinocchio():
+    """full_configuration's rotation -> quaternion (Shepperd) against pinocchio's quaternion, all branches."""
+    from scipy.spatial.transform import Rotation
+
+    from controllers.hume_model import full_configuration
+
+    for i in range(200):
+        R = Rotation.random(random_state=i).as_matrix()
+        q = full_configuration(np.zeros(3), R, np.zeros(6))
+        x, y, z, w = q[3:7]
+        np.testing.assert_allclose(pin.Quaternion(w, x, y, z).toRotationMatrix(), R, atol=1e-12)
+    for R in (np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])):
+        x, y, z, w = full_configuration(np.zeros(3), R, np.zeros(6))[3:7]
+        np.testing.assert_allclose(pin.Quaternion(w, x, y, z).toRotationMatrix(), R, atol=1e-12)
