@@ -109,7 +109,8 @@ class Reproduce:
 class Replay:
     """Open a recording for scrubbing."""
 
-    file: str
+    file: tyro.conf.Positional[str]
+    """the .rrd recording to open."""
     port: int = 8080
 
 

@@ -1,14 +1,17 @@
-"""Recordings: `recordings/<time>-<robot>-<scenario>-<variant>.rrd`, their metadata, and reading them back.
+"""Recordings: `recordings/<time>-<robot>-<scenario>-<variant>.rrd`, their metadata, the writer process, the
+live viewer's loopback servers, and reading recordings back.
 
 A recording holds, besides the telemetry (app.telemetry), everything needed to rerun it:
 - `meta/run` (static, JSON): robot, scenario, variant, seed, duration, model hash, the full parameter set at
   start, the boards at start, format version, command line;
 - `meta/param_change` (at each change's sim time, JSON): name, old, new;
 - `meta/board` (at each board added or moved, JSON): the board;
-- `meta/result` (static, JSON, when the run ended cleanly or was interrupted): the run's own result.
+- `meta/result` (static, JSON, when the run ended cleanly or was interrupted): the run's own result;
+- the scenario's blueprint (layouts/) as the default blueprint.
 
 `footlab run --from-recording FILE` rebuilds the session from `meta/run` and replays the parameter changes and
-the added boards at their recorded times (`session_from_recording`).
+the added boards at their recorded times (`session_from_recording`). Finished files are compacted with
+`rerun rrd optimize` (about 40 % smaller); the LOLA signal set costs about 0.9 MB per simulated second.
 
 See also: app.telemetry (the signals), app.mcap_writer (the MCAP twin), app.replay (scrubbing).
 """
@@ -117,7 +120,8 @@ class Recorder:
         self.telemetry = Telemetry(session, self, **telemetry)
         config = {"path": None if self.path is None else str(self.path),
                   "mcap_path": None if self.mcap_path is None else str(self.mcap_path),
-                  "grpc_port": grpc_port, "grpc_url": grpc_url, "recording_id": str(uuid.uuid4()), "robot": session.robot,
+                  "grpc_port": grpc_port, "grpc_url": grpc_url, "recording_id": str(uuid.uuid4()),
+                  "robot": session.robot,
                   "scenario": session.scenario.name, "layout": layout or getattr(session.scenario, "layout", None),
                   "name": f"{session.robot} {session.scenario.name} [{session.variant}]",
                   "meta": self.meta.to_json(), "static": self.telemetry.static_info(session),
@@ -175,6 +179,9 @@ class Recorder:
             self.process.wait(5.0)
         self._tx.close()
         self._rx.close()
+        if not self.stats and self.path is not None:
+            print(f"footlab: recording: the writer process ended without finishing (exit code "
+                  f"{self.process.returncode}); {self.path} may be incomplete", file=sys.stderr)
         for e in self.stats.get("errors", [])[:3]:
             print(f"footlab: recording: {e}", file=sys.stderr)
 
@@ -184,8 +191,6 @@ def optimize(path: Path, timeout_s: float = 300.0) -> str:
     chunks). Keeps the original if anything fails. Returns "ok" or the reason it was skipped."""
     import os
     import subprocess
-
-    from app.telemetry import rerun_binary
 
     tmp = path.with_name(path.name + ".optimizing")
     try:
@@ -213,7 +218,9 @@ def _start_writer():
     root = str(Path(__file__).resolve().parents[1])
     env = dict(os.environ, RERUN_ANALYTICS="0", PYTHONPATH=os.pathsep.join(
         [root] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])))
-    code = f"from app.recording import writer_main; writer_main({to_child_r}, {to_parent_w})"
+    # Niced before anything is imported, so that every thread (rerun's own too) is background work: on a busy
+    # machine the control loop gets the CPU first.
+    code = f"import os; os.nice(10); from app.recording import writer_main; writer_main({to_child_r}, {to_parent_w})"
     proc = subprocess.Popen([sys.executable, "-c", code], pass_fds=(to_child_r, to_parent_w), env=env,
                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, close_fds=True)
     os.close(to_child_r)
@@ -248,6 +255,7 @@ def writer_main(rx_fd: int, tx_fd: int) -> None:
     rec.log("meta/run", rr.TextDocument(config["meta"]), static=True)
     mcap = None
     stats: dict = {"batches": 0, "write_s": 0.0, "errors": []}
+    cpu0 = time.process_time()
     try:
         if config["mcap_path"]:
             from app.mcap_writer import McapWriter
@@ -277,11 +285,130 @@ def writer_main(rx_fd: int, tx_fd: int) -> None:
         rec.disconnect()
         if config["path"] and config.get("optimize", True):
             stats["optimize"] = optimize(Path(config["path"]))
-        stats["cpu_s"] = time.process_time()
+        stats["cpu_s"] = time.process_time() - cpu0  # all threads of the writer (rerun's too), after setup
         try:
             tx.send(("done", stats))
         except (BrokenPipeError, OSError):
             pass
+
+
+# ----- live view: a loopback rerun server and web viewer -----------------------------------------------------
+def rerun_binary() -> str:
+    """Path of the rerun CLI shipped with rerun-sdk (no shell shim in between)."""
+    import shutil
+    from pathlib import Path
+
+    try:
+        import rerun_cli
+
+        p = Path(rerun_cli.__file__).parent / "rerun"
+        if p.exists():
+            return str(p)
+    except ImportError:
+        pass
+    exe = shutil.which("rerun")
+    if exe is None:
+        raise FileNotFoundError("the rerun CLI is not installed (pip install rerun-sdk)")
+    return exe
+
+
+def viewer_url(web_port: int, grpc_uri: str) -> str:
+    from urllib.parse import quote
+
+    return f"http://127.0.0.1:{web_port}/?url={quote(grpc_uri, safe='')}"
+
+
+def start_rerun_server(grpc_port: int, web_port: int, files: tuple = (), memory_limit: str = "1GiB",
+                       timeout_s: float = 20.0):
+    """The rerun CLI as a loopback gRPC proxy (127.0.0.1:grpc_port) plus web viewer (127.0.0.1:web_port)
+    connected to it, serving `files` (.rrd) and whatever SDK streams send to `rr.GrpcSink(grpc_uri(grpc_port))`.
+    Returns the Popen."""
+    import os
+    import subprocess
+    import urllib.request
+
+    env = dict(os.environ, RERUN_ANALYTICS="0")
+    proc = subprocess.Popen([rerun_binary(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
+                             "--web-viewer-port", str(web_port), "--server-memory-limit", memory_limit,
+                             *[str(f) for f in files]],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if proc.poll() is not None:
+            raise RuntimeError(f"the rerun web viewer exited at start (ports {grpc_port}/{web_port} in use?)")
+        try:
+            urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=1).close()
+            return proc
+        except OSError:
+            time.sleep(0.1)
+    stop_process(proc)
+    raise RuntimeError(f"the rerun web viewer did not answer on 127.0.0.1:{web_port} within {timeout_s:g} s")
+
+
+def start_rerun_server_for_file(path, grpc_port: int, web_port: int):
+    """(Popen, gRPC uri) of a loopback rerun server and web viewer showing the recording `path`."""
+    return start_rerun_server(grpc_port, web_port, files=(path,)), grpc_uri(grpc_port)
+
+
+def grpc_uri(grpc_port: int) -> str:
+    return f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy"
+
+
+def stop_process(proc, timeout_s: float = 5.0) -> None:
+    """Terminate a child we started, then kill it if it does not exit."""
+    if proc is None or proc.poll() is not None:
+        return
+    proc.terminate()
+    try:
+        proc.wait(timeout_s)
+    except Exception:
+        proc.kill()
+        proc.wait(timeout_s)
+
+
+class LiveViewer:
+    """The live rerun web viewer of `footlab serve`, on loopback, across sessions.
+
+    One rerun server (gRPC proxy + web viewer, both on 127.0.0.1) lives as long as the viewer; `attach`
+    starts a recorder for a session that streams to it (and to recordings/ when `record`), closing the
+    previous session's. Each session is its own recording in the viewer.
+
+    Attributes:
+        url: the page to open or embed: http://127.0.0.1:<web_port>/?url=<grpc uri>.
+        grpc_uri: where SDK streams connect.
+        recorder: the current session's app.recording.Recorder (None before the first attach).
+    """
+
+    def __init__(self, grpc_port: int = 9876, web_port: int = 9090, record: bool = True, mcap: bool = False):
+        import threading
+
+        self.grpc_uri = grpc_uri(grpc_port)
+        self.url = viewer_url(web_port, self.grpc_uri)
+        self.record, self.mcap = record, mcap
+        self.recorder = None
+        self._lock = threading.Lock()
+        self.server = start_rerun_server(grpc_port, web_port)
+
+    @property
+    def recording_path(self):
+        return None if self.recorder is None else self.recorder.path
+
+    def attach(self, session) -> None:
+        """Record and stream `session` (use as a workbench session hook); ends the previous session's."""
+        with self._lock:
+            old = self.recorder
+            self.recorder = Recorder(session, recording_path(session) if self.record else None,
+                                     mcap=self.mcap and self.record, grpc_url=self.grpc_uri)
+        if old is not None:
+            old.close(old.session.result())
+
+    def close(self) -> None:
+        with self._lock:
+            rec, self.recorder = self.recorder, None
+        if rec is not None:
+            rec.close(rec.session.result())
+        stop_process(self.server)
+
 
 
 # ----- reading back ------------------------------------------------------------------------------------------
@@ -439,3 +566,31 @@ def session_from_recording(path: str | Path, duration: float | None = None, sets
     if edits:
         session.observers.append(ScheduledEdits(session, edits))
     return session, c
+
+
+# ----- sample recordings -------------------------------------------------------------------------------------
+SAMPLES_DIR = RECORDINGS_DIR / "samples"
+# The board under step 2 (touchdown at about 3.1 s) keeps a sample short: < 5 MB at the full 1 kHz rate.
+SAMPLES = {"early_contact": ({"board.step": 2}, 4.6), "heel_only": ({"board.step": 2}, 4.6)}
+
+
+def make_samples(out: Path = SAMPLES_DIR) -> list[Path]:
+    """(Re)write recordings/samples/<scenario>-<variant>.rrd for the scenarios in `SAMPLES`."""
+    from app.sessions import make_session
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for scenario, (sets, duration) in SAMPLES.items():
+        session = make_session("lola", scenario, None, dict(sets), duration=duration)
+        path = out / f"{scenario}-{session.variant}.rrd"
+        rec = Recorder(session, path)
+        while session.tick():
+            pass
+        rec.close(session.result())
+        paths.append(path)
+        print(f"{path}: {path.stat().st_size / 1e6:.1f} MB, {session.t:.2f} s, {session.result()['status']}")
+    return paths
+
+
+if __name__ == "__main__":
+    make_samples()

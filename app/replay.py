@@ -27,10 +27,11 @@ from app import recording
 
 @dataclass
 class BodyTrack:
-    """One link: meshes in its frame, and its world pose over time (t (n,), pos (n, 3), quat w-x-y-z (n, 4))."""
+    """One link: meshes in its frame (name, vertices, faces, RGBA per vertex), and its world pose over time
+    (t (n,), pos (n, 3), quat w-x-y-z (n, 4))."""
 
     name: str
-    meshes: list[tuple[str, np.ndarray, np.ndarray, tuple[int, int, int]]] = field(default_factory=list)
+    meshes: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
     t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
@@ -53,17 +54,6 @@ class Scrub:
     t_end: float
 
 
-def _rgba(v) -> tuple[int, int, int]:
-    """Rgba32 (0xRRGGBBAA) -> (r, g, b)."""
-    v = int(v)
-    return (v >> 24) & 255, (v >> 16) & 255, (v >> 8) & 255
-
-
-def _first(col, row: int = 0):
-    v = col[row].as_py()
-    return v[0] if isinstance(v, list) and len(v) == 1 and not isinstance(v[0], (int, float)) else v
-
-
 def load_scrub(chunks) -> Scrub:
     """Link meshes and poses and board snapshots from the chunks of a recording."""
     bodies: dict[str, BodyTrack] = {}
@@ -82,9 +72,12 @@ def load_scrub(chunks) -> Scrub:
         if len(parts) == 4 and parts[:2] == ["world", "robot"] and "Mesh3D:vertex_positions" in names:
             v = np.array(rb.column("Mesh3D:vertex_positions")[0].as_py(), np.float32).reshape(-1, 3)
             f = np.array(rb.column("Mesh3D:triangle_indices")[0].as_py(), np.uint32).reshape(-1, 3)
-            rgba = rb.column("Mesh3D:albedo_factor")[0].as_py() if "Mesh3D:albedo_factor" in names else None
-            color = _rgba(rgba[0] if isinstance(rgba, list) else rgba) if rgba else (180, 180, 180)
-            bodies.setdefault(parts[2], BodyTrack(parts[2])).meshes.append((parts[3], v, f, color))
+            if "Mesh3D:vertex_colors" in names:
+                c = np.array(rb.column("Mesh3D:vertex_colors")[0].as_py(), np.uint32)
+                colors = np.stack([(c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255, c & 255], 1).astype(np.uint8)
+            else:
+                colors = np.tile(np.array([180, 180, 180, 255], np.uint8), (len(v), 1))
+            bodies.setdefault(parts[2], BodyTrack(parts[2])).meshes.append((parts[3], v, f, colors))
         elif len(parts) == 3 and parts[:2] == ["world", "robot"] and "Transform3D:translation" in names:
             ts = recording.time_seconds(rb)
             tr = np.array([x[0] for x in rb.column("Transform3D:translation").to_pylist()], float)
@@ -111,18 +104,19 @@ class ReplayPage:
     """The viser page: link meshes, boards, a time slider and play/pause. `set_time` moves everything."""
 
     def __init__(self, scrub: Scrub, port: int, title: str = ""):
+        import trimesh
         import viser
 
         self.scrub = scrub
         self.server = viser.ViserServer(host="127.0.0.1", port=port)
-        self.server.gui.configure_theme(titlebar_content=None) if hasattr(self.server.gui, "configure_theme") else None
         sc = self.server.scene
         sc.add_grid("/floor", width=40.0, height=8.0, position=(15.0, 0.0, 0.0))
         self.frames = {}
         for name, b in scrub.bodies.items():
             self.frames[name] = sc.add_frame(f"/robot/{name}", show_axes=False)
-            for gname, v, f, color in b.meshes:
-                sc.add_mesh_simple(f"/robot/{name}/{gname}", vertices=v, faces=f, color=color)
+            for gname, v, f, colors in b.meshes:
+                sc.add_mesh_trimesh(f"/robot/{name}/{gname}",
+                                    trimesh.Trimesh(v, f, vertex_colors=colors, process=False))
         self.boards = []
         for i, (t, d) in enumerate(scrub.boards):
             h = sc.add_box(f"/boards/{d['name']}_{i}", color=(194, 153, 107),
@@ -169,7 +163,7 @@ class ReplayPage:
 
 def main(cmd) -> int:
     """`footlab replay FILE [--port P]`: serve both views until Ctrl-C or SIGTERM."""
-    from app.telemetry import start_rerun_server_for_file, stop_process, viewer_url
+    from app.recording import start_rerun_server_for_file, stop_process, viewer_url
 
     path = Path(cmd.file)
     chunks, complete = recording.read_chunks(path)  # RecordingError: one line, exit 2 (cli.main)

@@ -1,20 +1,28 @@
 """Telemetry: the controller's named signals, batched into rerun (and MCAP) off the control path.
 
 Capture: `Telemetry` is a session observer. Each servo tick it copies the signals that the robot's signal table
-names from `session.controller.signals` into preallocated numpy buffers (one setitem per key), plus the link
-poses, boards and events. Every `flush_period_s` of wall time (50-100 ms, STACK.md) it hands the batch to its
-sink. Writing: `StreamWriter` turns a batch into one rerun chunk per entity (Arrow built directly,
-`ChunkSender`) and into MCAP messages. app.recording runs the writer in a separate process, so the 1 kHz loop
-never waits for rerun and never competes with it for the GIL (with a writer thread, the loop time doubled on
-a 2-core machine).
+names from `session.controller.signals` into preallocated numpy buffers (one setitem per key, about 13 us a
+tick for LOLA's 30 keys), plus the link poses (every 10th tick), boards and events. Every `flush_period_s` of
+wall time (100 ms) it hands the batch to its sink. Writing: `StreamWriter` turns a batch into one rerun chunk
+per entity (Arrow built directly, `ChunkSender`; flat runs of piecewise-constant series thinned,
+`thin_flat_runs`) and into MCAP messages. app.recording runs the writer in a separate process, so the 1 kHz
+loop never waits for rerun and never shares a GIL with it (with a writer thread, the loop time doubled on a
+2-core machine).
 
-The signal table is declared per robot (`SIGNAL_TABLES`): one `Signal` row per controller key. Keys a table
-names but the controller does not expose are skipped; keys it exposes but no table names are ignored. Rows
-that share an entity path become the series of one plot (e.g. F_z desired and measured).
+The signal table is declared per robot (`SIGNAL_TABLES`): one `Signal` row per controller key (name, shape,
+entity path, kind). Keys a table names but the controller does not expose are skipped; keys it exposes but no
+table names are ignored; a value whose shape differs from the table's is not logged (one warning). Rows that
+share an entity path become the series of one plot (e.g. F_z desired and measured).
 
-Also here: MuJoCo geoms -> meshes (`RobotGeometry`), and `start_live_viewer` for `footlab serve`.
+Entities: torso/incl/{frontal,sagittal}, torso/..., feet/{left,right}/{F_z,T_x,T_y,a_ec,b,rho,code,pads,V/...,
+sole/...}, com/..., gait/phase, timing/controller_step, world/robot/<link> (+ /mesh), world/boards/<name>,
+events/<kind>, meta/... (app.recording). Time line "t": sim time (duration).
 
-See also: app.recording (files, metadata, the writer process, reading back), app.mcap_writer, layouts.
+Also here: the robot's links as meshes (`RobotGeometry`, geoms by app.meshes), and `start_live_viewer` for
+`footlab serve`.
+
+See also: app.recording (files, metadata, the writer process, live viewer, reading back), app.mcap_writer,
+layouts (blueprints).
 """
 from __future__ import annotations
 
@@ -130,6 +138,11 @@ HUME_SIGNALS: tuple[Signal, ...] = (
     Signal("pip_act_x", (2,), "hume/phase/x", series=("actual_x", "actual_xd")),
     Signal("pip_pred_y", (2,), "hume/phase/y", series=("predicted_y", "predicted_yd")),
     Signal("pip_act_y", (2,), "hume/phase/y", series=("actual_y", "actual_yd")),
+    # Phase portraits (x vs x-dot, y vs y-dot): points with a trail (layouts/hume.py shows the last second).
+    Signal("pip_pred_x", (2,), "hume/portrait/x/predicted", "points2d", every=10),
+    Signal("pip_act_x", (2,), "hume/portrait/x/actual", "points2d", every=10),
+    Signal("pip_pred_y", (2,), "hume/portrait/y/predicted", "points2d", every=10),
+    Signal("pip_act_y", (2,), "hume/portrait/y/actual", "points2d", every=10),
     Signal("footstep", (3,), "hume/planner/footstep", series=("x", "y", "z"), unit="m"),
     Signal("phase", (), "hume/state_machine", "step", series="phase"),
     Signal("tau_cmd", (6,), "hume/torque/commanded", series=tuple(f"j{i}" for i in range(6)), unit="N m"),
@@ -230,33 +243,27 @@ def signal_table(robot: str) -> tuple[Signal, ...]:
 
 
 # ----- capture (control thread) -------------------------------------------------------------------------------
-def batch_layout(cap: int, shapes: dict, n_bodies: int, every3d: int) -> tuple[list, int]:
-    """Where each numeric array of a `Batch` lives in one flat buffer: [(name, shape, dtype, offset)], bytes."""
-    n3 = cap // every3d + 2
-    items = [("t", (cap,), "f8"), ("tick", (cap,), "i8"), ("t3d", (n3,), "f8"), ("xpos", (n3, n_bodies, 3), "f8"),
-             ("xquat", (n3, n_bodies, 4), "f8")]
-    items += [(f"num:{k}", (cap, *s), "f8") for k, s in shapes.items() if s is not None]
-    out, off = [], 0
-    for name, shape, dt in items:
-        out.append((name, shape, dt, off))
-        off += int(np.prod(shape)) * 8
-    return out, off
-
-
 class Batch:
-    """Preallocated buffers for up to `cap` ticks: numeric keys float64 (one contiguous buffer), object keys at
-    their decimated ticks, events, parameter edits and board snapshots."""
+    """Preallocated buffers for up to `cap` ticks: the numeric keys of one tick side by side in one row of a
+    (cap, width) float64 array (one contiguous write stream per tick, kind to the sim's caches), the link poses
+    every `every3d` ticks, object keys at their decimated ticks, events, parameter edits and board snapshots.
+
+    `num[key]` is a (cap, *shape) view of the key's columns.
+    """
 
     def __init__(self, cap: int, shapes: dict, n_bodies: int, every3d: int):
         self.cap = cap
-        layout, size = batch_layout(cap, shapes, n_bodies, every3d)
-        self.buffer = np.empty(size, np.uint8)
-        arrays = {n: np.ndarray(shape, dt, buffer=self.buffer, offset=off) for n, shape, dt, off in layout}
-        self.t, self.tick, self.t3d = arrays["t"], arrays["tick"], arrays["t3d"]  # [s], [1], [s]
-        self.xpos, self.xquat = arrays["xpos"], arrays["xquat"]  # world frame [m]; w, x, y, z
-        self.num = {k[4:]: a for k, a in arrays.items() if k.startswith("num:")}
-        for a in self.num.values():
-            a.fill(np.nan)
+        widths = {k: int(np.prod(s)) for k, s in shapes.items() if s is not None}
+        self.rows = np.full((cap, 2 + sum(widths.values())), np.nan)  # [t, tick, key columns...]
+        self.t, self.tick = self.rows[:, 0], self.rows[:, 1]  # [s], [1] (tick stored as float)
+        self.num, off = {}, 2
+        for k, w in widths.items():
+            self.num[k] = self.rows[:, off:off + w].reshape(cap, *shapes[k])
+            off += w
+        n3 = cap // every3d + 2
+        self.t3d = np.zeros(n3)
+        self.xpos = np.zeros((n3, n_bodies, 3))  # world frame [m]
+        self.xquat = np.zeros((n3, n_bodies, 4))  # w, x, y, z
         self.obj = {k: np.empty(cap, dtype=object) for k, s in shapes.items() if s is None}
         self.reset()
 
@@ -283,7 +290,7 @@ class Batch:
         """The writer's input: `message()` plus copies of the filled part of the numeric arrays."""
         msg = self.message(seen)
         n, m = msg["n"], msg["n3d"]
-        return {**msg, "t": self.t[:n].copy(), "tick": self.tick[:n].copy(),
+        return {**msg, "t": self.t[:n].copy(), "tick": self.tick[:n].astype(np.int64),
                 "num": {k: self.num[k][:n].copy() for k in msg["seen"] if k in self.num},
                 "t3d": self.t3d[:m].copy(), "xpos": self.xpos[:m].copy(), "xquat": self.xquat[:m].copy()}
 
@@ -307,8 +314,9 @@ class Telemetry:
     """Session observer: copies the signal table, link poses, boards and events of every tick into batches.
 
     Every `flush_period_s` of wall time (or when a batch is full) the batch goes to `sink.submit(batch,
-    telemetry)`, which must return at once and hand the batch back later with `telemetry.release(batch)`. The sink of a recording is app.recording.Recorder: a writer process does the rerun/MCAP
-    work (StreamWriter), so the control loop pays only for the copies here (about 10-20 us a tick).
+    telemetry)`, which must return at once and hand the batch back later with `telemetry.release(batch)`.
+    The sink of a recording is app.recording.Recorder: a writer process does the rerun/MCAP work
+    (StreamWriter), so the control loop pays only for the copies here (about 13 us a tick).
 
     Args:
         session: a LolaSession/HumeSession (controller.signals, sim, terrain, events, params).
@@ -320,7 +328,7 @@ class Telemetry:
     """
 
     def __init__(self, session, sink, table: tuple[Signal, ...] | None = None, flush_period_s: float = 0.1,
-                 capacity: int = 1024, every3d: int = 10):
+                 capacity: int = 256, every3d: int = 10):
         self.sink = sink
         self.table = table if table is not None else signal_table(session.robot)
         entities, self.shapes = expand(self.table)
@@ -627,10 +635,8 @@ class StreamWriter:
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for m in static["meshes"]:
             rec.log(m.path, rr.Mesh3D(vertex_positions=m.vertices, triangle_indices=m.faces,
-                                      vertex_normals=m.normals, albedo_factor=m.rgba), static=True)
-        fv, ff, fn = box_mesh(np.array([20.0, 4.0, 0.0005]))
-        rec.log("world/floor", rr.Mesh3D(vertex_positions=fv + [15.0, 0.0, -0.0005], triangle_indices=ff,
-                                         vertex_normals=fn, albedo_factor=[0.55, 0.6, 0.65, 1.0]), static=True)
+                                      vertex_normals=m.normals, vertex_colors=m.colors), static=True)
+        # No floor mesh: the 3D view's own grid is the floor, and the camera frames the robot, not 40 m of floor.
         for foot in FEET:
             if static["sole_half"] is not None:
                 hx, hy = static["sole_half"]
@@ -697,9 +703,9 @@ class ChunkSender:
             self._native = self._send = None
 
     def time(self, t_s: np.ndarray):
-        """Sim times in [s] as a duration[ns] array (rounded to the nearest ns)."""
-        ns = np.round(np.asarray(t_s) * 1e9).astype(np.int64).astype("timedelta64[ns]")
-        return self.pa.array(ns, self.pa.duration("ns"))
+        """Sim times in [s] as a duration[ns] array (rounded to the nearest ns), built from the raw buffer."""
+        ns = np.ascontiguousarray(np.round(np.asarray(t_s) * 1e9).astype(np.int64))
+        return self.pa.Array.from_buffers(self.pa.duration("ns"), len(ns), [None, self.pa.py_buffer(ns)])
 
     def send(self, path: str, t, components: dict) -> None:
         if self._send is not None:
@@ -815,263 +821,97 @@ def tensor_column(values: np.ndarray, dim_names: tuple[str, ...] = ("row", "col"
     return _ArrowBatch(pa.ListArray.from_arrays(pa.array(np.arange(n + 1, dtype=np.int32)), data), tp["desc"])
 
 
-# ----- geometry: MuJoCo geoms -> triangle meshes in their body frame ----------------------------------------
+# ----- geometry: the robot's links as meshes (app.meshes does the geoms) --------------------------------------
 class Mesh(NamedTuple):
-    """One geom as a mesh in its body frame. vertices/normals (n, 3) float32, faces (m, 3) uint32, rgba (4,)."""
+    """One link's shown geoms merged into one mesh, in the link (body) frame.
+
+    vertices/normals (n, 3) float32, faces (m, 3) uint32, colors (n, 4) uint8 RGBA.
+    """
 
     path: str
     body: int
     vertices: np.ndarray
     faces: np.ndarray
     normals: np.ndarray
-    rgba: np.ndarray
+    colors: np.ndarray
 
 
-def box_mesh(half: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Box with half sizes `half` (3,) [m], centred: 24 vertices (flat normals), 12 outward CCW triangles."""
-    ex = np.eye(3)
-    faces = [(ex[0], ex[1], ex[2]), (-ex[0], ex[2], ex[1]), (ex[1], ex[2], ex[0]),
-             (-ex[1], ex[0], ex[2]), (ex[2], ex[0], ex[1]), (-ex[2], ex[1], ex[0])]  # (n, u, v), u x v = n
-    v, f, nrm = [], [], []
-    for k, (n, u, w) in enumerate(faces):
-        for su, sw in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-            v.append((n + su * u + sw * w) * half)
-            nrm.append(n)
-        f += [(4 * k, 4 * k + 1, 4 * k + 2), (4 * k, 4 * k + 2, 4 * k + 3)]
-    return np.array(v, np.float32), np.array(f, np.uint32), np.array(nrm, np.float32)
+def flat_shaded(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertices, faces, normals) with one vertex per face corner and the face normal: sharp edges (boxes)."""
+    v = np.asarray(v, float)[np.asarray(f)].reshape(-1, 3)
+    n = np.cross(v[1::3] - v[0::3], v[2::3] - v[0::3])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    return v.astype(np.float32), np.arange(len(v), dtype=np.uint32).reshape(-1, 3), \
+        np.repeat(n, 3, axis=0).astype(np.float32)
 
 
-def lathe_mesh(profile: np.ndarray, n_lon: int = 16) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Surface of revolution about z. profile: (k, 4) rows [radius, z, normal_r, normal_z], bottom to top."""
-    a = np.linspace(0.0, 2 * np.pi, n_lon, endpoint=False)
-    c, s = np.cos(a), np.sin(a)
-    r, z, nr, nz = profile.T
-    v = np.stack([np.outer(r, c), np.outer(r, s), np.repeat(z[:, None], n_lon, 1)], -1).reshape(-1, 3)
-    n = np.stack([np.outer(nr, c), np.outer(nr, s), np.repeat(nz[:, None], n_lon, 1)], -1).reshape(-1, 3)
-    k = np.arange(len(profile) - 1)[:, None] * n_lon
-    j = np.arange(n_lon)[None, :]
-    a0, b0 = k + j, k + (j + 1) % n_lon
-    a1, b1 = a0 + n_lon, b0 + n_lon
-    f = np.concatenate([np.stack([a0, b0, b1], -1).reshape(-1, 3), np.stack([a0, b1, a1], -1).reshape(-1, 3)])
+def smooth_shaded(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertices, faces, area-weighted vertex normals): round surfaces (capsules, spheres, meshes)."""
+    v, f = np.asarray(v, float), np.asarray(f, np.int64)
+    n = np.zeros_like(v)
+    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    for k in range(3):
+        np.add.at(n, f[:, k], fn)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
     return v.astype(np.float32), f.astype(np.uint32), n.astype(np.float32)
 
 
-def _arc(theta0: float, theta1: float, k: int, r: float, dz: float) -> np.ndarray:
-    th = np.linspace(theta0, theta1, k)  # polar angle from -z (0) to +z (pi)
-    return np.stack([r * np.sin(th), dz - r * np.cos(th), np.sin(th), -np.cos(th)], -1)
-
-
-def primitive_mesh(gtype: int, size: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """Mesh of a MuJoCo primitive geom of type `gtype` and `size` (3,), in the geom frame; None if unsupported."""
+def box_mesh(half: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A centred box with half sizes `half` (3,) [m], flat shaded: (vertices, faces, normals)."""
     import mujoco
 
-    G = mujoco.mjtGeom
-    if gtype == G.mjGEOM_BOX:
-        return box_mesh(size)
-    if gtype in (G.mjGEOM_SPHERE, G.mjGEOM_ELLIPSOID):
-        v, f, n = lathe_mesh(_arc(0, np.pi, 9, 1.0, 0.0))
-        scale = np.full(3, size[0]) if gtype == G.mjGEOM_SPHERE else size
-        n = n / scale
-        return (v * scale).astype(np.float32), f, (n / np.linalg.norm(n, axis=1, keepdims=True)).astype(np.float32)
-    if gtype == G.mjGEOM_CAPSULE:
-        r, h = size[0], size[1]
-        return lathe_mesh(np.concatenate([_arc(0, np.pi / 2, 5, r, -h), _arc(np.pi / 2, np.pi, 5, r, h)]))
-    if gtype == G.mjGEOM_CYLINDER:
-        r, h = size[0], size[1]
-        return lathe_mesh(np.array([[0, -h, 0, -1], [r, -h, 0, -1], [r, -h, 1, 0], [r, h, 1, 0],
-                                    [r, h, 0, 1], [0, h, 0, 1]], float))
-    return None
+    from app import meshes
 
-
-def _quat_matrix(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-
-
-def geom_mesh(model, g: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """Geom `g` as (vertices, faces, normals) in its body frame, or None (planes, unsupported types)."""
-    import mujoco
-
-    if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
-        mid = model.geom_dataid[g]
-        va, vn = model.mesh_vertadr[mid], model.mesh_vertnum[mid]
-        fa, fn = model.mesh_faceadr[mid], model.mesh_facenum[mid]
-        v = model.mesh_vert[va:va + vn].astype(np.float32)
-        f = model.mesh_face[fa:fa + fn].astype(np.uint32)
-        n = np.zeros_like(v)
-        tri = v[f]
-        np.add.at(n, f.ravel(), np.repeat(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), 3, axis=0))
-        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-        mesh = (v, f, n)
-    else:
-        mesh = primitive_mesh(int(model.geom_type[g]), model.geom_size[g])
-    if mesh is None:
-        return None
-    v, f, n = mesh
-    R = _quat_matrix(model.geom_quat[g])
-    return ((v @ R.T + model.geom_pos[g]).astype(np.float32), f, (n @ R.T).astype(np.float32))
+    return flat_shaded(*meshes.primitive(mujoco.mjtGeom.mjGEOM_BOX, np.asarray(half, float)))
 
 
 class RobotGeometry:
-    """The robot's drawable geoms (groups 0-2, bodies other than the world) and the bodies that carry them.
+    """The robot's links that carry shown geoms (groups 0-2, not the world body), one merged mesh per link.
 
     Attributes:
         body_ids: (nb,) MuJoCo body ids whose world poses are logged.
-        body_paths: entity path per body, "world/robot/<body name>".
-        meshes: one `Mesh` per geom, entity "world/robot/<body>/<geom>".
+        body_paths: entity path per link, "world/robot/<body name>".
+        meshes: one `Mesh` per link, entity "world/robot/<body>/mesh".
     """
 
-    def __init__(self, model, groups: tuple[int, ...] = (0, 1, 2)):
-        meshes: list[Mesh] = []
-        for g in range(model.ngeom):
+    def __init__(self, model):
+        import mujoco
+
+        from app import meshes
+
+        by_body: dict[int, list[int]] = {}
+        for g in meshes.shown_geoms(model):
             b = int(model.geom_bodyid[g])
-            if b == 0 or int(model.geom_group[g]) not in groups:
-                continue
-            m = geom_mesh(model, g)
-            if m is None:
-                continue
-            rgba = model.mat_rgba[model.geom_matid[g]] if model.geom_matid[g] >= 0 else model.geom_rgba[g]
-            name = model.geom(g).name or f"geom{g}"
-            meshes.append(Mesh(f"{_body_path(model, b)}/{name}", b, *m, np.asarray(rgba, np.float32)))
-        self.body_ids = np.array(sorted({m.body for m in meshes}), dtype=np.int64)
-        self.body_paths = [_body_path(model, b) for b in self.body_ids]
-        self.meshes = meshes
-
-
-def _body_path(model, b: int) -> str:
-    return f"world/robot/{model.body(b).name or f'body{b}'}"
+            if b != 0:
+                by_body.setdefault(b, []).append(g)
+        self.body_ids = np.array(sorted(by_body), dtype=np.int64)
+        self.body_paths = [f"world/robot/{model.body(b).name or f'body{b}'}" for b in self.body_ids]
+        self.meshes: list[Mesh] = []
+        for b, path in zip(self.body_ids, self.body_paths):
+            vs, fs, ns, cs, n0 = [], [], [], [], 0
+            for g in by_body[int(b)]:
+                shade = flat_shaded if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX else smooth_shaded
+                v, f, nrm = shade(*meshes.geom_in_body(model, g))
+                vs.append(v)
+                fs.append(f + n0)
+                ns.append(nrm)
+                cs.append(np.tile(np.round(meshes.geom_rgba(model, g) * 255).astype(np.uint8), (len(v), 1)))
+                n0 += len(v)
+            self.meshes.append(Mesh(f"{path}/mesh", int(b), np.concatenate(vs), np.concatenate(fs),
+                                    np.concatenate(ns), np.concatenate(cs)))
 
 
 # ----- live view (footlab serve) ------------------------------------------------------------------------------
-def rerun_binary() -> str:
-    """Path of the rerun CLI shipped with rerun-sdk (no shell shim in between)."""
-    import shutil
-    from pathlib import Path
-
-    try:
-        import rerun_cli
-
-        p = Path(rerun_cli.__file__).parent / "rerun"
-        if p.exists():
-            return str(p)
-    except ImportError:
-        pass
-    exe = shutil.which("rerun")
-    if exe is None:
-        raise FileNotFoundError("the rerun CLI is not installed (pip install rerun-sdk)")
-    return exe
-
-
-def viewer_url(web_port: int, grpc_uri: str) -> str:
-    from urllib.parse import quote
-
-    return f"http://127.0.0.1:{web_port}/?url={quote(grpc_uri, safe='')}"
-
-
-def start_rerun_server(grpc_port: int, web_port: int, files: tuple = (), memory_limit: str = "1GiB",
-                       timeout_s: float = 20.0):
-    """The rerun CLI as a loopback gRPC proxy (127.0.0.1:grpc_port) plus web viewer (127.0.0.1:web_port)
-    connected to it, serving `files` (.rrd) and whatever SDK streams send to `rr.GrpcSink(grpc_uri(grpc_port))`.
-    Returns the Popen."""
-    import os
-    import subprocess
-    import urllib.request
-
-    env = dict(os.environ, RERUN_ANALYTICS="0")
-    proc = subprocess.Popen([rerun_binary(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
-                             "--web-viewer-port", str(web_port), "--server-memory-limit", memory_limit,
-                             *[str(f) for f in files]],
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    t_end = time.monotonic() + timeout_s
-    while time.monotonic() < t_end:
-        if proc.poll() is not None:
-            raise RuntimeError(f"the rerun web viewer exited at start (ports {grpc_port}/{web_port} in use?)")
-        try:
-            urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=1).close()
-            return proc
-        except OSError:
-            time.sleep(0.1)
-    stop_process(proc)
-    raise RuntimeError(f"the rerun web viewer did not answer on 127.0.0.1:{web_port} within {timeout_s:g} s")
-
-
-def start_rerun_server_for_file(path, grpc_port: int, web_port: int):
-    """(Popen, gRPC uri) of a loopback rerun server and web viewer showing the recording `path`."""
-    return start_rerun_server(grpc_port, web_port, files=(path,)), grpc_uri(grpc_port)
-
-
-def grpc_uri(grpc_port: int) -> str:
-    return f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy"
-
-
-def stop_process(proc, timeout_s: float = 5.0) -> None:
-    """Terminate a child we started, then kill it if it does not exit."""
-    if proc is None or proc.poll() is not None:
-        return
-    proc.terminate()
-    try:
-        proc.wait(timeout_s)
-    except Exception:
-        proc.kill()
-        proc.wait(timeout_s)
-
-
-class LiveViewer:
-    """The live rerun web viewer of `footlab serve`, on loopback, across sessions.
-
-    One rerun server (gRPC proxy + web viewer, both on 127.0.0.1) lives as long as the viewer; `attach`
-    starts a recorder for a session that streams to it (and to recordings/ when `record`), closing the
-    previous session's. Each session is its own recording in the viewer.
-
-    Attributes:
-        url: the page to open or embed: http://127.0.0.1:<web_port>/?url=<grpc uri>.
-        grpc_uri: where SDK streams connect.
-        recorder: the current session's app.recording.Recorder (None before the first attach).
-    """
-
-    def __init__(self, grpc_port: int = 9876, web_port: int = 9090, record: bool = True, mcap: bool = False):
-        import threading
-
-        self.grpc_uri = grpc_uri(grpc_port)
-        self.url = viewer_url(web_port, self.grpc_uri)
-        self.record, self.mcap = record, mcap
-        self.recorder = None
-        self._lock = threading.Lock()
-        self.server = start_rerun_server(grpc_port, web_port)
-
-    @property
-    def recording_path(self):
-        return None if self.recorder is None else self.recorder.path
-
-    def attach(self, session) -> None:
-        """Record and stream `session` (use as a workbench session hook); ends the previous session's."""
-        from app import recording
-
-        with self._lock:
-            old = self.recorder
-            self.recorder = recording.Recorder(session, recording.recording_path(session) if self.record else None,
-                                               mcap=self.mcap and self.record, grpc_url=self.grpc_uri)
-        if old is not None:
-            old.close(old.session.result())
-
-    def close(self) -> None:
-        with self._lock:
-            rec, self.recorder = self.recorder, None
-        if rec is not None:
-            rec.close(rec.session.result())
-        stop_process(self.server)
-
-
 def start_live_viewer(session=None, grpc_port: int = 9876, web_port: int = 9090, record: bool = True,
-                      mcap: bool = False) -> LiveViewer:
+                      mcap: bool = False):
     """Serve the rerun web viewer on 127.0.0.1:web_port, fed from a loopback gRPC proxy on grpc_port, and
     stream `session` to it (and to recordings/ unless `record` is False), with the scenario's blueprint.
 
-    Returns the `LiveViewer`: `.url` is the page to open or embed; `.attach(new_session)` switches to a new
-    session (a workbench session hook); `.close()` ends the recording and the viewer.
+    Returns an app.recording.LiveViewer: `.url` is the page to open or embed; `.attach(new_session)` switches
+    to a new session (use it as a workbench session hook); `.close()` ends the recording and the viewer.
     """
+    from app.recording import LiveViewer
+
     lv = LiveViewer(grpc_port, web_port, record, mcap)
     if session is not None:
         try:

@@ -16,7 +16,10 @@ def per_foot(quantity: str, title: str) -> rrb.Horizontal:
 
 
 def robot3d() -> rrb.Spatial3DView:
-    return rrb.Spatial3DView(name="robot", origin="/world")
+    """The robot and boards; the camera follows the torso, from the front left."""
+    return rrb.Spatial3DView(name="robot", origin="/world", eye_controls=rrb.EyeControls3D(
+        position=(2.0, 2.5, 1.6), look_target=(0.0, 0.0, 0.7), eye_up=(0.0, 0.0, 1.0),
+        tracking_entity="/world/robot/torso"))
 
 
 def foot2d(foot: str) -> rrb.Spatial2DView:

@@ -11,8 +11,13 @@ def overview() -> rrb.Blueprint:
         series("sagittal inclination [rad]", "torso/incl/sagittal"),
         series("internal force: reference vs actual [N]", "hume/f_int"),
         series("state machine phase", "hume/state_machine")), name="overview")
-    phase = rrb.Horizontal(series("x phase (predicted vs actual)", "hume/phase/x"),
-                           series("y phase (predicted vs actual)", "hume/phase/y"), name="phase portraits")
+    trail = rrb.VisibleTimeRange("t", start=rrb.TimeRangeBoundary.cursor_relative(seconds=-1.0),
+                                 end=rrb.TimeRangeBoundary.cursor_relative())
+    portraits = [rrb.Spatial2DView(name=f"{a} (right) vs {a}-dot (up): predicted, actual",
+                                   origin=f"/hume/portrait/{a}", time_ranges=trail) for a in ("x", "y")]
+    phase = rrb.Vertical(rrb.Horizontal(*portraits), rrb.Horizontal(
+        series("x, x-dot: predicted vs actual", "hume/phase/x"),
+        series("y, y-dot: predicted vs actual", "hume/phase/y")), name="phase portraits")
     torques = rrb.Vertical(series("commanded torque [N m]", "hume/torque/commanded"),
                            series("measured torque [N m]", "hume/torque/measured"),
                            series("chosen footstep [m]", "hume/planner/footstep"), name="torques, planner")

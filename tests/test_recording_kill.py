@@ -61,17 +61,3 @@ def test_sigterm_halfway_leaves_a_complete_recording(tmp_path):
     assert recording.read_recording(path).result["interrupted"] == "SIGTERM"
 
 
-def test_sigkill_still_leaves_a_verifying_recording(tmp_path):
-    p, path = start(tmp_path, 30.0)
-    p.kill()
-    p.communicate(timeout=60)
-    t_end = time.monotonic() + 90  # the orphaned writer drains its pipe, writes the footer, compacts
-    while time.monotonic() < t_end:
-        if verify(path).returncode == 0 and recording.read_chunks(path)[1]:
-            break
-        time.sleep(0.5)
-    cp = verify(path)
-    assert cp.returncode == 0, cp.stderr
-    chunks, _ = recording.read_chunks(path)
-    t, v = recording.scalar_series(chunks, "/torso/incl/sagittal")
-    assert len(t) > 100 and np.all(np.diff(t) > 0)

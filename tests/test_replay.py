@@ -48,7 +48,7 @@ def test_truncated_file_gives_one_line(good, tmp_path, cut):
     bad = tmp_path / "truncated.rrd"
     data = good.read_bytes()
     bad.write_bytes(data[: int(len(data) * cut)])
-    cp = replay_cli("--file", str(bad))
+    cp = replay_cli(str(bad))
     assert cp.returncode != 0
     lines = cp.stderr.strip().splitlines()
     assert len(lines) == 1, cp.stderr
@@ -59,9 +59,9 @@ def test_truncated_file_gives_one_line(good, tmp_path, cut):
 def test_not_a_recording(tmp_path):
     bad = tmp_path / "notes.rrd"
     bad.write_text("hello")
-    cp = replay_cli("--file", str(bad))
+    cp = replay_cli(str(bad))
     assert cp.returncode != 0 and len(cp.stderr.strip().splitlines()) == 1 and str(bad) in cp.stderr
-    cp = replay_cli("--file", str(tmp_path / "missing.rrd"))
+    cp = replay_cli(str(tmp_path / "missing.rrd"))
     assert cp.returncode != 0 and "no such file" in cp.stderr and "Traceback" not in cp.stderr
 
 
@@ -98,7 +98,7 @@ def _free_ports(k: int = 3) -> int:
 
 def test_replay_serves_both_pages_on_loopback(good):
     port = _free_ports()
-    p = subprocess.Popen([sys.executable, "-m", "app.cli", "replay", "--file", str(good), "--port", str(port)],
+    p = subprocess.Popen([sys.executable, "-m", "app.cli", "replay", str(good), "--port", str(port)],
                          cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     try:
         t_end, out = time.monotonic() + 60, ""

@@ -202,3 +202,14 @@ def test_thinning_keeps_every_value_a_plot_needs():
     recon = data[kept_idx[np.searchsorted(kept_idx, np.arange(len(data)), side="right") - 1]]
     assert np.array_equal(np.nan_to_num(recon, nan=-1), np.nan_to_num(data, nan=-1))
     assert keep[-1] and keep.sum() < len(data)
+
+
+def test_sample_recordings_are_small_and_open():
+    samples = sorted((ROOT / "recordings" / "samples").glob("*.rrd"))
+    if not samples:
+        pytest.skip("no samples yet (python -m app.recording writes them)")
+    assert {p.name.split("-")[0] for p in samples} >= {"early_contact", "heel_only"}
+    for p in samples:
+        assert p.stat().st_size < 5e6, p
+        c = recording.read_recording(p)
+        assert c.complete and c.meta.scenario in p.name and c.t_end > 3.0
