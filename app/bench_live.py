@@ -17,7 +17,10 @@ import json
 import os
 import shutil
 import socket
+import subprocess
+import sys
 import time
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -66,59 +69,110 @@ class FrameCounter:
             self.pose_frames += 1
 
 
+PREFIX = "FOOTLAB_BENCH "
+
+
+def _child(robot: str, scenario: str, fps: float) -> int:
+    """The server process: a workbench driven over stdin ("go", "stop", "quit"), answers on stdout."""
+    wb = Workbench(robot, scenario, host="127.0.0.1", port=free_port(), speed=1.0, fps=fps,
+                   start_paused=True).start()
+
+    def say(obj: dict) -> None:
+        print(PREFIX + json.dumps(obj, default=float), flush=True)
+
+    say({"url": wb.url})
+    marks: dict = {}
+    for line in sys.stdin:
+        cmd = line.strip()
+        if cmd == "go":
+            with wb.lock:
+                wb.stats.reset(wb.session.t)
+                marks = {"wall": time.perf_counter(), "sim": wb.session.t, "sent": wb.frames_sent}
+                wb.paused = False
+            say({"ok": True})
+        elif cmd == "stop":
+            with wb.lock:
+                st, s = wb.stats, wb.session
+                wall = time.perf_counter() - marks["wall"]
+                med, p99 = s.times.stats()
+                say({"wall_s": wall, "sim_s": s.t - marks["sim"], "max_lag_ms": st.max_lag * 1e3,
+                     "time_behind_over_100ms_s": st.lag_over_100ms_s, "resyncs": st.resyncs,
+                     "resync_s": st.resync_s, "scene_updates_sent_hz": (wb.frames_sent - marks["sent"]) / wall,
+                     "status": s.status, "controller_step_us": {"median": med, "p99": p99}, "fps_target": wb.fps})
+        elif cmd == "quit":
+            break
+    wb.stop()
+    return 0
+
+
+def _ask(proc: subprocess.Popen, line: str | None = None) -> dict:
+    if line is not None:
+        proc.stdin.write(line + "\n")
+        proc.stdin.flush()
+    for out in proc.stdout:
+        if out.startswith(PREFIX):
+            return json.loads(out[len(PREFIX):])
+    raise RuntimeError(f"the workbench process ended (exit code {proc.wait()})")
+
+
 def measure(robot: str = "lola", seconds: float = 10.0, viewport: tuple[int, int] = (1280, 800),
-            scenario: str | None = None) -> dict:
-    """Run the live loop with one page for `seconds` of wall time at 1x; return the figures."""
+            scenario: str | None = None, fps: float = 50.0) -> dict:
+    """Run the live loop with one page for `seconds` of wall time at 1x; return the figures.
+
+    The workbench runs in its own process, as `footlab serve` does: the browser driver's Python side then
+    shares no interpreter lock with the sim thread."""
     from playwright.sync_api import sync_playwright
 
     chromium = shutil.which("chromium") or "/usr/bin/chromium"
     scenario = scenario or scenarios.for_robot(robot)[0].name
-    wb = Workbench(robot, scenario, host="127.0.0.1", port=free_port(), speed=1.0, start_paused=True).start()
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.Popen([sys.executable, "-m", "app.bench_live", "--child", robot, scenario, str(fps)],
+                            cwd=root, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
     load0 = os.getloadavg()
     counter = FrameCounter()
     try:
+        url = _ask(proc)["url"]
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=chromium, args=FLAGS, headless=True)
             page = browser.new_page(viewport={"width": viewport[0], "height": viewport[1]})
             page.add_init_script(RAF_COUNTER)
             page.on("websocket", lambda ws: ws.on("framereceived", counter))
             t_connect = time.perf_counter()
-            page.goto(wb.url)
+            page.goto(url)
             page.wait_for_selector("canvas")
             page.get_by_text("Connected").wait_for(timeout=60000)
             t_connect = time.perf_counter() - t_connect
             page.wait_for_timeout(2000)  # first draws and shader compiles
-            with wb.lock:
-                wb.stats.reset(wb.session.t)
-                sim0, sent0 = wb.session.t, wb.frames_sent
             raf0, frames0, pose0 = page.evaluate("window.__footlabFrames"), counter.frames, counter.pose_frames
             wall0 = time.perf_counter()
-            wb.paused = False
+            _ask(proc, "go")
             page.wait_for_timeout(seconds * 1000.0)  # also delivers the websocket events to the counter
-            with wb.lock:
-                wall = time.perf_counter() - wall0
-                sim = wb.session.t - sim0
-                st = wb.stats
-                figures = dict(max_lag_ms=st.max_lag * 1e3, time_behind_over_100ms_s=st.lag_over_100ms_s,
-                               resyncs=st.resyncs, resync_s=st.resync_s, sent=wb.frames_sent - sent0,
-                               status=wb.session.status, ctrl=wb.session.times.stats())
+            server = _ask(proc, "stop")
+            wall = time.perf_counter() - wall0
             raf = page.evaluate("window.__footlabFrames") - raf0
             frames, pose = counter.frames - frames0, counter.pose_frames - pose0
             browser.close()
+        _ask_quit(proc)
     finally:
-        wb.stop()
-    med, p99 = figures.pop("ctrl")
+        if proc.poll() is None:
+            proc.kill()
     return {
-        "robot": robot, "scenario": scenario, "speed": 1.0, "wall_s": wall, "sim_s": sim, "rtf": sim / wall,
-        "max_lag_ms": figures["max_lag_ms"], "time_behind_over_100ms_s": figures["time_behind_over_100ms_s"],
-        "resyncs": figures["resyncs"], "resync_s": figures["resync_s"],
-        "scene_updates_sent_hz": figures["sent"] / wall, "scene_updates_received_hz": pose / wall,
-        "ws_frames_received_hz": frames / wall, "page_animation_frames_hz": raf / wall,
-        "undecoded_frames": counter.errors, "page_connect_s": t_connect, "viewport": list(viewport),
-        "status": figures["status"], "controller_step_us": {"median": med, "p99": p99},
-        "fps_target": wb.fps, "cpu_count": os.cpu_count(), "loadavg_before": load0, "loadavg_after": os.getloadavg(),
+        "robot": robot, "scenario": scenario, "speed": 1.0, **server, "rtf": server["sim_s"] / server["wall_s"],
+        "scene_updates_received_hz": pose / wall, "ws_frames_received_hz": frames / wall,
+        "page_animation_frames_hz": raf / wall, "undecoded_frames": counter.errors, "page_connect_s": t_connect,
+        "viewport": list(viewport), "cpu_count": os.cpu_count(), "loadavg_before": load0,
+        "loadavg_after": os.getloadavg(),
         "targets": {"rtf_min": 1.0, "max_lag_ms": 100.0, "scene_updates_received_hz_min": 30.0},
     }
+
+
+def _ask_quit(proc: subprocess.Popen) -> None:
+    try:
+        proc.stdin.write("quit\n")
+        proc.stdin.flush()
+        proc.wait(timeout=15)
+    except (OSError, subprocess.TimeoutExpired):
+        proc.kill()
 
 
 def report_text(r: dict) -> str:
@@ -127,8 +181,8 @@ def report_text(r: dict) -> str:
         f"live workbench, {r['robot']} {r['scenario']} at 1x, one headless chromium page "
         f"{r['viewport'][0]}x{r['viewport'][1]}, {r['wall_s']:.1f} s wall:",
         f"  real-time factor held  {r['rtf']:.3f}  (target >= 1.0: {ok(r['rtf'] >= 0.995)})",
-        f"  longest lag            {r['max_lag_ms']:.0f} ms, {r['time_behind_over_100ms_s']:.2f} s spent > 100 ms behind, "
-        f"{r['resyncs']} re-anchors  (target < 100 ms: {ok(r['max_lag_ms'] < 100)})",
+        f"  longest lag            {r['max_lag_ms']:.0f} ms, {r['time_behind_over_100ms_s']:.2f} s spent "
+        f"> 100 ms behind, {r['resyncs']} re-anchors  (target < 100 ms: {ok(r['max_lag_ms'] < 100)})",
         f"  scene updates          sent {r['scene_updates_sent_hz']:.1f} Hz, received by the page "
         f"{r['scene_updates_received_hz']:.1f} Hz  (target >= 30 Hz: {ok(r['scene_updates_received_hz'] >= 30)})",
         f"  page                   {r['page_animation_frames_hz']:.1f} animation frames/s, "
@@ -147,3 +201,9 @@ def main(cmd: Any) -> int:
     if getattr(cmd, "json", False):
         print(json.dumps(r, default=float))
     return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 5 and sys.argv[1] == "--child":
+        sys.exit(_child(sys.argv[2], sys.argv[3], float(sys.argv[4])))
+    sys.exit("usage: footlab bench --robot lola --live [--json]")

@@ -13,16 +13,19 @@ Three threads share one session (`app.sessions.make_session`) under `Workbench.l
 The workbench works from the session surface and the MJCF only (bodies, geoms, the free-floating root body),
 so LOLA and Hume share it. Foot overlays read the controller signals where present: "pads_raw", "code_enh",
 "cop_foot", "boundaries", "lambda", "lambda_d", "step", "swing", "ds"; Hume's "pip_com_path" and
-"next_footstep". Telemetry plugs in through `session_hooks` (called with each new session) and `rerun_url`.
+"next_footstep". Telemetry plugs in through `add_session_hook` (called with each new session) and the
+`rerun_url` property (a link in the page when set).
 
 See also: `app.meshes` (geoms to meshes), `app.presets` (TOML presets), `app.bench_live` (the live benchmark).
 """
 from __future__ import annotations
 
 import collections
+import contextlib
 import html
 import logging
 import math
+import os
 import re
 import threading
 import time
@@ -43,7 +46,7 @@ log = logging.getLogger("footlab.workbench")
 
 SPEEDS: dict[str, float] = {"0.1x": 0.1, "0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "as fast as possible": math.inf}
 FEET = ("left", "right")
-FOOT_RGB = ((60, 120, 230), (230, 70, 60))
+FOOT_RGB = ((30, 90, 230), (220, 40, 30))
 PAD_RGB = {"open": (90, 90, 95), "raw": (70, 160, 255), "enh": (255, 160, 0), "both": (40, 190, 70)}
 BOARD_RGB = (194, 153, 107)
 LAYOUTS = ("heel-only", "toe-only", "step-down", "uneven plate")
@@ -60,6 +63,35 @@ def next_touchdown(pattern: Any, t: float, foot: int) -> tuple[int, np.ndarray] 
         return None
     k_td = int(ends[0])
     return k_td, np.asarray(pattern.foot_pos[k_td, foot], float).copy()
+
+
+def next_landing(session: Any, foot: int) -> tuple[float, np.ndarray] | None:
+    """Time [s] (nan if unknown) and position (3,) [m] where `foot` lands next, robot-agnostic: from the
+    planned pattern when the session has one (LOLA), else from the controller's "next_footstep" signal for
+    the swinging foot (Hume's PIP planner: swing foot = 1 - "stance"). None when there is no landing to come."""
+    pattern = getattr(session, "pattern", None)
+    if pattern is not None:
+        nxt = next_touchdown(pattern, session.t, foot)
+        return None if nxt is None else (nxt[0] * pattern.dt, nxt[1])
+    sig = session.controller.signals
+    nf, stance = sig.get("next_footstep"), sig.get("stance")
+    if nf is None or stance is None or int(stance) == foot:
+        return None
+    return float("nan"), np.asarray(nf, float).copy()
+
+
+def foot_index(session: Any, side: int) -> int:
+    """The robot's index of its left (side 0) or right (side 1) foot: the one further to +y or -y now.
+    LOLA numbers its feet left 0, right 1; Hume right 0, left 1 (the papers' conventions)."""
+    pattern = getattr(session, "pattern", None)
+    if pattern is not None:
+        y = np.asarray(pattern.foot_pos[pattern.index(session.t), :, 1])
+    else:
+        feet = session.controller.signals.get("feet")
+        if feet is None:
+            return side
+        y = np.asarray(feet)[:, 1]
+    return int(np.argmax(y)) if side == 0 else int(np.argmin(y))
 
 
 def touchdowns_after(pattern: Any, t: float) -> list[tuple[int, int, np.ndarray]]:
@@ -229,7 +261,6 @@ class Snapshot:
     touchdowns: list
     boards: list
     status: str
-    ctrl_us: float
 
 
 class Workbench:
@@ -241,21 +272,30 @@ class Workbench:
         speed: real-time factor target (math.inf: as fast as possible).
         fps: scene updates per second.
         start_paused: wait for Play before the first tick.
+        record: passed on to the telemetry hooks (`footlab serve --no-record` sets it False).
+        resync_s: behind real time by more than this [s], the loop re-anchors (counted on the status line).
+        sim_nice: nice value asked for the sim and scene threads (Linux, root only below 0; None: leave it).
+            A software-rendered browser on the same 2 cores (chromium raises its own threads to nice -8)
+            otherwise starves the 1 kHz loop.
     """
 
     def __init__(self, robot: str = "lola", scenario: str | None = None, variant: str | None = None,
                  host: str = "127.0.0.1", port: int = 8080, speed: float = 1.0, fps: float = 50.0,
-                 start_paused: bool = False, record: bool = True, resync_s: float = 2.0):
+                 start_paused: bool = False, record: bool = True, resync_s: float = 2.0,
+                 sim_nice: int | None = -10):
         self.robot = robot
         self.scenario = scenario or scenarios.for_robot(robot)[0].name
         self.variant = variant
         self.host, self.port = host, port
         self.speed, self.fps, self.record, self.resync_s = speed, fps, record, resync_s
+        self.sim_nice = sim_nice
         self.paused = start_paused
         self.lock = threading.RLock()  # the session: sim thread, callbacks, snapshots
         self.scene_lock = threading.RLock()  # scene handles and parameter controls; taken before `lock`
         self._synced: dict[str, float] = {}
+        self._quiet_depth = 0
         self._history_text = ""
+        self._last_report = 0.0
         self.session_hooks: list[Callable[[Any], None]] = []
         self.messages: collections.deque = collections.deque(maxlen=3)
         self.stats = LoopStats()
@@ -264,7 +304,8 @@ class Workbench:
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
         self._run_until: Callable[[Any], bool] | None = None
-        self._push: tuple[int, np.ndarray, float] | None = None
+        self._push: tuple | None = None  # (body, force (3,) [N], end time [s], (data, qfrc) applied last)
+        self._tick_dt: float | None = None  # sim time per tick, measured
         self._user_boards: list[Board] = []
         self._board_counter = 0
         self._anchor: tuple[float, float] | None = None
@@ -281,6 +322,13 @@ class Workbench:
             hook(s)
         return s
 
+    def add_session_hook(self, hook: Callable[[Any], None]) -> None:
+        """Call `hook(session)` now for the current session and for every new one (reset, scenario change):
+        the place for telemetry to attach its observers."""
+        with self.lock:
+            self.session_hooks.append(hook)
+            hook(self.session)
+
     def restart(self, robot: str | None = None, scenario: str | None = None, variant: str | None = None,
                 keep_params: bool = True, keep_boards: bool = True) -> None:
         """Start the run again (a new session), keeping the edited parameters and the dropped boards."""
@@ -289,6 +337,10 @@ class Workbench:
         with self.lock:
             old = self.session
             sets = dict(old.params.values) if keep_params and same else {}
+            if variant is not None and variant != old.variant:  # the new variant's switches win
+                for switches in old.scenario.variants.values():
+                    for k in switches:
+                        sets.pop(k, None)
             variant = variant or (self.variant if same else None)
             boards = [Board(**b.as_dict()) for b in self._user_boards] if keep_boards and same else []
         new = self._make_session(robot, scenario, variant, sets)
@@ -298,7 +350,9 @@ class Workbench:
             rebuild_gui = (robot != self.robot or set(new.params.decls) != set(old.params.decls))
             self.robot, self.scenario, self.variant = robot, scenario, new.variant
             self.session, self._user_boards = new, boards
-            self._run_until, self._push, self._anchor = None, None, None
+            if self._push is not None and self._push[3] is not None:
+                self._push[3][0].qfrc_applied -= self._push[3][1]
+            self._run_until, self._push, self._anchor, self._tick_dt = None, None, None, None
             self.stats.reset(new.t)
         if self.server is not None:
             self._on_new_session(rebuild_gui)
@@ -329,7 +383,16 @@ class Workbench:
         host = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
         return f"http://{host}:{self.port}"
 
+    def _raise_priority(self) -> None:
+        if self.sim_nice is None:
+            return
+        try:  # Linux: per-thread nice value; going below 0 needs CAP_SYS_NICE (root), else nothing changes
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), self.sim_nice)
+        except (OSError, AttributeError) as e:
+            log.info("%s keeps the default priority (%s)", threading.current_thread().name, e)
+
     def _sim_loop(self) -> None:
+        self._raise_priority()
         while not self._stop.is_set():
             try:
                 wait = self._sim_iteration()
@@ -347,7 +410,7 @@ class Workbench:
             if self.paused or s.done:
                 self._anchor = None
                 return 0.005
-            dt = float(s.sim.model.opt.timestep)
+            dt = self._tick_dt or float(s.sim.model.opt.timestep)
             now = time.perf_counter()
             if math.isinf(self.speed):
                 n, self._anchor = 20, None
@@ -382,21 +445,34 @@ class Workbench:
     def _tick(self, s: Any) -> bool:
         """One servo tick with the push force applied; False to stop this batch."""
         if self._push is not None:
-            body, force, t_end = self._push
-            xf = s.sim.data.xfrc_applied
-            if s.t < t_end - 1e-9:
-                xf[body, :3] = force
-            else:
-                xf[body, :3] = 0.0
-                self._push = None
+            self._apply_push(s)
+        t0 = s.t
         s.tick()
+        if s.t > t0:
+            self._tick_dt = s.t - t0
         self.stats.ticks += 1
         if self._run_until is not None and self._run_until(s):
             self._run_until, self.paused = None, True
             return False
         return not s.done
 
+    def _apply_push(self, s: Any) -> None:
+        """The push as generalized forces (`qfrc_applied`) of the force at the root body's CoM: the sims
+        write `xfrc_applied` themselves (Hume's supported start), `qfrc_applied` is left to us."""
+        body, force, t_end, last = self._push
+        m, d = s.sim.model, s.sim.data
+        if last is not None and last[0] is d:
+            d.qfrc_applied -= last[1]
+        if s.t < t_end - 1e-9:
+            q = np.zeros(m.nv)
+            mujoco.mj_applyFT(m, d, force, np.zeros(3), d.xipos[body].copy(), body, q)
+            d.qfrc_applied += q
+            self._push = (body, force, t_end, (d, q))
+        else:
+            self._push = None
+
     def _scene_loop(self) -> None:
+        self._raise_priority()  # light (2-3 ms a frame), but starved by a software-rendering browser otherwise
         period, next_t, last_status = 1.0 / self.fps, time.perf_counter(), 0.0
         while not self._stop.is_set():
             try:
@@ -420,6 +496,10 @@ class Workbench:
     def report(self, text: str, client: Any = None, error: BaseException | None = None,
                level: str = "error") -> None:
         """Show a message in the page (message box for every tab, a notification for `client` or all) and log."""
+        now = time.monotonic()
+        if self.messages and self.messages[0][2] == text and now - self._last_report < 5.0:
+            return  # the same failure again (a scene thread retrying): logged and shown once
+        self._last_report = now
         if error is not None:
             log.error("%s\n%s", text, "".join(traceback.format_exception(error)))
         else:
@@ -538,13 +618,18 @@ class Workbench:
 
     def _build_presets(self) -> None:
         srv, g, G = self.server, self._gui, self.guard
+        srv.gui.add_markdown("<small>A change applies at the next control tick and is kept in the history with "
+                             "its sim time. Values read only when the controller plans (LOLA's walking pattern) "
+                             "apply at the next Reset. Hover a control for its meaning, range and paper value."
+                             "</small>")
         g["set_text"] = srv.gui.add_text("Set KEY=VALUE", "", hint="e.g. hybrid.delta=0.04; applies at the next tick")
         g["history"] = srv.gui.add_markdown("*no edits yet*")
         with srv.gui.add_folder("Presets", expand_by_default=False):
             g["save"] = srv.gui.add_button("Save preset", icon=viser.Icon.DOWNLOAD,
                                            hint="download the whole parameter set as TOML (also shown below)")
-            g["load"] = srv.gui.add_upload_button("Load preset", icon=viser.Icon.UPLOAD, mime_type=".toml",
-                                                  hint="a TOML preset; refused whole if one key is unknown or out of range")
+            g["load"] = srv.gui.add_upload_button(
+                "Load preset", icon=viser.Icon.UPLOAD, mime_type=".toml",
+                hint="a TOML preset; refused whole if one key is unknown or out of range")
             g["toml"] = srv.gui.add_text("TOML", "", multiline=True)
             g["apply_toml"] = srv.gui.add_button("Apply TOML text")
             g["defaults"] = srv.gui.add_button("Reset to paper values", color="orange")
@@ -627,7 +712,10 @@ class Workbench:
         legend = (f"pads: <span style='color:rgb{PAD_RGB['both']}'>■</span> raw and enhanced closed · "
                   f"<span style='color:rgb{PAD_RGB['enh']}'>■</span> enhanced only (CoP) · "
                   f"<span style='color:rgb{PAD_RGB['raw']}'>■</span> raw only (closing delay) · "
-                  f"<span style='color:rgb{PAD_RGB['open']}'>■</span> open")
+                  f"<span style='color:rgb{PAD_RGB['open']}'>■</span> open<br>"
+                  "forces: light green per pad (1 mm/N, MuJoCo), dark green measured F_z and orange desired "
+                  "F_z per foot (0.5 mm/N); CoP yellow, Fig. 10 boundaries magenta; support polygon cyan; "
+                  "CoM purple (planned: light purple and the path); next touchdowns yellow")
         self.overlay_checks = {}
         items = [("pads", "Pads: raw / enhanced contact"), ("cop", "CoP per foot and boundaries (Fig. 10)"),
                  ("forces", "Contact forces (measured, desired)"), ("support", "Support polygon"),
@@ -642,7 +730,7 @@ class Workbench:
     def _on_new_session(self, rebuild_gui: bool) -> None:
         g = self._gui
         s = self.session
-        with self.scene_lock, self.server.atomic():
+        with self.scene_lock, self.server.atomic(), self._quiet():
             g["scenario"].value = f"{self.robot} · {self.scenario}"
             variants = list(s.scenario.variants) or [s.variant]
             if list(g["variant"].options) != variants:
@@ -656,6 +744,15 @@ class Workbench:
             self._scene.rebuild()
         self.server.flush()
 
+    @contextlib.contextmanager
+    def _quiet(self):
+        """Server-side updates of the dropdowns call their callbacks: ignore them meanwhile."""
+        self._quiet_depth += 1
+        try:
+            yield
+        finally:
+            self._quiet_depth -= 1
+
     # ----- actions (called from callbacks and tests; all take the lock) --------------------------------------
     def _set_paused(self, paused: bool) -> None:
         with self.lock:
@@ -666,16 +763,19 @@ class Workbench:
             self.speed, self._anchor = SPEEDS[name], None
 
     def _pick_scenario(self, label: str) -> None:
+        if self._quiet_depth:
+            return
         robot, _, name = label.partition(" · ")
         if (robot, name) != (self.robot, self.scenario):
             try:
                 self.restart(robot, name)
             except ModuleNotFoundError as e:
-                self._gui["scenario"].value = f"{self.robot} · {self.scenario}"
+                with self._quiet():
+                    self._gui["scenario"].value = f"{self.robot} · {self.scenario}"
                 raise ValueError(f"{robot} sessions are not available yet ({e})") from None
 
     def _pick_variant(self, variant: str) -> None:
-        if variant != self.session.variant:
+        if not self._quiet_depth and variant != self.session.variant:
             self.restart(variant=variant)
 
     def single_tick(self) -> None:
@@ -771,7 +871,7 @@ class Workbench:
             self._gui["history"].content = text
 
     def push(self, impulse: float, direction_deg: float, duration: float) -> None:
-        """A horizontal impulse [N s] on the root body, spread over `duration` [s] through xfrc_applied."""
+        """A horizontal impulse [N s] at the root body's CoM, spread over `duration` [s] (whole ticks)."""
         if duration <= 0:
             raise ValueError("push duration must be > 0")
         with self.lock:
@@ -781,13 +881,17 @@ class Workbench:
             body = int(m.jnt_bodyid[free[0]]) if len(free) else 1
             a = math.radians(direction_deg)
             force = impulse / duration * np.array([math.cos(a), math.sin(a), 0.0])
-            self._push = (body, force, s.t + duration)
+            self._push = (body, force, s.t + duration, None)
             s.events.append((s.t, "push", f"{impulse:g} N s at {direction_deg:g} deg over {duration * 1e3:g} ms"))
 
     # ----- boards --------------------------------------------------------------------------------------
-    def _board_size(self) -> tuple[float, float, float]:
-        g = self._gui
-        h, L, W = g["board_h"].value / 100.0, float(g["board_l"].value), float(g["board_w"].value)
+    def _board_size(self, height: float | None = None, length: float | None = None,
+                    width: float | None = None) -> tuple[float, float, float]:
+        """Board size [m]: the arguments, else the Boards tab's fields."""
+        g = getattr(self, "_gui", {})
+        h = height if height is not None else g["board_h"].value / 100.0
+        L = length if length is not None else float(g["board_l"].value)
+        W = width if width is not None else float(g["board_w"].value)
         if not 0.0 < h <= 0.08:
             raise ValueError(f"board height {h * 100:g} cm is outside 0-8 cm")
         if not (0.05 <= L <= 2.0 and 0.05 <= W <= 2.0):
@@ -827,24 +931,31 @@ class Workbench:
                 b.name = b.name or self._new_name(s)
                 s.add_board(b)
                 self._user_boards.append(b)
+            _refresh_derived(s)
         return boards
 
-    def drop_board(self, foot: int) -> Board:
-        """A board of the chosen size where `foot` lands next (under the swing foot if it swings now)."""
-        h, L, W = self._board_size()
+    def drop_board(self, side: int, height: float | None = None, length: float | None = None,
+                   width: float | None = None) -> Board:
+        """A board where the left (side 0) or right (1) foot lands next: the end of its swing if it swings
+        now, else of its next one. Sizes in [m] (default: the Boards tab). Refused if it would hit the robot."""
+        h, L, W = self._board_size(height, length, width)
         with self.lock:
             s = self.session
-            nxt = next_touchdown(s.pattern, s.t, foot)
+            nxt = next_landing(s, foot_index(s, side))
             if nxt is None:
-                raise ValueError(f"board refused: the plan has no touchdown of the {FEET[foot]} foot left")
+                raise ValueError(f"board refused: no landing of the {FEET[side]} foot is planned now")
             _, p = nxt
             return self.add_boards([Board(float(p[0]), float(p[1]), L, W, h)])[0]
 
-    def place_layout(self, kind: str, foot: int) -> list[Board]:
-        h, L, W = self._board_size()
+    def place_layout(self, kind: str, side: int, height: float | None = None, length: float | None = None,
+                     width: float | None = None) -> list[Board]:
+        """One of the paper's board layouts (`LAYOUTS`) at the next touchdowns of the left (0) or right (1) foot."""
+        h, L, W = self._board_size(height, length, width)
         with self.lock:
             s = self.session
-            return self.add_boards(layout_boards(kind, s.pattern, s.t, foot, h, L, W))
+            if getattr(s, "pattern", None) is None:
+                raise ValueError("board layouts are placed on a planned walk; this robot plans step by step")
+            return self.add_boards(layout_boards(kind, s.pattern, s.t, foot_index(s, side), h, L, W))
 
     def _find_board(self, s: Any, name: str) -> Board:
         for b in s.terrain.boards:
@@ -897,6 +1008,7 @@ class Workbench:
                 s.sim.replace_model(m, d)
                 s.terrain.boards.remove(b)
                 s.events.append((s.t, "board", f"{name} deleted"))
+            _refresh_derived(s)
             self._user_boards = [u for u in self._user_boards if u.name != name]
 
     # ----- status ----------------------------------------------------------------------------------------
@@ -914,8 +1026,12 @@ class Workbench:
         w0, t0 = self._rtf_window[0]
         rtf = (t - t0) / (now - w0) if now - w0 > 0.2 else float("nan")
         step, swing, ds = sig.get("step"), sig.get("swing"), sig.get("ds")
-        phase = "standing" if step is None or step < 0 else (f"step {step}, " + ("double support" if ds or swing in (None, -1)
-                                                                else f"{FEET[int(swing)]} swing"))
+        if "phase_name" in sig:  # a robot with a state machine (Hume)
+            phase = f"{sig['phase_name']}, {sig.get('steps', 0)} steps"
+        elif step is None or step < 0:
+            phase = "standing"
+        else:
+            phase = f"step {step}, " + ("double support" if ds or swing in (None, -1) else f"{FEET[int(swing)]} swing")
         if status == "fell":
             state = f"<b style='color:#d00'>fell</b>: {html.escape(reason)} — press Reset"
         elif done:
@@ -931,6 +1047,13 @@ class Workbench:
             f"{phase} · {self.robot} · {self.scenario} [{s.variant}]"))
         self._sync_param_controls()
         self._update_history()
+
+
+def _refresh_derived(s: Any) -> None:
+    """`MjSpec.recompile` keeps the state but returns MjData with zero sensordata and no contacts until the
+    next step: the next tick's sensors would read a 1 ms drop-out (all pads open, no foot force; enough to
+    make Hume fall after a few boards). `mj_forward` recomputes them from the same state."""
+    mujoco.mj_forward(s.sim.model, s.sim.data)
 
 
 def _fmt(x: float, spec: str) -> str:
@@ -958,6 +1081,7 @@ class _Scene:
         self.robot_drawn: str | None = None
         self.model_seen = None
         self.n_seg: dict[str, int] = {}
+        self._tops: dict[tuple[str, int], float] = {}
 
     # ----- indexing (on each new model) -----
     def _index(self, s: Any) -> None:
@@ -972,7 +1096,12 @@ class _Scene:
                 pads.append(("lr".index(mt.group(1)), int(mt.group(2)), g))
         self.pads = sorted(pads)
         self.pad_ids = np.array([g for _, _, g in self.pads], int)
-        self.pad_size = np.array([2.0 * m.geom_size[g] * 1.1 + [0, 0, 0.002] for g in self.pad_ids]).reshape(-1, 3)
+        # Each pad is drawn twice: over the pad itself (seen from the side) and as a thin tile on the top of
+        # its foot (seen from above, where the sole hides the pads): `pad_lift` [m] up the pad's z axis.
+        size = np.array([2.0 * m.geom_size[g] for g in self.pad_ids]).reshape(-1, 3)
+        self.pad_size = np.concatenate([size * 1.1 + [0, 0, 0.002], size * [0.8, 0.8, 0.0] + [0, 0, 0.003]])
+        self.pad_lift = np.array([self._top_z(m, int(m.geom_bodyid[g])) + 0.0025 - m.geom_pos[g, 2]
+                                  for g in self.pad_ids])
         tcps = []
         for name in ("l_tcp", "r_tcp"):
             try:
@@ -980,6 +1109,9 @@ class _Scene:
             except KeyError:
                 pass
         self.tcp_ids = np.array(tcps if len(tcps) == 2 else [], int)
+        # CoP and boundaries are drawn on the top of the foot too, `tcp_lift` [m] above the TCP.
+        self.tcp_lift = np.array([self._top_z(m, int(m.site_bodyid[i])) + 0.005 - m.site_pos[i, 2]
+                                  for i in self.tcp_ids])
         self.coll_geoms = np.array([g for g in range(m.ngeom) if m.geom_bodyid[g] != 0
                                     and (m.geom_contype[g] or m.geom_conaffinity[g])], int)
         self.coll_index = {int(g): i for i, g in enumerate(self.coll_geoms)}
@@ -989,6 +1121,15 @@ class _Scene:
             self.sole_half = tuple(ext.max(axis=0))
         else:
             self.sole_half = (0.11, 0.065)
+
+    def _top_z(self, m: mujoco.MjModel, body: int) -> float:
+        """Highest point [m] of a robot body's shown geoms along its own z axis (body frame), cached per robot
+        (boards change the model, never the robot)."""
+        key = (self.wb.robot, body)
+        if key not in self._tops:
+            zs = [meshes.geom_in_body(m, g)[0][:, 2].max() for g in meshes.shown_geoms(m) if m.geom_bodyid[g] == body]
+            self._tops[key] = float(max(zs)) if zs else 0.0
+        return self._tops[key]
 
     # ----- static parts -----
     def rebuild(self) -> None:
@@ -1000,16 +1141,17 @@ class _Scene:
             m = s.sim.model
             robot_meshes = meshes.body_meshes(m) if self.robot_drawn != wb.robot else None
             board_names = {b.name for b in s.terrain.boards}
-            planes = [g for g in range(m.ngeom) if m.geom_bodyid[g] == 0 and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE
-                      and m.geom_size[g, 0] == 0]
-            floor_rgb = tuple(int(c * 255) for c in meshes.geom_rgba(m, planes[0])[:3]) if planes else (255,) * 3
+            planes = [g for g in range(m.ngeom) if m.geom_bodyid[g] == 0 and m.geom_size[g, 0] == 0
+                      and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE]
+            floor_rgb = tuple(int(c * 255) for c in meshes.geom_rgba(m, planes[0])[:3]) if planes else None
             world = meshes.body_meshes(m, include_world=True, exclude=lambda g: (
                 m.geom_bodyid[g] != 0 or g in planes or m.geom(g).name in board_names))
             world = [b for b in world if b.body_id == 0]
-            pat = s.pattern
-            steps = np.asarray(pat.footsteps, float)
-            step_feet = np.asarray(pat.footstep_foot, int)
-            com_path = np.asarray(pat.com[:: max(1, int(0.02 / pat.dt))], float)
+            pat = getattr(s, "pattern", None)
+            steps = np.asarray(pat.footsteps, float).reshape(-1, 3) if pat is not None else np.zeros((0, 3))
+            step_feet = np.asarray(pat.footstep_foot, int) if pat is not None else np.zeros(0, int)
+            com_path = (np.asarray(pat.com[:: max(1, int(0.02 / pat.dt))], float) if pat is not None
+                        else np.zeros((0, 3)))
         if robot_meshes is not None:
             for k in [k for k in self.handles if k.startswith("/robot/")]:
                 self.handles.pop(k).remove()
@@ -1029,7 +1171,7 @@ class _Scene:
         # 50 of its 60 frames per second.
         self.handles["/world/grid"] = self.srv.scene.add_grid(
             "/world/grid", 20.0, 20.0, cell_size=0.1, section_size=1.0, infinite_grid=True, fade_distance=25.0,
-            plane_color=floor_rgb, plane_opacity=1.0 if floor_rgb else 0.0, shadow_opacity=0.25,
+            plane_color=floor_rgb or (255, 255, 255), plane_opacity=1.0 if floor_rgb else 0.0, shadow_opacity=0.25,
             position=(0.0, 0.0, -0.0005), cell_color=(175, 180, 185), section_color=(120, 125, 130))
         self._static_plan(steps, step_feet, com_path)
         self._dynamic_handles()
@@ -1040,7 +1182,7 @@ class _Scene:
             segs = np.concatenate([rect_segments(p, self.sole_half, 0.002) for p in steps])
             cols = np.repeat(np.array([FOOT_RGB[f] for f in step_feet], np.uint8), 4, axis=0)
             cols = np.repeat(cols[:, None, :], 2, axis=1)
-            self.handles["/plan/footsteps"] = sc.add_line_segments("/plan/footsteps", segs, cols, thickness=0.004)
+            self.handles["/plan/footsteps"] = sc.add_line_segments("/plan/footsteps", segs, cols, thickness=0.007)
         if len(com_path) > 1:
             segs = np.stack([com_path[:-1], com_path[1:]], axis=1)
             self.handles["/plan/com"] = sc.add_line_segments("/plan/com", segs, (150, 60, 200), thickness=0.006)
@@ -1051,8 +1193,8 @@ class _Scene:
         if n:
             box_v, box_f = meshes.primitive(mujoco.mjtGeom.mjGEOM_BOX, np.array([0.5, 0.5, 0.5]))
             h["/ov/pads"] = sc.add_batched_meshes_simple(
-                "/ov/pads", box_v, box_f, np.tile([1.0, 0, 0, 0], (n, 1)), np.zeros((n, 3)),
-                batched_scales=self.pad_size, batched_colors=np.tile(PAD_RGB["open"], (n, 1)).astype(np.uint8),
+                "/ov/pads", box_v, box_f, np.tile([1.0, 0, 0, 0], (2 * n, 1)), np.zeros((2 * n, 3)),
+                batched_scales=self.pad_size, batched_colors=np.tile(PAD_RGB["open"], (2 * n, 1)).astype(np.uint8),
                 cast_shadow=False, receive_shadow=False, lod="off")
         sph_v, sph_f = meshes.primitive(mujoco.mjtGeom.mjGEOM_SPHERE, np.array([1.0, 0, 0]))
         h["/ov/cop"] = sc.add_batched_meshes_simple(
@@ -1065,21 +1207,31 @@ class _Scene:
         h["/ov/next"] = sc.add_line_segments("/ov/next", np.zeros((8, 2, 3)), (255, 200, 0), thickness=0.008)
 
     def _segments(self, key: str, segs: np.ndarray, color: Any, thickness: float, visible: bool) -> None:
-        """Line segments whose count changes: update in place when it does not, recreate when it does."""
+        """Line segments whose count changes: padded with zero-length segments to a power-of-two capacity,
+        so the page re-creates the node only when the capacity grows (new nodes cost the client much more
+        than new points)."""
         segs = np.asarray(segs, np.float32).reshape(-1, 2, 3)
-        if len(segs) == 0:
-            segs = np.zeros((1, 2, 3), np.float32)
+        n = len(segs)
+        cap = max(8, self.n_seg.get(key, 0))
+        while cap < n:
+            cap *= 2
+        pad = np.repeat(segs[:1, :1] if n else np.zeros((1, 1, 3), np.float32), 2, axis=1)
+        pts = np.concatenate([segs, np.repeat(pad, cap - n, axis=0)])
+        if isinstance(color, tuple):
+            cols = np.tile(np.array(color, np.uint8), (cap, 2, 1))
+        else:
+            cols = np.zeros((cap, 2, 3), np.uint8)
+            cols[:n] = color
         h = self.handles.get(key)
-        if h is None or self.n_seg.get(key) != len(segs):
+        if h is None or self.n_seg.get(key) != cap:
             if h is not None:
                 h.remove()
-            self.handles[key] = self.srv.scene.add_line_segments(key, segs, color, thickness=thickness,
+            self.handles[key] = self.srv.scene.add_line_segments(key, pts, cols, thickness=thickness,
                                                                  visible=visible)
-            self.n_seg[key] = len(segs)
+            self.n_seg[key] = cap
         else:
-            h.points = segs
-            if not isinstance(color, tuple):
-                h.colors = color
+            h.points = pts
+            h.colors = cols
             h.visible = visible
 
     # ----- per frame -----
@@ -1108,15 +1260,16 @@ class _Scene:
                 gp[j] += max(fw[2], 0.0) * c.pos
                 if f6[0] > 1.0:
                     pts.append(c.pos.copy())
-            k = s.pattern.index(s.t)
+            pat = getattr(s, "pattern", None)
+            com_plan = np.asarray(pat.com[pat.index(s.t)], float).copy() if pat is not None else np.full(3, np.nan)
             snap = Snapshot(
                 t=s.t, body_pos=d.xpos[self.body_ids].copy(), body_quat=d.xquat[self.body_ids].copy(),
                 pad_pos=d.geom_xpos[self.pad_ids].copy(), pad_quat=_mats_to_quats(d.geom_xmat[self.pad_ids]),
                 tcp_pos=d.site_xpos[self.tcp_ids].copy(), tcp_mat=d.site_xmat[self.tcp_ids].copy().reshape(-1, 3, 3),
-                com=d.subtree_com[self.root].copy(), com_plan=np.asarray(s.pattern.com[k], float).copy(),
+                com=d.subtree_com[self.root].copy(), com_plan=com_plan,
                 geom_force=gf, geom_force_at=gp, contact_pts=np.array(pts).reshape(-1, 3),
-                signals=dict(s.controller.signals), touchdowns=[next_touchdown(s.pattern, s.t, f) for f in (0, 1)],
-                boards=[b.as_dict() for b in s.terrain.boards], status=s.status, ctrl_us=0.0)
+                signals=dict(s.controller.signals), touchdowns=[next_landing(s, f) for f in (0, 1)],
+                boards=[b.as_dict() for b in s.terrain.boards], status=s.status)
         return snap
 
     def draw(self) -> None:
@@ -1153,9 +1306,10 @@ class _Scene:
             r = bool(raw[f, p]) if raw.shape[0] > f and raw.shape[1] > p else False
             e = bool((int(enh_code[f]) >> p) & 1) if enh_code is not None else r
             cols[i] = PAD_RGB["both" if r and e else "enh" if e else "raw" if r else "open"]
-        hp.batched_positions = snap.pad_pos
-        hp.batched_wxyzs = snap.pad_quat
-        hp.batched_colors = cols
+        up = np.stack([_quat_z_axis(q) for q in snap.pad_quat]) if len(snap.pad_quat) else np.zeros((0, 3))
+        hp.batched_positions = np.concatenate([snap.pad_pos, snap.pad_pos + up * self.pad_lift[:, None]])
+        hp.batched_wxyzs = np.concatenate([snap.pad_quat, snap.pad_quat])
+        hp.batched_colors = np.concatenate([cols, cols])
 
     def _draw_cop(self, snap: Snapshot, visible: bool) -> None:
         hc = self.handles["/ov/cop"]
@@ -1173,13 +1327,13 @@ class _Scene:
         pos, scl = np.zeros((2, 3)), np.zeros(2)
         for f in range(2):
             if np.all(np.isfinite(cop[f])):
-                pos[f] = snap.tcp_pos[f] + snap.tcp_mat[f] @ np.array([cop[f, 0], cop[f, 1], 0.006])
+                pos[f] = snap.tcp_pos[f] + snap.tcp_mat[f] @ np.array([cop[f, 0], cop[f, 1], self.tcp_lift[f] + 0.003])
                 scl[f] = 0.014
         hc.batched_positions, hc.batched_scales, hc.visible = pos, scl, True
         segs = []
         for f, foot_b in enumerate(sig.get("boundaries") or []):
             for seg in _boundary_segments(foot_b):
-                p3 = np.column_stack([seg, np.full(2, 0.005)])
+                p3 = np.column_stack([seg, np.full(2, self.tcp_lift[f])])
                 segs.append(snap.tcp_pos[f] + p3 @ snap.tcp_mat[f].T)
         self._segments("/ov/bounds", np.array(segs).reshape(-1, 2, 3), (255, 60, 200), 0.004, True)
 
@@ -1228,7 +1382,10 @@ class _Scene:
         if com:
             h["/ov/com"].position = snap.com
             h["/ov/com_ground"].position = (snap.com[0], snap.com[1], 0.002)
-            h["/ov/com_plan"].position = snap.com_plan
+            planned = bool(np.all(np.isfinite(snap.com_plan)))
+            h["/ov/com_plan"].visible = planned
+            if planned:
+                h["/ov/com_plan"].position = snap.com_plan
 
     def _draw_pip(self, snap: Snapshot, visible: bool) -> None:
         sig = snap.signals
@@ -1296,10 +1453,22 @@ class _Scene:
                 gizmo.position = (st["x"], st["y"], st["z0"] + st["height"])
                 raise
 
+        def sized(field: str, handle: Any, scale: float) -> Callable[[Any], None]:
+            def cb(_e) -> None:
+                st = self.board_items[name]["state"]
+                if abs(float(handle.value) / scale - st[field]) < 1e-12:
+                    return
+                try:
+                    wb.edit_board(name, **{field: float(handle.value) / scale})
+                except ValueError:
+                    handle.value = round(st[field] * scale, 4)  # refused: the field shows the board again
+                    raise
+            return G(cb)
+
         gizmo.on_update(G(moved))
-        hh.on_update(G(lambda e: wb.edit_board(name, height=hh.value / 100.0)))
-        ll.on_update(G(lambda e: wb.edit_board(name, length=float(ll.value))))
-        ww.on_update(G(lambda e: wb.edit_board(name, width=float(ww.value))))
+        hh.on_update(sized("height", hh, 100.0))
+        ll.on_update(sized("length", ll, 1.0))
+        ww.on_update(sized("width", ww, 1.0))
         dl.on_click(G(lambda e: wb.delete_board(name)))
         self.board_items[name] = {"box": box, "gizmo": gizmo, "folder": folder, "state": dict(b)}
 
@@ -1317,6 +1486,12 @@ def _boundary_segments(foot_boundaries: Any) -> list[np.ndarray]:
     return out
 
 
+def _quat_z_axis(q: np.ndarray) -> np.ndarray:
+    """Third column of the rotation of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = q
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+
 def _mats_to_quats(mats: np.ndarray) -> np.ndarray:
     out = np.zeros((len(mats), 4))
     for i, mat in enumerate(mats):
@@ -1327,8 +1502,20 @@ def _mats_to_quats(mats: np.ndarray) -> np.ndarray:
 def main(cmd: Any) -> int:
     """`footlab serve`: start the workbench, print the URL, serve until Ctrl-C."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    logging.getLogger("websockets").setLevel(logging.WARNING)
     wb = Workbench(cmd.robot, cmd.scenario, host=cmd.host, port=cmd.port, record=not cmd.no_record)
     wb.start()
+    live = None
+    try:  # the rerun web viewer on loopback, fed live; it also writes the recording unless --no-record
+        from app.telemetry import start_live_viewer
+
+        live = start_live_viewer(None, grpc_port=cmd.port + 1, web_port=cmd.port + 2, record=not cmd.no_record)
+        wb.add_session_hook(live.attach)
+        wb.rerun_url = live.url
+        print(f"footlab: rerun viewer at {live.url}", flush=True)
+    except Exception as e:  # the workbench works without it
+        log.warning("rerun live viewer not started: %s", e)
+        live = None
     print(f"footlab workbench: {wb.url}  ({wb.robot} · {wb.scenario}; Ctrl-C to stop)", flush=True)
     if wb.host not in ("127.0.0.1", "localhost", "::1"):
         print(f"footlab: listening on {wb.host}, reachable from other machines", flush=True)
@@ -1339,4 +1526,6 @@ def main(cmd: Any) -> int:
         pass
     finally:
         wb.stop()
+        if live is not None:
+            live.close()
     return 0

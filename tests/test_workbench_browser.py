@@ -1,32 +1,36 @@
-"""Browser tests of the workbench (app/workbench.py): Debian chromium driven by playwright, against an
-in-process server on a free loopback port, LOLA on flat ground at 1x.
+"""Tests of the workbench (app/workbench.py). Browser part: Debian chromium driven by playwright against an
+in-process server on a free loopback port, LOLA walking at 1x. Headless part: the plan, board and push helpers
+against independent references, and the board edits against MuJoCo's state.
 
-The tests share one server and one page and run in file order, as a person would use the page: connect,
-watch it walk, move a gain slider, drop a board under the right foot, pause / single-step / resume, load a
-bad preset. Checks read the server's state (registry, history, MuJoCo model and contacts) and the page's text.
-Waits are on sim time with generous wall-clock limits, so a loaded machine makes the file slower, not red.
-Screenshots for a person go to tests/artifacts/ (git-ignored).
+The browser tests share one server and one page and run in file order, as a person would use the page:
+connect, watch it walk, move a gain slider, type an out-of-range value, pause / single-step / resume, drop a
+board under the right foot, load a bad preset, open and close a second tab, reset. Checks read the server's
+state (registry, history, MuJoCo model and contacts) and the page's text. Waits are on sim time with generous
+wall-clock limits, so a loaded machine makes the file slower, not red. Screenshots for a person go to
+tests/artifacts/ (git-ignored). Without chromium the browser tests skip and the headless ones still run.
 
-Not tested here: how the robot reacts to a board (the scenario tests), the live benchmark figures.
+Not tested here: how well the robot copes with a board (the scenario tests), the live benchmark figures.
 """
 from __future__ import annotations
 
+import math
 import shutil
 import socket
 import time
 from pathlib import Path
 from typing import Callable
 
+import mujoco
 import numpy as np
 import pytest
+from scipy.spatial import ConvexHull
 
-playwright_sync = pytest.importorskip("playwright.sync_api")
+from app.sessions import make_session
+from app.workbench import (LAYOUTS, Workbench, board_aabb, convex_hull, layout_boards, next_touchdown,
+                           slider_step)
+from models.terrain import Board
+
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-if not Path(CHROMIUM).exists():
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)", allow_module_level=True)
-
-from app.workbench import Workbench  # noqa: E402
-
 ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--no-first-run"]
@@ -50,17 +54,21 @@ def wait_for(cond: Callable[[], object], what: str, limit: float = WALL_LIMIT, p
 
 
 @pytest.fixture(scope="module")
-def wb():
+def wb(browser):
     # flat_long (2 min of walking) so that the plan does not end while the page is slow on a loaded machine;
-    # 25 scene updates/s leave the CPU to the sim and chromium (the rate is measured by `footlab bench --live`).
-    w = Workbench("lola", "flat_long", host="127.0.0.1", port=free_port(), speed=1.0, fps=25.0,
-                  start_paused=True).start()
+    # 12 scene updates/s leave the CPU to the sim and chromium (the rate is measured by `footlab bench --live`).
+    # sim_nice=None: the sim keeps the default priority, so the page (not the real-time factor) gets the CPU.
+    w = Workbench("lola", "flat_long", host="127.0.0.1", port=free_port(), speed=1.0, fps=12.0,
+                  start_paused=True, sim_nice=None).start()
     yield w
     w.stop()
 
 
 @pytest.fixture(scope="module")
 def browser():
+    playwright_sync = pytest.importorskip("playwright.sync_api")
+    if not Path(CHROMIUM).exists():
+        pytest.skip("Debian chromium is not installed (apt-get install chromium)")
     with playwright_sync.sync_playwright() as p:
         br = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS, headless=True)
         yield br
@@ -71,7 +79,7 @@ def browser():
 def page(wb, browser):
     pg = browser.new_page(viewport={"width": 1280, "height": 800})
     pg.set_default_timeout(WALL_LIMIT * 1000)
-    pg.goto(wb.url + "/?fixedDpr=0.75")  # software WebGL: fewer pixels, faster page
+    pg.goto(wb.url + "/?fixedDpr=0.5")  # software WebGL: fewer pixels, faster page
     pg.wait_for_selector("canvas")
     pg.get_by_text("Connected").wait_for()
     ARTIFACTS.mkdir(exist_ok=True)
@@ -227,11 +235,13 @@ def test_drop_board_under_right_foot(wb, page) -> None:
         wb.session.observers.remove(pause_at_left_liftoff)
         wb.session.observers.append(touch)
         t_drop = wb.session.t
-        from app.workbench import next_touchdown
         k_td, p_td = next_touchdown(wb.session.pattern, t_drop, 1)
     button(page, "Drop board under right foot")
-    board = wait_for(lambda: [b for b in wb.session.terrain.boards if b.name not in names_before],
-                     "the board in the session")[0]
+    def added():
+        with wb.lock:  # terrain and model change together under the lock
+            return [b for b in wb.session.terrain.boards if b.name not in names_before]
+
+    board = wait_for(added, "the board in the session")[0]
     m = wb.session.sim.model
     g = m.geom(board.name).id
     assert m.geom_bodyid[g] == 0 and m.geom_size[g][2] == pytest.approx(board.height / 2)
@@ -267,6 +277,7 @@ def test_bad_preset_refused_in_page(wb, page, tmp_path) -> None:
 
 
 def test_callback_exception_is_shown_and_loop_survives(wb, page) -> None:
+    wb._set_paused(False)
     wb.guard(lambda e: 1 / 0)(None)
     page.get_by_text("ZeroDivisionError").first.wait_for()
     if not wb.session.done:
@@ -276,16 +287,18 @@ def test_callback_exception_is_shown_and_loop_survives(wb, page) -> None:
 
 
 def test_second_tab_sees_same_state_and_can_close(wb, browser, page) -> None:
+    wb._gui["push_impulse"].value = 23.0  # as if moved in the first tab: GUI state is shared
     other = browser.new_page(viewport={"width": 900, "height": 600})
-    other.goto(wb.url)
+    other.goto(wb.url + "/?fixedDpr=0.5")
     other.get_by_text("Connected").wait_for()
-    tab(other, "Gains")
-    folder(other, "Balance control and force distribution")
-    value = slider_of(other, "balance.kp_x").get_attribute("aria-valuenow")
-    assert float(value) == wb.session.params["balance.kp_x"]
+    t_open = sim_t(wb)
+    other.get_by_text(f"{wb.robot} · {wb.scenario}").first.wait_for()  # the shared status line
+    assert float(slider_of(other, "impulse [N s]").get_attribute("aria-valuenow")) == 23.0
+    assert float(slider_of(page, "impulse [N s]").get_attribute("aria-valuenow")) == 23.0
     other.close()
     n = wb.frames_sent
     wait_for(lambda: wb.frames_sent > n + 5, "scene updates after the tab closed")
+    assert sim_t(wb) >= t_open
     assert all(th.is_alive() for th in wb._threads)
 
 
@@ -302,3 +315,157 @@ def test_fall_is_shown_and_reset_restarts(wb, page) -> None:
     assert [b.name for b in s.terrain.boards] == boards, "dropped boards are kept"
     assert s.params["balance.kp_x"] == kp_x, "edited parameters are kept"
     page.get_by_text("walking").first.wait_for()
+
+
+
+# ----- headless: plan, boards and push against independent references -------------------------------------
+@pytest.fixture(scope="module")
+def flat():
+    return make_session("lola", "flat")
+
+
+def test_next_touchdown_matches_the_planned_gait(flat) -> None:
+    """Reference: the plan's documented timing, touchdown of step i at t_start + i T_step + (1 - ds) T_step."""
+    pat, p = flat.pattern, flat.params
+    T, t0 = p["pattern.T_step"], p["pattern.t_start"]
+    td = t0 + np.arange(len(pat.footsteps)) * T + (1 - p["pattern.ds_frac"]) * T
+    for t in (0.0, 0.5, 1.2, 1.7, 3.3, 7.95):
+        for foot in (0, 1):
+            i = next(i for i in range(len(td)) if pat.footstep_foot[i] == foot and td[i] > t + 1e-9)
+            k, pos = next_touchdown(pat, t, foot)
+            assert k * pat.dt == pytest.approx(td[i], abs=2e-3)
+            np.testing.assert_allclose(pos[:2], pat.footsteps[i][:2], atol=1e-9)
+    assert next_touchdown(pat, pat.duration, 0) is None
+
+
+def test_layouts_relative_to_the_next_touchdown(flat) -> None:
+    pat = flat.pattern
+    t, foot, h, L, W = 2.0, 1, 0.03, 0.3, 0.2
+    _, p = next_touchdown(pat, t, foot)
+    heel, = layout_boards("heel-only", pat, t, foot, h, L, W)
+    assert heel.x + L / 2 == pytest.approx(p[0]) and heel.y == pytest.approx(p[1])  # front edge under the TCP
+    toe, = layout_boards("toe-only", pat, t, foot, h, L, W)
+    assert toe.x - L / 2 == pytest.approx(p[0])  # rear edge under the TCP
+    plat, = layout_boards("step-down", pat, t, foot, h, L, W)
+    lo, hi = board_aabb(plat)[:, :2]
+    k, _ = next_touchdown(pat, t, foot)
+    for f in (0, 1):  # both feet land on it at the next two touchdowns
+        k_f, p_f = next_touchdown(pat, k * pat.dt - 1e-3 if f == foot else k * pat.dt, f)
+        assert np.all(p_f[:2] - [0.11, 0.065] > lo) and np.all(p_f[:2] + [0.11, 0.065] < hi)
+    plates = layout_boards("uneven plate", pat, t, foot, h, L, W)
+    assert len(plates) == 4 and len({round(b.x, 6) for b in plates}) == 4
+    assert max(b.height for b in plates) == pytest.approx(h) and min(b.height for b in plates) < h
+    assert set(LAYOUTS) == {"heel-only", "toe-only", "step-down", "uneven plate"}
+    with pytest.raises(ValueError, match="unknown layout"):
+        layout_boards("spiral", pat, t, foot, h, L, W)
+
+
+def test_convex_hull_matches_scipy() -> None:
+    pts = np.random.default_rng(3).normal(size=(60, 2))
+    ours = convex_hull(pts)
+    ref = pts[ConvexHull(pts).vertices]
+    assert {tuple(np.round(p, 6)) for p in ours} == {tuple(np.round(p, 6)) for p in ref}
+    area = 0.5 * np.sum(ours[:, 0] * np.roll(ours[:, 1], -1) - np.roll(ours[:, 0], -1) * ours[:, 1])
+    assert area == pytest.approx(ConvexHull(pts).volume) and area > 0, "counter-clockwise"
+
+
+def test_board_aabb_with_yaw_bounds_the_corners() -> None:
+    b = Board(1.0, -0.5, 0.4, 0.1, 0.02, yaw=0.6)
+    c, s_ = math.cos(b.yaw), math.sin(b.yaw)
+    corners = [(b.x + c * dx - s_ * dy, b.y + s_ * dx + c * dy) for dx in (-0.2, 0.2) for dy in (-0.05, 0.05)]
+    lo, hi = board_aabb(b)
+    np.testing.assert_allclose(lo[:2], np.min(corners, axis=0))
+    np.testing.assert_allclose(hi[:2], np.max(corners, axis=0))
+    assert (lo[2], hi[2]) == (0.0, 0.02)
+
+
+def test_slider_steps_hit_every_paper_value(flat) -> None:
+    for p in flat.params.decls.values():
+        if p.kind == "bool":
+            continue
+        step = slider_step(p)
+        n = (p.default - p.lo) / step
+        assert abs(n - round(n)) < 1e-6, p.name
+        assert 100 <= (p.hi - p.lo) / step <= 100000 or p.kind == "int", p.name
+
+
+@pytest.fixture
+def bench() -> Workbench:
+    w = Workbench("lola", "flat")  # never started: no server, no threads; driven by hand
+    with w.lock:
+        while w.session.t < 2.0:
+            w.session.tick()
+    return w
+
+
+def test_board_under_a_standing_foot_is_refused(bench) -> None:
+    s = bench.session
+    stance = 0 if s.controller.signals["swing"] == 1 else 1
+    x, y = s.sim.data.site_xpos[s.sim.model.site(("l_tcp", "r_tcp")[stance]).id][:2]
+    n = len(s.terrain.boards)
+    with pytest.raises(ValueError, match=("l_foot", "r_foot")[stance]):
+        bench.add_boards([Board(x, y, 0.3, 0.2, 0.03)])
+    assert len(s.terrain.boards) == n
+
+
+def test_board_edits_keep_the_sim_state(bench) -> None:
+    s = bench.session
+    b = bench.drop_board(1, height=0.02, length=0.3, width=0.2)
+    qpos, qvel = s.sim.data.qpos.copy(), s.sim.data.qvel.copy()
+    bench.edit_board(b.name, x=b.x + 0.05, height=0.025)
+    m = s.sim.model
+    g = m.geom(b.name).id
+    np.testing.assert_allclose(m.geom_pos[g], [b.x, b.y, 0.0125])
+    np.testing.assert_allclose(m.geom_size[g], [0.15, 0.1, 0.0125])
+    assert m.geom_rbound[g] == pytest.approx(np.linalg.norm([0.15, 0.1, 0.0125]))
+    np.testing.assert_array_equal(s.sim.data.qpos, qpos)  # mj_setConst would have reset it
+    # A later recompile (one more board) keeps the moved and resized board: the spec was updated too.
+    other = bench.drop_board(0, height=0.01, length=0.3, width=0.2)
+    m = s.sim.model
+    np.testing.assert_allclose(m.geom_pos[m.geom(b.name).id], [b.x, b.y, 0.0125])
+    bench.delete_board(other.name)
+    assert [x.name for x in s.terrain.boards] == [b.name]
+    np.testing.assert_array_equal(s.sim.data.qvel, qvel)
+    with pytest.raises(KeyError):
+        s.sim.model.geom(other.name)
+    with bench.lock:
+        for _ in range(200):
+            s.tick()
+    assert s.status == "walking"
+
+
+def test_push_applies_the_impulse_over_its_duration(bench) -> None:
+    """Reference: the generalized force of the same force at the torso CoM, from mj_jacBodyCom."""
+    s = bench.session
+    m, d = s.sim.model, s.sim.data
+    seen = []
+    s.observers.append(lambda ss: seen.append(ss.sim.data.qfrc_applied.copy()))
+    bench.push(20.0, 90.0, 0.010)
+    with bench.lock:
+        qfrc0 = d.qfrc_applied.copy()
+        bench._apply_push(s)
+        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jacBodyCom(m, d, jacp, jacr, 1)
+        np.testing.assert_allclose(d.qfrc_applied - qfrc0, jacp.T @ [0.0, 2000.0, 0.0], atol=1e-6)
+        d.qfrc_applied[:] = qfrc0
+        bench.push(20.0, 90.0, 0.010)
+        for _ in range(30):
+            bench._tick(s)
+    q = np.array(seen)
+    pushed = np.abs(q[:, 1]) > 0
+    assert pushed.sum() == 10, "10 ticks of 1 ms"
+    np.testing.assert_allclose(q[pushed, 1].sum() * 0.001, 20.0, rtol=1e-9)  # N s along +y (free joint dof)
+    np.testing.assert_allclose(q[pushed][:, [0, 2]], 0.0, atol=1e-9)
+    assert not pushed[-1] and np.all(d.qfrc_applied == 0.0), "released after the push"
+
+
+def test_restart_keeps_edits_and_boards_and_a_variant_switches_methods(bench) -> None:
+    bench.set_param("balance.kp_y", 1700.0)
+    b = bench.drop_board(1, height=0.02, length=0.3, width=0.2)
+    bench.restart()
+    s = bench.session
+    assert s.t == 0.0 and s.params["balance.kp_y"] == 1700.0
+    assert [x.name for x in s.terrain.boards] == [b.name]
+    bench.restart(variant="ref")
+    assert bench.session.variant == "ref" and bench.session.params["partial.enabled"] == 0.0
+    assert bench.session.params["balance.kp_y"] == 1700.0
