@@ -141,6 +141,7 @@ class LolaSession:
         self.terrain.add(board)
         add_board_geom(self.spec, board)
         m, d = self.spec.recompile(self.sim.model, self.sim.data)
+        mujoco.mj_forward(m, d)  # recompile leaves sensors and contacts empty until the next step
         self.sim.replace_model(m, d)
         self.events.append((self.t, "board", f"{board.name} at ({board.x:.3f}, {board.y:.3f}) h={board.height:.3f}"))
         return board

@@ -1503,7 +1503,8 @@ def main(cmd: Any) -> int:
     """`footlab serve`: start the workbench, print the URL, serve until Ctrl-C."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     logging.getLogger("websockets").setLevel(logging.WARNING)
-    wb = Workbench(cmd.robot, cmd.scenario, host=cmd.host, port=cmd.port, record=not cmd.no_record)
+    scenario = cmd.scenario or ("flat_long" if cmd.robot == "lola" else None)  # keeps walking for 2 min
+    wb = Workbench(cmd.robot, scenario, host=cmd.host, port=cmd.port, record=not cmd.no_record)
     wb.start()
     live = None
     try:  # the rerun web viewer on loopback, fed live; it also writes the recording unless --no-record
