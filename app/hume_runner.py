@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from app import scenarios
+from app.runner import SessionEdits
 from app.hume_sim import HUME_PLANAR_SCENE, HUME_ROBOT, HUME_SCENE, PARAMS as SIM_PARAMS, HumeSim, SimDiverged, add_wedges
 from controllers import hume_wbosc as wb
 from controllers.hume import FOOT_RADIUS, HumeController, hume_param_decls
@@ -22,7 +23,7 @@ from controllers.hume_state_machine import Phase
 from controllers.hume_types import LEFT, RIGHT, SERVO_DT
 from controllers.params import InvalidParam, ParamSet
 from models import model_hash
-from models.terrain import Board, Terrain, add_board_geom, build_spec
+from models.terrain import Terrain, build_spec
 
 HIP_Y = 0.09  # [m], models/hume.xml
 SUPPORT_K, SUPPORT_D = 3000.0, 300.0  # [N/m], [N s/m]: the experimenter's hands during the supported start
@@ -64,10 +65,11 @@ def rotation_angle(R: np.ndarray) -> float:
     return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
 
 
-class HumeSession:
+class HumeSession(SessionEdits):
     """One run of Hume in one scenario. Call `tick()` until it returns False, or `run()`."""
 
     robot = "hume"
+    progress_every = 1500  # ticks between progress callbacks (0.667 ms servo)
 
     def __init__(self, scenario: str | scenarios.Scenario = "balance", variant: str | None = None,
                  sets: dict[str, object] | None = None, seed: int = 0, duration: float | None = None,
@@ -260,29 +262,6 @@ class HumeSession:
             obs(self)
         return not self.done
 
-    def run(self, progress: Callable[[float], None] | None = None) -> dict:
-        t0 = time.perf_counter()
-        while self.tick():
-            if progress is not None and self.ticks % 1500 == 0:
-                progress(self.t)
-        self.wall += time.perf_counter() - t0
-        return self.result()
-
-    # ----- live edits -------------------------------------------------------------------------------
-    def set_param(self, name: str, value: object) -> float:
-        """Change a parameter; it applies at the next tick and is recorded with its sim time."""
-        v = self.params.set(name, value, self.t)
-        self.events.append((self.t, "param", f"{name}={v:g}"))
-        return v
-
-    def add_board(self, board: Board) -> Board:
-        """Add a board while running (MjSpec.recompile keeps the state). The controller is not told."""
-        self.terrain.add(board)
-        add_board_geom(self.spec, board)
-        m, d = self.spec.recompile(self.sim.model, self.sim.data)
-        self.sim.replace_model(m, d)
-        self.events.append((self.t, "board", f"{board.name} at ({board.x:.3f}, {board.y:.3f}) h={board.height:.3f}"))
-        return board
 
     # ----- results ----------------------------------------------------------------------------------
     def result(self) -> dict:

@@ -17,7 +17,7 @@ from app.sim import LolaSim, SimDiverged
 from controllers.lola import LolaController, lola_param_decls
 from controllers.params import InvalidParam, ParamSet
 from models import LOLA_ROBOT, LOLA_SCENE, model_hash
-from models.terrain import Board, Terrain, add_board_geom, build_spec
+from models.terrain import Board, add_board_geom, build_spec
 
 
 def build_params(scenario: scenarios.Scenario, variant: str, sets: dict[str, object]) -> ParamSet:
@@ -51,7 +51,39 @@ class TickTimes:
         return (float(np.median(v)), float(np.percentile(v, 99))) if len(v) else (float("nan"), float("nan"))
 
 
-class LolaSession:
+class SessionEdits:
+    """What both robots' sessions share: the run loop and the live edits (parameters, boards).
+
+    A session defines tick(), result(), params, events, terrain, spec, sim, t, ticks and wall."""
+
+    progress_every = 1000  # ticks between progress callbacks
+
+    def run(self, progress: Callable[[float], None] | None = None) -> dict:
+        t0 = time.perf_counter()
+        while self.tick():
+            if progress is not None and self.ticks % self.progress_every == 0:
+                progress(self.t)
+        self.wall += time.perf_counter() - t0
+        return self.result()
+
+    def set_param(self, name: str, value: object) -> float:
+        """Change a parameter; it applies at the next tick and is recorded with its sim time."""
+        v = self.params.set(name, value, self.t)
+        self.events.append((self.t, "param", f"{name}={v:g}"))
+        return v
+
+    def add_board(self, board: Board) -> Board:
+        """Add a board while running (MjSpec.recompile keeps the state). The controller is not told."""
+        self.terrain.add(board)
+        add_board_geom(self.spec, board)
+        m, d = self.spec.recompile(self.sim.model, self.sim.data)
+        mujoco.mj_forward(m, d)  # recompile leaves sensors and contacts empty until the next step
+        self.sim.replace_model(m, d)
+        self.events.append((self.t, "board", f"{board.name} at ({board.x:.3f}, {board.y:.3f}) h={board.height:.3f}"))
+        return board
+
+
+class LolaSession(SessionEdits):
     """One run of LOLA in one scenario. Call `tick()` until it returns False, or `run()`."""
 
     robot = "lola"
@@ -120,31 +152,6 @@ class LolaSession:
         for obs in self.observers:
             obs(self)
         return not self.done
-
-    def run(self, progress: Callable[[float], None] | None = None) -> dict:
-        t0 = time.perf_counter()
-        while self.tick():
-            if progress is not None and self.ticks % 1000 == 0:
-                progress(self.t)
-        self.wall += time.perf_counter() - t0
-        return self.result()
-
-    # ----- live edits -------------------------------------------------------------------------------
-    def set_param(self, name: str, value: object) -> float:
-        """Change a parameter; it applies at the next tick and is recorded with its sim time."""
-        v = self.params.set(name, value, self.t)
-        self.events.append((self.t, "param", f"{name}={v:g}"))
-        return v
-
-    def add_board(self, board: Board) -> Board:
-        """Add a board while running (MjSpec.recompile keeps the state)."""
-        self.terrain.add(board)
-        add_board_geom(self.spec, board)
-        m, d = self.spec.recompile(self.sim.model, self.sim.data)
-        mujoco.mj_forward(m, d)  # recompile leaves sensors and contacts empty until the next step
-        self.sim.replace_model(m, d)
-        self.events.append((self.t, "board", f"{board.name} at ({board.x:.3f}, {board.y:.3f}) h={board.height:.3f}"))
-        return board
 
     # ----- results ----------------------------------------------------------------------------------
     def steps_completed(self) -> int:
