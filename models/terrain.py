@@ -11,6 +11,14 @@ import mujoco
 import numpy as np
 
 
+# Collision boxes reach SKIRT_M below a board's bottom, into the floor (static world geoms do not collide with
+# each other). A thin box lets a fast swing foot tunnel: MuJoCo's box contact flips its normal once the
+# penetration passes the half thickness, and the swing foot's light effective mass makes the soft contact
+# penetrate ~15 mm before it carries load (measured on a 2 cm board: the foot went through it and stood on the
+# floor). The skirt keeps the top surface where it was and makes every board at least 5 cm thick.
+SKIRT_M = 0.05
+
+
 @dataclass
 class Board:
     """An axis-aligned box on the floor. All in [m], world frame.
@@ -49,6 +57,15 @@ class Board:
     def centre(self) -> np.ndarray:
         return np.array([self.x, self.y, self.z0 + self.height / 2])
 
+    @property
+    def geom_half_size(self) -> np.ndarray:
+        """Half size of the collision box: the board plus a skirt of SKIRT_M below its bottom (see SKIRT_M)."""
+        return np.array([self.length / 2, self.width / 2, (self.height + SKIRT_M) / 2])
+
+    @property
+    def geom_centre(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.z0 + (self.height - SKIRT_M) / 2])
+
     def as_dict(self) -> dict:
         return {"name": self.name, "x": self.x, "y": self.y, "length": self.length, "width": self.width,
                 "height": self.height, "z0": self.z0, "yaw": self.yaw}
@@ -74,8 +91,8 @@ def add_board_geom(spec: mujoco.MjSpec, board: Board) -> None:
     """Add one board geom to `spec` (terrain class, static, world body)."""
     d = spec.find_default("terrain")
     quat = [np.cos(board.yaw / 2), 0.0, 0.0, np.sin(board.yaw / 2)]
-    spec.worldbody.add_geom(d, name=board.name, type=mujoco.mjtGeom.mjGEOM_BOX, size=board.half_size.tolist(),
-                            pos=board.centre.tolist(), quat=quat, rgba=[0.76, 0.6, 0.42, 1.0])
+    spec.worldbody.add_geom(d, name=board.name, type=mujoco.mjtGeom.mjGEOM_BOX, size=board.geom_half_size.tolist(),
+                            pos=board.geom_centre.tolist(), quat=quat, rgba=[0.76, 0.6, 0.42, 1.0])
 
 
 def build_spec(scene_path: str, terrain: Terrain) -> mujoco.MjSpec:
