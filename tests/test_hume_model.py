@@ -13,6 +13,8 @@ from controllers.hume_model import HumeModel
 from controllers.hume_types import HUME_JOINTS
 from models import MODELS_DIR
 
+from _parity import assert_rigid_body_parity, base_T, load_models, to_pin
+
 HUME_ROBOT = MODELS_DIR / "hume.xml"
 HUME_SCENE = MODELS_DIR / "hume_scene.xml"
 SITES = ("r_foot", "l_foot", "imu", "led0", "led6")
@@ -20,9 +22,7 @@ SITES = ("r_foot", "l_foot", "imu", "led0", "led6")
 
 @pytest.fixture(scope="module")
 def models():
-    m = mujoco.MjModel.from_xml_path(str(HUME_SCENE))
-    pm = pin.buildModelFromMJCF(str(HUME_ROBOT))
-    return m, mujoco.MjData(m), pm, pm.createData()
+    return load_models(HUME_SCENE, HUME_ROBOT)
 
 
 def random_configs(m, n=8, seed=3):
@@ -37,32 +37,6 @@ def random_configs(m, n=8, seed=3):
         q[3:7] = quat / np.linalg.norm(quat)
         q[7:] = rng.uniform(lo + 0.05, hi - 0.05)
         yield q
-
-
-def to_pin(q_mj):
-    w, x, y, z = q_mj[3:7]
-    return np.concatenate([q_mj[:3], [x, y, z, w], q_mj[7:]])
-
-
-def base_T(q_mj):
-    """v_mj = T v_pin: MuJoCo's base linear velocity is world-frame, pinocchio's body-frame (STACK.md)."""
-    R = np.zeros(9)
-    mujoco.mju_quat2Mat(R, q_mj[3:7])
-    T = np.eye(len(q_mj) - 1)
-    T[:3, :3] = R.reshape(3, 3)
-    return T
-
-
-def full_m(m, d):
-    out = np.zeros((m.nv, m.nv))
-    e = np.zeros(m.nv)
-    col = np.zeros(m.nv)
-    for i in range(m.nv):
-        e[:] = 0
-        e[i] = 1
-        mujoco.mj_mulM(m, d, col, e)
-        out[:, i] = col
-    return out
 
 
 def test_mass_about_20_kg_and_joint_order(models):
@@ -90,29 +64,7 @@ def test_height_about_1_5_m_standing(models):
 
 
 def test_mass_matrix_gravity_and_frames(models):
-    m, d, pm, pd = models
-    for q in random_configs(m):
-        d.qpos[:] = q
-        d.qvel[:] = 0
-        mujoco.mj_forward(m, d)
-        qp = to_pin(q)
-        M_pin = pin.crba(pm, pd, qp)
-        M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
-        Ti = np.linalg.inv(base_T(q))
-        np.testing.assert_allclose(full_m(m, d), Ti.T @ M_pin @ Ti, atol=1e-9)
-        g_pin = pin.computeGeneralizedGravity(pm, pd, qp)
-        np.testing.assert_allclose(d.qfrc_bias, Ti.T @ g_pin, atol=1e-9)
-        pin.computeJointJacobians(pm, pd, qp)
-        pin.updateFramePlacements(pm, pd)
-        for s in SITES:
-            fid = pm.getFrameId(s)
-            np.testing.assert_allclose(d.site(s).xpos, pd.oMf[fid].translation, atol=1e-12)
-            np.testing.assert_allclose(d.site(s).xmat.reshape(3, 3), pd.oMf[fid].rotation, atol=1e-12)
-            jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
-            mujoco.mj_jacSite(m, d, jp, jr, m.site(s).id)
-            J = pin.getFrameJacobian(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED)
-            np.testing.assert_allclose(jp, J[:3] @ Ti, atol=1e-9)
-            np.testing.assert_allclose(jr, J[3:] @ Ti, atol=1e-9)
+    assert_rigid_body_parity(models, random_configs(models[0]), SITES)
 
 
 def test_bias_forces_with_velocity(models):
