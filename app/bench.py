@@ -7,11 +7,33 @@ prints figures; nothing here asserts a time.
 from __future__ import annotations
 
 import time
+from typing import Callable
 
 import mujoco
 import numpy as np
 
 from app import cli
+
+
+def time_ticks(sess, n: int) -> np.ndarray:
+    """Wall time [s] of each of up to `n` session ticks; shorter when the session ends first. (k,)"""
+    loop = np.empty(n)
+    for i in range(n):
+        t0 = time.perf_counter()
+        if not sess.tick():
+            return loop[:i]
+        loop[i] = time.perf_counter() - t0
+    return loop
+
+
+def time_calls(fn: Callable[[], None], n: int) -> np.ndarray:
+    """Wall time [s] of each of `n` calls of `fn`. (n,)"""
+    out = np.empty(n)
+    for i in range(n):
+        t0 = time.perf_counter()
+        fn()
+        out[i] = time.perf_counter() - t0
+    return out
 
 
 def bench_lola(seconds: float) -> dict:
@@ -21,21 +43,11 @@ def bench_lola(seconds: float) -> dict:
     sess = LolaSession("flat", "new", {"pattern.n_steps": max(2, int(seconds / 0.8) + 1)},
                        duration=seconds + 1.0)
     n = int(round(seconds / sess.sim.dt))
-    loop = np.empty(n)
-    for i in range(n):
-        t0 = time.perf_counter()
-        if not sess.tick():
-            loop = loop[:i]
-            break
-        loop[i] = time.perf_counter() - t0
+    loop = time_ticks(sess, n)
     ctrl_med, ctrl_p99 = sess.times.stats()
     # Bare physics from the state reached (walking, contacts as in the loop): hold the last command.
     m, d = sess.sim.model, sess.sim.data
-    bare = np.empty(min(n, 5000))
-    for i in range(len(bare)):
-        t0 = time.perf_counter()
-        mujoco.mj_step(m, d)
-        bare[i] = time.perf_counter() - t0
+    bare = time_calls(lambda: mujoco.mj_step(m, d), min(n, 5000))
     loop_us, bare_us = float(np.mean(loop) * 1e6), float(np.mean(bare) * 1e6)
     return {
         "robot": "lola", "sim_seconds": float(len(loop) * sess.sim.dt), "status": sess.status,

@@ -9,12 +9,11 @@ controller p99 < 667 us.
 """
 from __future__ import annotations
 
-import time
-
 import mujoco
 import numpy as np
 
 from app import cli
+from app.bench import time_calls, time_ticks
 
 
 def bench_hume(seconds: float, scenario: str = "balance") -> dict:
@@ -25,29 +24,21 @@ def bench_hume(seconds: float, scenario: str = "balance") -> dict:
     while sess.t < 0.9 and sess.tick():  # past the supported start, so the timing covers stepping
         pass
     sess.times.n = 0
-    n = int(round(seconds / dt))
-    loop = np.empty(n)
-    for i in range(n):
-        t0 = time.perf_counter()
-        if not sess.tick():
-            loop = loop[:i]
-            break
-        loop[i] = time.perf_counter() - t0
+    loop = time_ticks(sess, int(round(seconds / dt)))
     ctrl_med, ctrl_p99 = sess.times.stats()
     m, d = sess.sim.model, sess.sim.data
     k = int(sess.sim.substeps)
-    bare = np.empty(min(len(loop), 3000))
-    for i in range(len(bare)):
-        t0 = time.perf_counter()
+
+    def physics() -> None:
         for _ in range(k):
             mujoco.mj_step(m, d)
-        bare[i] = time.perf_counter() - t0
-    simstep = np.empty(min(len(loop), 3000))
-    for i in range(len(simstep)):
-        t0 = time.perf_counter()
+
+    def adapter() -> None:
         sess.sim.read()
         sess.sim.step()
-        simstep[i] = time.perf_counter() - t0
+
+    bare = time_calls(physics, min(len(loop), 3000))
+    simstep = time_calls(adapter, min(len(loop), 3000))
     loop_us, bare_us, sim_us = (float(np.mean(x) * 1e6) for x in (loop, bare, simstep))
     return {
         "robot": "hume", "scenario": scenario, "sim_seconds": float(len(loop) * dt), "status": sess.status,
