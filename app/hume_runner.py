@@ -7,21 +7,20 @@ both robots alike. Metrics use the simulator's ground truth; the controller neve
 """
 from __future__ import annotations
 
-import time
 from typing import Callable
 
 import mujoco
 import numpy as np
 
 from app import scenarios
-from app.runner import SessionEdits
+from app.session_base import SessionEdits, TickTimes, build_param_set
 from app.hume_sim import HUME_PLANAR_SCENE, HUME_ROBOT, HUME_SCENE, PARAMS as SIM_PARAMS, HumeSim, SimDiverged, add_wedges
 from controllers import hume_wbosc as wb
 from controllers.hume import FOOT_RADIUS, HumeController, hume_param_decls
 from controllers.hume_pip import FlatSurface, PlatformSurface
 from controllers.hume_state_machine import Phase
 from controllers.hume_types import LEFT, RIGHT, SERVO_DT
-from controllers.params import InvalidParam, ParamSet
+from controllers.params import ParamSet
 from models import model_hash
 from models.terrain import Terrain, build_spec
 
@@ -32,33 +31,7 @@ SUPPORT_KR, SUPPORT_DR = 300.0, 30.0  # [N m/rad], [N m s/rad]
 
 def build_params(scenario: scenarios.Scenario, variant: str, sets: dict[str, object]) -> ParamSet:
     """Registry for a run: robot + sim + scenario declarations, scenario overrides, variant switches, then --set."""
-    if variant not in scenario.variants:
-        raise InvalidParam(f"variant {variant!r} not offered by scenario {scenario.name}; "
-                           f"allowed: {', '.join(scenario.variants) or 'none'}")
-    ps = ParamSet.from_decls(hume_param_decls() + SIM_PARAMS + list(scenario.params))
-    ps.update(scenario.overrides)
-    ps.update(scenario.variants[variant])
-    ps.history.clear()
-    ps.update(sets)
-    ps.history.clear()
-    return ps
-
-
-class TickTimes:
-    """Controller step times in [us], preallocated."""
-
-    def __init__(self, n: int):
-        self.buf = np.zeros(n)
-        self.n = 0
-
-    def add(self, us: float) -> None:
-        if self.n < len(self.buf):
-            self.buf[self.n] = us
-        self.n += 1
-
-    def stats(self) -> tuple[float, float]:
-        v = self.buf[: min(self.n, len(self.buf))]
-        return (float(np.median(v)), float(np.percentile(v, 99))) if len(v) else (float("nan"), float("nan"))
+    return build_param_set(hume_param_decls() + SIM_PARAMS + list(scenario.params), scenario, variant, sets)
 
 
 def rotation_angle(R: np.ndarray) -> float:
@@ -69,6 +42,7 @@ class HumeSession(SessionEdits):
     """One run of Hume in one scenario. Call `tick()` until it returns False, or `run()`."""
 
     robot = "hume"
+    sim_error = SimDiverged
     progress_every = 1500  # ticks between progress callbacks (0.667 ms servo)
 
     def __init__(self, scenario: str | scenarios.Scenario = "balance", variant: str | None = None,
@@ -224,34 +198,17 @@ class HumeSession(SessionEdits):
         return w
 
     # ----- the loop ---------------------------------------------------------------------------------
-    @property
-    def t(self) -> float:
-        return self.sim.time
-
-    @property
-    def done(self) -> bool:
-        return self.status != "walking" or self.t >= self.duration - 1e-9
-
     def tick(self) -> bool:
         """One servo tick: read sensors, step the controller, apply, step physics. False when done."""
         if self.done:
             return False
-        s = self.sim.read()
-        t0 = time.perf_counter()
-        cmd = self.controller.step(s)
-        self.times.add((time.perf_counter() - t0) * 1e6)
-        self.sensors, self.command = s, cmd
+        s, cmd = self._control()
         if cmd.stop:
-            self.status = "fell"
-            self.events.append((s.t, "fall", self.controller.fall_reason))
+            self._stop(s.t)
         else:
             self.sim.apply(cmd)
             self.sim.torso_wrench = self._external_wrench()
-            try:
-                self.sim.step()
-            except SimDiverged as e:
-                self.status, self.error = "fell", str(e)
-                self.events.append((s.t, "sim_diverged", str(e)))
+            self._step_physics(s.t)
             if self.status == "walking" and self.sim.non_foot_contact():
                 self.status, self.error = "fell", "a body part other than a foot touched the terrain"
                 self.controller.fall_time = self.t
@@ -262,27 +219,13 @@ class HumeSession(SessionEdits):
             obs(self)
         return not self.done
 
-
     # ----- results ----------------------------------------------------------------------------------
     def result(self) -> dict:
-        med, p99 = self.times.stats()
-        fell = self.status == "fell"
-        com = self.sim.com_world()
         ctl = self.controller
         an = ctl.analysis()
         n = max(self.fint_n, 1)
         return {
-            "robot": self.robot, "scenario": self.scenario.name, "variant": self.variant, "seed": self.seed,
-            "status": "fell" if fell else "ok",
-            "fall_time_s": ctl.fall_time if fell else None,
-            "fall_reason": (ctl.fall_reason or self.error) if fell else "",
-            "sim_time_s": round(self.t, 4), "steps": int(ctl.sm.steps),
-            "distance_m": float(com[0] - self.com0[0]),
-            "lateral_drift_m": float(com[1] - self.com0[1]),
-            "max_abs_sagittal_incl_deg": float(np.degrees(self.max_abs_incl[1])),
-            "max_abs_frontal_incl_deg": float(np.degrees(self.max_abs_incl[0])),
-            "rtf": self.t / self.wall if self.wall > 0 else None,
-            "controller_step_us": {"median": med, "p99": p99},
+            **self._result_head(int(ctl.sm.steps)),
             "com_track_err_max_m": self.com_err_max,
             "push_deviation_max_m": self.push_dev_max if self.hold else None,
             "internal_force_err_ratio": self.fint_err_sum / n if self.fint_n else None,
@@ -292,6 +235,5 @@ class HumeSession(SessionEdits):
             "estimator": "truth" if self.params["estimator.use_truth"] > 0.5 else "mocap+imu",
             "planner_eigs_abs": [float(x) for x in an.eig_abs], "com_height_m": an.com_height_m,
             "step_period_s": an.step_period_s, "kappa": an.kappa, "t_prime": an.t_prime,
-            "model_hash": self.model_hash,
-            "boards": [b.as_dict() for b in self.terrain.boards],
+            **self._result_tail(),
         }
