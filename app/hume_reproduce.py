@@ -15,7 +15,6 @@ finished (a missed bar is a result, not an error), 1 when a run raised.
 """
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -23,6 +22,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+
+from app.reproduce_io import jsonable, pyplot, save_figure, write_results
 
 WORKERS = 2
 EVERY = 3  # record every 3rd servo tick (2 ms)
@@ -209,19 +210,11 @@ def _phase_shade(ax, s, t0, t1):
 
 
 def write_figures(runs: dict, out: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     figs: list[Path] = []
 
     def save(fig, name):
-        p = out / name
-        fig.tight_layout()
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        figs.append(p)
+        figs.append(save_figure(plt, fig, out / name))
 
     r = runs.get("balance/estimator") or {}
     if "series" in r and len(r["series"]["t"]):
@@ -321,22 +314,6 @@ def write_figures(runs: dict, out: Path) -> list[Path]:
     return figs
 
 
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {k: _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, (np.bool_, bool)):
-        return bool(o)
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, (float, np.floating)):
-        return float(o) if math.isfinite(o) else None
-    return o
-
-
 def main(cmd) -> int:
     from app import cli
 
@@ -348,13 +325,11 @@ def main(cmd) -> int:
     rows = build_rows(runs)
     table = format_table(rows)
     (out / "table.md").write_text(table)
-    raw = {"robot": "hume", "quick": cmd.quick, "created": time.strftime("%Y-%m-%dT%H:%M:%S"), "rows": rows,
-           "runs": {k: {kk: vv for kk, vv in r.items() if kk != "series"} for k, r in runs.items()}}
-    (out / "results.json").write_text(json.dumps(_jsonable(raw), indent=1))
+    write_results(out / "results.json", "hume", cmd.quick, rows, runs)
     figs = write_figures(runs, out)
     errors = [k for k, r in runs.items() if "error" in r]
     summary = {"robot": "hume", "table": str(out / "table.md"), "results": str(out / "results.json"),
-               "figures": [str(f) for f in figs], "rows": _jsonable(rows), "errors": errors,
+               "figures": [str(f) for f in figs], "rows": jsonable(rows), "errors": errors,
                "wall_s": time.perf_counter() - t0}
     cli.emit(summary, cmd.json, table.rstrip() + f"\n\nwrote {out}/table.md, results.json and {len(figs)} figures")
     return 1 if errors else 0

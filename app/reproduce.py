@@ -33,6 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
+from app.reproduce_io import jsonable, pyplot, save_figure, write_results
+
 WORKERS = 2
 QUICK_SETS = {"pattern.n_steps": "10"}
 QUICK_SWEEP_POINTS = 3
@@ -729,42 +731,18 @@ FIGURES = {
 
 def write_figures(runs: dict, out: Path | str) -> list[Path]:
     """Write every figure whose runs are present; returns the PNG paths written."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for name, make in FIGURES.items():
         fig = make(plt, runs)
-        if fig is None:
-            continue
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=110)
-        plt.close(fig)
-        written.append(out / name)
+        if fig is not None:
+            written.append(save_figure(plt, fig, out / name))
     return written
 
 
 # ----- files and the command -----------------------------------------------------------------------------------
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, (np.bool_,)):
-        return bool(o)
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, (float, np.floating)):
-        return float(o) if math.isfinite(o) else None
-    return o
-
-
 def write_outputs(runs: dict, rows: list[dict], out: Path | str, quick: bool = False,
                   jobs: list[Job] | None = None) -> dict:
     """table.md, results.json (raw results, no time series) and the figures. Returns the paths."""
@@ -772,10 +750,8 @@ def write_outputs(runs: dict, rows: list[dict], out: Path | str, quick: bool = F
     out.mkdir(parents=True, exist_ok=True)
     table = format_table(rows, runs, quick)
     (out / "table.md").write_text(table)
-    raw = {"robot": "lola", "quick": quick, "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
-           "jobs": [asdict(j) for j in jobs] if jobs else None, "rows": rows,
-           "runs": {k: {kk: vv for kk, vv in o.items() if kk != "series"} for k, o in runs.items()}}
-    (out / "results.json").write_text(json.dumps(_jsonable(raw), indent=1))
+    write_results(out / "results.json", "lola", quick, rows, runs,
+                  {"jobs": [asdict(j) for j in jobs] if jobs else None})
     figs = write_figures(runs, out)
     return {"table": str(out / "table.md"), "results": str(out / "results.json"), "figures": [str(f) for f in figs]}
 
@@ -807,6 +783,6 @@ def main(cmd) -> int:
         summary += f"\nruns that raised: {', '.join(errors)} (see the notes)"
     print(text + summary)
     if cmd.json:
-        print(json.dumps(_jsonable({"robot": "lola", "quick": cmd.quick, "rows": rows, **paths,
+        print(json.dumps(jsonable({"robot": "lola", "quick": cmd.quick, "rows": rows, **paths,
                                     "errors": {k: runs[k]["error"] for k in errors}})))
     return 1 if errors else 0
