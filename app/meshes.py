@@ -8,7 +8,7 @@ colours, so the viewer moves one handle per body (the pose is `data.xpos`/`data.
 Colours follow MuJoCo: `geom_rgba`, or the material's `mat_rgba` when the geom has a material and keeps the
 default grey. Groups follow MuJoCo's viewer: groups 0-2 are shown by default, 3-5 hidden.
 
-No viser import here: the viewer is in `app/workbench.py`; this module is unit-tested on the bundled models.
+No viser import here: the viewer is in `app/workbench/`; this module is unit-tested on the bundled models.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The live rerun web viewer of `footlab serve` (app/telemetry.py::start_live_viewer) in headless chromium.
 
-The workbench (app/workbench.py, what `footlab serve` runs) walks LOLA at 1x; `start_live_viewer` streams its
+The workbench (app/workbench/, what `footlab serve` runs) walks LOLA at 1x; `start_live_viewer` streams its
 session to a loopback rerun server and serves the web viewer on 127.0.0.1, wired the way `serve` wires it
 (`session_hooks`, `rerun_url`). The page must show the viewer's canvas, both servers must listen on loopback
 only, and closing must leave a recording of the live session that verifies.

@@ -1,4 +1,4 @@
-"""Tests of the workbench (app/workbench.py). Browser part: Debian chromium driven by playwright against an
+"""Tests of the workbench (app/workbench/). Browser part: Debian chromium driven by playwright against an
 in-process server on a free loopback port, LOLA walking at 1x. Headless part: the plan, board and push helpers
 against independent references, and the board edits against MuJoCo's state.
 

@@ -1,0 +1,43 @@
+"""`footlab serve`: start the workbench and the live rerun viewer, print the URLs, serve until Ctrl-C."""
+from __future__ import annotations
+
+import logging
+import time
+from typing import Any
+
+from app.workbench.server import Workbench
+
+log = logging.getLogger("footlab.workbench")
+
+
+def main(cmd: Any) -> int:
+    """`footlab serve`: start the workbench, print the URL, serve until Ctrl-C."""
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    logging.getLogger("websockets").setLevel(logging.WARNING)
+    scenario = cmd.scenario or ("flat_long" if cmd.robot == "lola" else None)  # keeps walking for 2 min
+    wb = Workbench(cmd.robot, scenario, host=cmd.host, port=cmd.port, record=not cmd.no_record)
+    wb.start()
+    live = None
+    try:  # the rerun web viewer on loopback, fed live; it also writes the recording unless --no-record
+        from app.telemetry import start_live_viewer
+
+        live = start_live_viewer(None, grpc_port=cmd.port + 1, web_port=cmd.port + 2, record=not cmd.no_record)
+        wb.add_session_hook(live.attach)
+        wb.rerun_url = live.url
+        print(f"footlab: rerun viewer at {live.url}", flush=True)
+    except Exception as e:  # the workbench works without it
+        log.warning("rerun live viewer not started: %s", e)
+        live = None
+    print(f"footlab workbench: {wb.url}  ({wb.robot} · {wb.scenario}; Ctrl-C to stop)", flush=True)
+    if wb.host not in ("127.0.0.1", "localhost", "::1"):
+        print(f"footlab: listening on {wb.host}, reachable from other machines", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        wb.stop()
+        if live is not None:
+            live.close()
+    return 0

@@ -1,0 +1,65 @@
+"""The status line at the top of the page: run state, sim time, real-time factor, controller time, gait phase."""
+from __future__ import annotations
+
+import html
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from app.workbench.geometry import FEET
+
+
+class StatusLine:
+    """Workbench mixin: `_update_status`, called by the scene thread every 0.25 s."""
+
+    def _update_status(self) -> None:
+        with self.lock:
+            s = self.session
+            t, status, sig = s.t, s.status, s.controller.signals
+            now = time.perf_counter()
+            self._rtf_window.append((now, t))
+            med = _recent_median(s.times)
+            done = s.done
+            reason = getattr(s.controller, "fall_reason", "") or getattr(s, "error", "")
+            paused = self.paused
+            st = self.stats
+        w0, t0 = self._rtf_window[0]
+        rtf = (t - t0) / (now - w0) if now - w0 > 0.2 else float("nan")
+        step, swing, ds = sig.get("step"), sig.get("swing"), sig.get("ds")
+        if "phase_name" in sig:  # a robot with a state machine (Hume)
+            phase = f"{sig['phase_name']}, {sig.get('steps', 0)} steps"
+        elif step is None or step < 0:
+            phase = "standing"
+        else:
+            phase = f"step {step}, " + ("double support" if ds or swing in (None, -1) else f"{FEET[int(swing)]} swing")
+        if status == "fell":
+            state = f"<b style='color:#d00'>fell</b>: {html.escape(reason)} — press Reset"
+        elif done:
+            state = "<b>finished</b> (end of the plan) — press Reset"
+        else:
+            state = "<b>walking</b>" + (" · <b style='color:#c60'>paused</b>" if paused else "")
+        slip = f" · <span style='color:#c60'>behind real time {st.resyncs}x ({st.resync_s:.1f} s)</span>" \
+            if st.resyncs else ""
+        line = "<div style='white-space:nowrap;overflow:hidden;text-overflow:ellipsis;padding:0 0.6em'>{}</div>"
+        self._gui["status"].content = "".join(line.format(x) for x in (
+            state,
+            f"t = {t:.3f} s · RTF {_fmt(rtf, '.2f')} · controller {_fmt(med, '.0f')} µs{slip}",
+            f"{phase} · {self.robot} · {self.scenario} [{s.variant}]"))
+        self._sync_param_controls()
+        self._update_history()
+
+
+def _fmt(x: float, spec: str) -> str:
+    return format(x, spec) if math.isfinite(x) else "-"
+
+
+def _recent_median(times: Any, n: int = 500) -> float:
+    """Median of the last `n` controller step times [us] of a session's `TickTimes` (nan if none)."""
+    try:
+        k = min(times.n, len(times.buf))
+        v = times.buf[max(0, k - n):k]
+        return float(np.median(v)) if len(v) else float("nan")
+    except AttributeError:
+        return float("nan")
