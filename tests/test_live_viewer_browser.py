@@ -1,4 +1,4 @@
-"""The live rerun web viewer of `footlab serve` (app/telemetry.py::start_live_viewer) in headless chromium.
+"""The live rerun web viewer of `footlab serve` (app.telemetry.start_live_viewer) in headless chromium.
 
 The workbench (app/workbench/, what `footlab serve` runs) walks LOLA at 1x; `start_live_viewer` streams its
 session to a loopback rerun server and serves the web viewer on 127.0.0.1, wired the way `serve` wires it

@@ -1,4 +1,4 @@
-"""Telemetry and recordings (app/telemetry.py, app/recording.py).
+"""Telemetry and recordings (app/telemetry/, app/recording/).
 
 A short `footlab run --scenario early_contact` (the board moved to step 2, 3.6 s) must leave a recording that
 passes `rerun rrd verify` and holds every signal the issue lists, with the values the controller computed
