@@ -1,4 +1,4 @@
-"""A killed `footlab run` leaves a recording that verifies (app/commands.py::run, app/recording.py).
+"""A killed `footlab run` leaves a recording that verifies (app/commands.py::run, app/recording/).
 
 SIGTERM halfway: the run stops after the current tick, prints its result with "interrupted", exits 143, and
 its recording passes `rerun rrd verify` and holds data up to within 100 ms of the stop. SIGKILL: the writer

@@ -1,0 +1,77 @@
+"""Loopback rerun processes: the rerun CLI as a gRPC proxy plus web viewer on 127.0.0.1, and their URLs."""
+from __future__ import annotations
+
+import time
+
+
+def rerun_binary() -> str:
+    """Path of the rerun CLI shipped with rerun-sdk (no shell shim in between)."""
+    import shutil
+    from pathlib import Path
+
+    try:
+        import rerun_cli
+
+        p = Path(rerun_cli.__file__).parent / "rerun"
+        if p.exists():
+            return str(p)
+    except ImportError:
+        pass
+    exe = shutil.which("rerun")
+    if exe is None:
+        raise FileNotFoundError("the rerun CLI is not installed (pip install rerun-sdk)")
+    return exe
+
+
+def viewer_url(web_port: int, grpc_uri: str) -> str:
+    from urllib.parse import quote
+
+    return f"http://127.0.0.1:{web_port}/?url={quote(grpc_uri, safe='')}"
+
+
+def start_rerun_server(grpc_port: int, web_port: int, files: tuple = (), memory_limit: str = "1GiB",
+                       timeout_s: float = 20.0):
+    """The rerun CLI as a loopback gRPC proxy (127.0.0.1:grpc_port) plus web viewer (127.0.0.1:web_port)
+    connected to it, serving `files` (.rrd) and whatever SDK streams send to `rr.GrpcSink(grpc_uri(grpc_port))`.
+    Returns the Popen."""
+    import os
+    import subprocess
+    import urllib.request
+
+    env = dict(os.environ, RERUN_ANALYTICS="0")
+    proc = subprocess.Popen([rerun_binary(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
+                             "--web-viewer-port", str(web_port), "--server-memory-limit", memory_limit,
+                             *[str(f) for f in files]],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if proc.poll() is not None:
+            raise RuntimeError(f"the rerun web viewer exited at start (ports {grpc_port}/{web_port} in use?)")
+        try:
+            urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=1).close()
+            return proc
+        except OSError:
+            time.sleep(0.1)
+    stop_process(proc)
+    raise RuntimeError(f"the rerun web viewer did not answer on 127.0.0.1:{web_port} within {timeout_s:g} s")
+
+
+def start_rerun_server_for_file(path, grpc_port: int, web_port: int):
+    """(Popen, gRPC uri) of a loopback rerun server and web viewer showing the recording `path`."""
+    return start_rerun_server(grpc_port, web_port, files=(path,)), grpc_uri(grpc_port)
+
+
+def grpc_uri(grpc_port: int) -> str:
+    return f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy"
+
+
+def stop_process(proc, timeout_s: float = 5.0) -> None:
+    """Terminate a child we started, then kill it if it does not exit."""
+    if proc is None or proc.poll() is not None:
+        return
+    proc.terminate()
+    try:
+        proc.wait(timeout_s)
+    except Exception:
+        proc.kill()
+        proc.wait(timeout_s)
