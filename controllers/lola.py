@@ -12,7 +12,6 @@ import math
 from typing import Iterable
 
 import numpy as np
-import pinocchio as pin
 
 from controllers import balance, hybrid_control, walking_pattern
 from controllers.balance import balance_torque, distribute, height_force, torques_from_measured_load
@@ -125,20 +124,27 @@ class LolaController:
 
         The FT sensor measures the ankle's wrench on the foot; the ground's wrench on the foot is its negative
         minus the static weight of the foot below the sensor. The wrench is then moved to the TCP and rotated
-        into the torso frame by the measured kinematics (pinocchio SE3.act on a Force).
+        into the torso frame by the measured kinematics: the SE3 action on a force, f_T = R f_site,
+        τ_T = R τ_site + p × f_T with (R, p) the FT site placement relative to the TCP (what pinocchio's
+        SE3.act on a Force computes), written out in scalars since only [τ_x, τ_y, f_z] are needed.
         """
         lam = self._lam
         w, rc = FOOT_MASS_BELOW_FT * GRAVITY, FOOT_COM_BELOW_FT[2]
+        F, Tq = s.ft_force_foot.tolist(), s.ft_torque_foot.tolist()
         for f in range(2):
-            ft = ft_T[f]
-            R = ft.rotation
-            mg = -w * R[2]  # m g_T in the site frame (g_T = (0, 0, -g) in the torso frame)
-            f_site = -s.ft_force_foot[f] - mg
-            tau_site = -s.ft_torque_foot[f]
-            tau_site[0] += rc * mg[1]  # − r_c × m g with r_c = (0, 0, rc)
-            tau_site[1] -= rc * mg[0]
-            v = pin.SE3(R, ft.translation - tcp_T[f].translation).act(pin.Force(f_site, tau_site)).vector
-            lam[f, 0], lam[f, 1], lam[f, 2] = v[3], v[4], v[2]
+            (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = ft_T[f].homogeneous.tolist()
+            tx, ty, tz = tcp_T[f].translation.tolist()
+            px, py, pz = px - tx, py - ty, pz - tz
+            mg0, mg1, mg2 = -w * r20, -w * r21, -w * r22  # m g_T in the site frame (g_T = (0, 0, -g), torso)
+            fx, fy, fz = -F[f][0] - mg0, -F[f][1] - mg1, -F[f][2] - mg2  # f_site
+            ux = -Tq[f][0] + rc * mg1  # τ_site = −τ_m − r_c × m g with r_c = (0, 0, rc)
+            uy = -Tq[f][1] - rc * mg0
+            uz = -Tq[f][2]
+            gx = r00 * fx + r01 * fy + r02 * fz  # f_T = R f_site
+            gy = r10 * fx + r11 * fy + r12 * fz
+            gz = r20 * fx + r21 * fy + r22 * fz
+            lam[f] = (r00 * ux + r01 * uy + r02 * uz + (py * gz - pz * gy),  # τ_T = R τ_site + p × f_T
+                      r10 * ux + r11 * uy + r12 * uz + (pz * gx - px * gz), gz)
         return lam.copy()
 
     def planned_blend(self, k: int) -> np.ndarray:

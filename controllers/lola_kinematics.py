@@ -35,6 +35,7 @@ class LolaKinematics:
         self.mass = float(sum(i.mass for i in self.model.inertias))
         self._J = np.zeros((18, 18))
         self._v = np.zeros(18)
+        self._q_meas = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], np.zeros(12)])  # torso at the origin
 
     def full_q(self, joints: np.ndarray, base_pos=(0.0, 0.0, 0.0), base_quat_xyzw=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:
         return np.concatenate([np.asarray(base_pos, float), np.asarray(base_quat_xyzw, float), joints])
@@ -55,18 +56,22 @@ class LolaKinematics:
         Returns (q_next (19,), q̇ (18,)).
         """
         m, d = self.model, self.data_ik
-        com, R_torso, tcp = self.task_state(q)
+        pin.jacobianCenterOfMass(m, d, q, False)  # FK, CoM, Jcom and the joint Jacobians data.J (as task_state)
+        pin.updateFramePlacements(m, d)
+        oMf = d.oMf
         J, v = self._J, self._v
         J[0:3] = d.Jcom
         J[3:6] = pin.getFrameJacobian(m, d, self.torso_id, pin.LOCAL_WORLD_ALIGNED)[3:]
-        v[0:3] = com_vel_d + gain * (com_d - com)
-        v[3:6] = gain * (R_torso @ pin.log3(R_torso.T))  # upright torso: R_d = I
+        v[0:3] = com_vel_d + gain * (com_d - d.com[0])
+        # Upright torso, R_d = I: the world-frame error R log3(R^T) equals −log3(R) (R maps its own axis to itself).
+        v[3:6] = -gain * pin.log3(oMf[self.torso_id].rotation)
         for f in range(2):
             r = 6 + 6 * f
             J[r:r + 6] = pin.getFrameJacobian(m, d, self.tcp_ids[f], pin.LOCAL_WORLD_ALIGNED)
-            v[r:r + 3] = foot_vel_d[f] + gain * (foot_pos_d[f] - tcp[f].translation)
-            R = tcp[f].rotation
-            v[r + 3:r + 6] = foot_omega_d[f] + gain * (R @ pin.log3(R.T @ foot_R_d[f]))
+            tcp = oMf[self.tcp_ids[f]]
+            v[r:r + 3] = foot_vel_d[f] + gain * (foot_pos_d[f] - tcp.translation)
+            # World-frame orientation error R log3(R^T R_d) = log3(R_d R^T) (conjugation by R), one product less.
+            v[r + 3:r + 6] = foot_omega_d[f] + gain * pin.log3(foot_R_d[f] @ tcp.rotation.T)
         lu, piv, qd, info = lapack.dgesv(J, v)  # 2.7 us against 7 us for np.linalg.solve on 18x18
         if info != 0:
             raise np.linalg.LinAlgError(f"IK Jacobian singular (LAPACK dgesv info={info})")
@@ -88,8 +93,9 @@ class LolaKinematics:
         Returns ([TCP placements], [FT site placements], com_torso (3,)).
         """
         m, d = self.model, self.data_meas
-        q = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], joints])
+        q = self._q_meas
+        q[7:] = joints
         com = pin.centerOfMass(m, d, q, False)
-        for i in self.tcp_ids + self.ft_ids:
-            pin.updateFramePlacement(m, d, i)
-        return ([d.oMf[i] for i in self.tcp_ids], [d.oMf[i] for i in self.ft_ids], com.copy())
+        # updateFramePlacement returns the placement it just stored, i.e. d.oMf[i] (a reference, as before).
+        return ([pin.updateFramePlacement(m, d, i) for i in self.tcp_ids],
+                [pin.updateFramePlacement(m, d, i) for i in self.ft_ids], com.copy())
