@@ -54,6 +54,16 @@ def cop_foot_xy(wrench_tcp: Sequence[float]) -> np.ndarray:
     return np.array([-ty / fz, tx / fz])
 
 
+def _floats3(v: Sequence[float]) -> tuple[float, float, float]:
+    """Three Python floats from a (3,) array (one tolist) or any 3-sequence."""
+    a, b, c = v.tolist() if isinstance(v, np.ndarray) else v
+    return float(a), float(b), float(c)
+
+
+_NAN2 = np.full(2, np.nan)
+_NAN2.flags.writeable = False  # one shared "no CoP" value: read-only, so no consumer can alter it
+
+
 class CopOutput(NamedTuple):
     cop_foot_xy: np.ndarray  # (2,) [m], NaN when inactive
     active: bool
@@ -77,9 +87,11 @@ class CopCalculator:
         self.out = CopOutput(np.full(2, np.nan), False, 0.0, self.load_frac * self.body_weight_n)
 
     def step(self, wrench_tcp: Sequence[float]) -> CopOutput:
-        fz, th = float(wrench_tcp[2]), self.load_frac * self.body_weight_n
+        tx, ty, fz = _floats3(wrench_tcp)
+        th = self.load_frac * self.body_weight_n
         active = fz > max(th, 0.0)
-        self.out = CopOutput(cop_foot_xy(wrench_tcp) if active else np.full(2, np.nan), active, fz, th)
+        cop = np.array([-ty / fz, tx / fz]) if active else _NAN2  # cop_foot_xy, inlined
+        self.out = CopOutput(cop, active, fz, th)
         return self.out
 
 
@@ -226,6 +238,7 @@ class ContactEstimator:
     def reset(self) -> None:
         """Swing state: nothing closed, closing delay armed."""
         self._ticks_closed = np.zeros(4, dtype=int)  # consecutive closed ticks; n + 1 = persisted n dt
+        self._any_ticks = False  # self._ticks_closed.any(), kept as a bool
         self._first_contact, self._enhanced = False, 0
         self.out = EstimatorOutput(0, 0, 0, False, [], np.full(2, np.nan))
 
@@ -236,12 +249,14 @@ class ContactEstimator:
             raw_closed: four raw pad switch states. in_swing: the foot is in its planned swing phase.
             cop_xy: foot CoP in [m] from the CopCalculator; None or NaN when inactive.
         """
-        raw = np.asarray(raw_closed, dtype=bool)
+        raw = raw_closed if isinstance(raw_closed, np.ndarray) and raw_closed.dtype == bool else \
+            np.asarray(raw_closed, dtype=bool)
         if raw.shape != (4,):
             raise ValueError(f"expected 4 pad states, got {raw.shape}")
-        raw_code = int(raw[0]) | int(raw[1]) << 1 | int(raw[2]) << 2 | int(raw[3]) << 3
+        b0, b1, b2, b3 = raw.tolist()
+        raw_code = int(b0) | int(b1) << 1 | int(b2) << 2 | int(b3) << 3
         if in_swing:
-            if self._first_contact or self._enhanced or self._ticks_closed.any():
+            if self._first_contact or self._enhanced or self._any_ticks:
                 self.reset()
             if self.out.raw_code != raw_code:
                 self.out = self.out._replace(raw_code=raw_code)
@@ -251,8 +266,9 @@ class ContactEstimator:
             if self.out.raw_code != raw_code or self.out.cop_foot_xy is not cop_xy:
                 self.out = self.out._replace(raw_code=raw_code, cop_foot_xy=cop_xy)
             return self.out
-        cop = np.full(2, np.nan) if cop_xy is None else np.asarray(cop_xy, dtype=float)
+        cop = _NAN2 if cop_xy is None else np.asarray(cop_xy, dtype=float)
         self._ticks_closed = np.where(raw, self._ticks_closed + 1, 0)
+        self._any_ticks = raw_code != 0
         self._first_contact |= bool(np.any(self._ticks_closed - 1 >= round(self.dt_c / self.dt)))
         if self._first_contact:
             self._enhanced |= raw_code
