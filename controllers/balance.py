@@ -53,11 +53,17 @@ class Distribution(NamedTuple):
 
 def balance_torque(p: dict, incl: np.ndarray, incl_rate: np.ndarray) -> np.ndarray:
     """Eq. (1) with φ_d = φ̇_d = 0: ΔT^CoM = [ΔT_x, ΔT_y, 0] in [N m]."""
+    (phx, phy), (rx, ry) = _floats(incl), _floats(incl_rate)
     return np.array([
-        -p["balance.kp_x"] * incl[0] - p["balance.kd_x"] * incl_rate[0],
-        -p["balance.kp_y"] * incl[1] - p["balance.kd_y"] * incl_rate[1],
+        -p["balance.kp_x"] * phx - p["balance.kd_x"] * rx,
+        -p["balance.kp_y"] * phy - p["balance.kd_y"] * ry,
         0.0,
     ])
+
+
+def _floats(v) -> list:
+    """Python floats of a small array (one tolist) or sequence: scalar arithmetic beats numpy below ~10 elements."""
+    return v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
 
 
 def height_force(p: dict, z_err: float, zd_err: float) -> float:
@@ -84,25 +90,33 @@ def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_x
         F, T_com: total force [N] and torque about the CoM [N m], world/torso axes.
         com: (3,) planned CoM [m]; tcp_xy: (2, 2) TCP positions [m]; rho_planned: (2,) planned loads.
         contact_planned: (2,) bool; sole_half: (half length, half width) of the sole [m].
+
+    Computed in Python scalars (2-vectors: numpy's per-call overhead dominated); same operations, same order.
     """
-    p_d = desired_cop(F, T_com, com)
-    rho = rho_planned.astype(float).copy()
+    Fx, Fy, Fz = _floats(F)
+    Tx, Ty = _floats(T_com)[:2]
+    cx, cy, cz = _floats(com)
+    (x0, y0), (x1, y1) = _floats(tcp_xy)
+    r0, r1 = (float(r) for r in _floats(rho_planned))
+    # Step 1, desired_cop: T = (p − c) × F with p_z = 0.
+    r_z = -cz
+    pdx, pdy = cx + (r_z * Fx - Ty) / Fz, cy + (Tx + r_z * Fy) / Fz
+    # Step 2: shift ρ_r along the left→right foot line (double support).
     if contact_planned[0] and contact_planned[1]:
-        seg = tcp_xy[1] - tcp_xy[0]
-        L2 = float(seg @ seg)
-        p_plan = rho[0] * tcp_xy[0] + rho[1] * tcp_xy[1]
+        sx, sy = x1 - x0, y1 - y0
+        L2 = sx * sx + sy * sy
+        ppx, ppy = r0 * x0 + r1 * x1, r0 * y0 + r1 * y1
         if L2 > 1e-6:
-            rho[1] = min(max(rho[1] + float((p_d - p_plan) @ seg) / L2, 0.0), 1.0)
-            rho[0] = 1.0 - rho[1]
-    offset = p_d - (rho[0] * tcp_xy[0] + rho[1] * tcp_xy[1])
+            r1 = min(max(r1 + ((pdx - ppx) * sx + (pdy - ppy) * sy) / L2, 0.0), 1.0)
+            r0 = 1.0 - r1
+    # Step 3: the remaining CoP offset on every loaded foot, clipped to the sole minus the margin.
+    ox, oy = pdx - (r0 * x0 + r1 * x1), pdy - (r0 * y0 + r1 * y1)
     m = p["balance.cop_margin"]
     lx, ly = sole_half[0] - m, sole_half[1] - m
-    rx, ry = min(max(float(offset[0]), -lx), lx), min(max(float(offset[1]), -ly), ly)
-    lam = np.empty((2, 3))
-    for f in range(2):
-        Fz = rho[f] * F[2]
-        lam[f] = (ry * Fz, -rx * Fz, Fz)
-    return Distribution(lam, rho, np.zeros(3), p_d, np.array([rx, ry]))
+    rx, ry = min(max(ox, -lx), lx), min(max(oy, -ly), ly)
+    Fz0, Fz1 = r0 * Fz, r1 * Fz
+    lam = np.array([[ry * Fz0, -rx * Fz0, Fz0], [ry * Fz1, -rx * Fz1, Fz1]])
+    return Distribution(lam, np.array([r0, r1]), np.zeros(3), np.array([pdx, pdy]), np.array([rx, ry]))
 
 
 def torques_from_measured_load(lam_d: np.ndarray, cop_offset: np.ndarray, fz_measured: np.ndarray) -> None:
@@ -110,6 +124,6 @@ def torques_from_measured_load(lam_d: np.ndarray, cop_offset: np.ndarray, fz_mea
     T_x = r_y F_z,m, T_y = −r_x F_z,m (in place). Equal to the desired-load form once F_z tracks, but a foot that
     is still in the air (a late contact) gets no torque demand, so the tilt loop (8) does not wind up the foot
     angle before it lands. The paper's distribution heuristic (ref. 21) is not given; see `distribute`."""
-    fz = np.maximum(fz_measured, 0.0)
-    lam_d[:, 0] = cop_offset[1] * fz
-    lam_d[:, 1] = -cop_offset[0] * fz
+    ox, oy = _floats(cop_offset)
+    f0, f1 = (max(f, 0.0) for f in _floats(fz_measured))
+    lam_d[:, :2] = ((oy * f0, -ox * f0), (oy * f1, -ox * f1))
