@@ -127,11 +127,25 @@ class WalkingPattern:
         return min(max(int(round(t / self.dt)), 0), self.n - 1)
 
     def ideal_wrench(self, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """Λ_id = [F_id, T_id]: total ground reaction force [N] and its torque about the CoM [N m], world frame."""
-        F = self.mass * (self.com_acc[k] + np.array([0.0, 0.0, GRAVITY]))
-        p = np.array([self.zmp[k, 0], self.zmp[k, 1], 0.0])
-        r = p - self.com[k]
-        return F, np.array([r[1] * F[2] - r[2] * F[1], r[2] * F[0] - r[0] * F[2], r[0] * F[1] - r[1] * F[0]])
+        """Λ_id = [F_id, T_id]: total ground reaction force [N] and its torque about the CoM [N m], world frame.
+
+        Sampled from all samples' wrenches, computed on the first call (the same element-wise operations as
+        one sample at a time). Returns read-only views: copy before modifying."""
+        cache = self.__dict__.get("_wrench_cache")
+        if cache is None:
+            cache = self._wrench_cache = self._ideal_wrenches()
+        return cache[0][k], cache[1][k]
+
+    def _ideal_wrenches(self) -> tuple[np.ndarray, np.ndarray]:
+        """(F_id, T_id) for every sample, (n, 3) each: F_id = m (c̈ + g), T_id = (p_zmp − c) × F_id."""
+        F = self.mass * (self.com_acc + np.array([0.0, 0.0, GRAVITY]))
+        p = np.zeros((self.n, 3))
+        p[:, :2] = self.zmp
+        r = p - self.com
+        T = np.stack([r[:, 1] * F[:, 2] - r[:, 2] * F[:, 1], r[:, 2] * F[:, 0] - r[:, 0] * F[:, 2],
+                      r[:, 0] * F[:, 1] - r[:, 1] * F[:, 0]], axis=1)
+        F.flags.writeable = T.flags.writeable = False
+        return F, T
 
 
 def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> WalkingPattern:
