@@ -21,7 +21,7 @@ from controllers.early_contact import EarlyContact
 from controllers.partial_footholds import PartialFootholdPipeline, control_matrix
 from controllers.hybrid_control import HybridControl
 from controllers.lola_kinematics import LolaKinematics
-from controllers.lowpass import LowPass2
+from controllers.lowpass import ScalarLowPass2
 from controllers.params import Param, ParamSet
 from controllers.types import JointCommand, SensorFrame
 
@@ -58,9 +58,18 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def foot_rotation(sin_gx: float, sin_gy: float) -> np.ndarray:
     """Foot orientation for tilt coordinates [sin γx, sin γy] (4): R = R_x(γx) R_y(γy), torso axes."""
-    sx, sy = float(sin_gx), float(sin_gy)
+    return np.array(_foot_rotation_rows(float(sin_gx), float(sin_gy)))
+
+
+def _foot_rotation_rows(sx: float, sy: float) -> list[list[float]]:
     cx, cy = math.sqrt(1.0 - sx * sx), math.sqrt(1.0 - sy * sy)
-    return np.array([[cy, 0.0, sy], [sx * sy, cx, -sx * cy], [-cx * sy, sx, cx * cy]])
+    return [[cy, 0.0, sy], [sx * sy, cx, -sx * cy], [-cx * sy, sx, cx * cy]]
+
+
+def foot_rotations(dw: np.ndarray) -> np.ndarray:
+    """(2, 3, 3) `foot_rotation` of both feet from Δw (2, 3) (its first two columns), in one array build."""
+    (gx0, gy0, _), (gx1, gy1, _) = dw.tolist()
+    return np.array([_foot_rotation_rows(gx0, gy0), _foot_rotation_rows(gx1, gy1)])
 
 
 class LolaController:
@@ -98,7 +107,7 @@ class LolaController:
         self._lam_ff_plan = self._planned_feedforward()
         self.status, self.fall_time, self.fall_reason = "walking", None, ""
         self._z_prev: float | None = None
-        self._zd_filter = LowPass2(0.02, self.dt)
+        self._zd_filter = ScalarLowPass2(0.02, self.dt)
         self.com_height = float(self.pattern.com[0, 2])
 
 
@@ -148,10 +157,15 @@ class LolaController:
         return lam.copy()
 
     def planned_blend(self, k: int) -> np.ndarray:
-        """Planned b_f: 1 in planned contact, ramped over hybrid.t_blend after touchdown and before lift-off."""
+        """Planned b_f: 1 in planned contact, ramped over hybrid.t_blend after touchdown and before lift-off.
+
+        A copy of row k of the whole plan's b_f, cached per (pattern, t_blend)."""
         pat, tb = self.pattern, self.params.values["hybrid.t_blend"]
-        since, to_lo, contact = pat.since_touchdown[k], pat.to_liftoff[k], pat.contact[k]
-        return np.array([min(1.0, since[f] / tb, to_lo[f] / tb) if contact[f] else 0.0 for f in range(2)])
+        cache = getattr(self, "_blend_cache", None)
+        if cache is None or cache[0] is not pat or cache[1] != tb:
+            b = np.minimum(np.minimum(1.0, pat.since_touchdown / tb), pat.to_liftoff / tb)
+            cache = self._blend_cache = (pat, tb, np.where(pat.contact, b, 0.0))
+        return cache[2][k].copy()
 
     def _v_full_both(self, c_z: float) -> np.ndarray:
         """(2, 3, 3) static full-contact V = U^-1 (13) for both feet, cached per c_z."""
@@ -239,7 +253,7 @@ class LolaController:
                 V[f] = control_matrix(V_f, V_full[f], p["partial.g_p"])
 
         # Contact forces through CoM acceleration (23)-(26), added to ẇ_f,λ of (8).
-        pads_any = s.pads.any(axis=1)
+        pads_any = [any(row) for row in s.pads.tolist()]
         ca = self.com_accel.step(lam_d[0, 2] - lam[0, 2], lam_d[1, 2] - lam[1, 2], bool(pads_any[0]),
                                  bool(pads_any[1]), z_err, zd_err)
         extra_lambda = self._extra_lambda
@@ -254,7 +268,7 @@ class LolaController:
         foot_vel = pat.foot_vel[k].copy()
         foot_pos[:, 2] += dw[:, 2]
         foot_vel[:, 2] += dw_dot[:, 2]
-        foot_R = np.array([foot_rotation(dw[0, 0], dw[0, 1]), foot_rotation(dw[1, 0], dw[1, 1])])
+        foot_R = foot_rotations(dw)
         omega = self._omega
         omega[:, :2] = dw_dot[:, :2]
         self.q_ik, qd = self.kin.ik_step(self.q_ik, com_plan, pat.com_vel[k], foot_pos, foot_vel, foot_R, omega,

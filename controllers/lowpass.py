@@ -69,3 +69,35 @@ class LowPass2:
         self._z2 = b2 * u - a2 * y
         self.y = y
         return y
+
+
+class ScalarLowPass2:
+    """lpf(T, u) for one scalar signal: the recursion of `LowPass2` in Python floats.
+
+    Same coefficients and the same operations in the same order as `LowPass2` on a 0-d array (both are IEEE
+    doubles, so the outputs are identical), without numpy's per-operation overhead (~1 us each on 0-d arrays).
+    """
+
+    def __init__(self, T: float, dt: float, initial: float = 0.0):
+        self.T = float(T)
+        self.dt = float(dt)
+        b, a = bilinear_coefficients(self.T, self.dt)
+        self._b0, self._b1, self._b2 = b.tolist()
+        self._a1, self._a2 = a[1:].tolist()
+        self.reset(initial)
+
+    def reset(self, value: float = 0.0) -> None:
+        """Set the filter to steady state at `value` (output == input == value)."""
+        v = float(value)
+        self._z2 = (self._b2 - self._a2) * v
+        self._z1 = (self._b1 - self._a1) * v + self._z2
+        self.y = v
+
+    def __call__(self, u: float) -> float:
+        """Advance one sample with input `u`; return the new output."""
+        u = float(u)
+        y = self._b0 * u + self._z1
+        self._z1 = self._b1 * u - self._a1 * y + self._z2
+        self._z2 = self._b2 * u - self._a2 * y
+        self.y = y
+        return y

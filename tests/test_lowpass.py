@@ -77,3 +77,16 @@ def test_invalid_time_constant() -> None:
         LowPass2(0.0, DT)
     with pytest.raises(ValueError):
         LowPass2(0.005, -DT)
+
+
+def test_scalar_filter_is_identical_to_0d_filter() -> None:
+    """ScalarLowPass2 runs the 0-d LowPass2 recursion in Python floats: bit-identical outputs."""
+    from controllers.lowpass import ScalarLowPass2
+
+    rng = np.random.default_rng(7)
+    f, g = LowPass2(0.02, DT, initial=0.3), ScalarLowPass2(0.02, DT, initial=0.3)
+    for u in rng.normal(size=500):
+        assert float(f(u)) == g(u)
+    f.reset(-1.5)
+    g.reset(-1.5)
+    assert float(f(2.0)) == g(2.0)
