@@ -25,7 +25,7 @@ def inclination_from_quat(quat_wxyz: np.ndarray) -> np.ndarray:
 
     φy > 0 leans forward (torso top toward +x), φx > 0 rotates about +x (top toward −y).
     """
-    w, x, y, z = (float(v) for v in quat_wxyz)
+    w, x, y, z = quat_wxyz.tolist() if isinstance(quat_wxyz, np.ndarray) else (float(v) for v in quat_wxyz)
     # Third column of the rotation matrix: the torso z axis in world coordinates.
     zx = 2.0 * (x * z + w * y)
     zy = 2.0 * (y * z - w * x)
@@ -67,6 +67,7 @@ class LolaSim:
         self.torque_idx = np.array([range(s.start, s.stop) for s in self.s_torque])
         self.s_quat = sl("imu_quat")
         self.s_gyro = sl("imu_gyro")
+        self.gyro_xy_idx = np.arange(self.s_gyro.start, self.s_gyro.start + 2)
         self.torso_id = m.body("torso").id
         self.dt = float(m.opt.timestep)
 
@@ -93,21 +94,19 @@ class LolaSim:
         return self.data.sensordata[self.pad_idx].copy()
 
     def read(self) -> SensorFrame:
-        """The sensor frame at the current time (one bulk copy of sensordata)."""
+        """The sensor frame at the current time. Every array is a copy (fancy indexing through the precomputed
+        index arrays copies), so later physics steps do not change a frame already read."""
         d = self.data
-        sd = d.sensordata.copy()
-        pads = sd[self.pad_idx] > self.config.switch_threshold
-        quat = sd[self.s_quat]
-        gyro = sd[self.s_gyro]
+        sd = d.sensordata
         return SensorFrame(
             t=float(d.time),
             q=d.qpos[self.qadr],
             qd=d.qvel[self.vadr],
             ft_force_foot=sd[self.force_idx],
             ft_torque_foot=sd[self.torque_idx],
-            pads=pads,
-            incl=inclination_from_quat(quat),
-            incl_rate=gyro[:2].copy(),
+            pads=sd[self.pad_idx] > self.config.switch_threshold,
+            incl=inclination_from_quat(sd[self.s_quat]),
+            incl_rate=sd[self.gyro_xy_idx],
         )
 
     def apply(self, q_des: np.ndarray) -> None:
