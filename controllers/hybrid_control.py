@@ -83,7 +83,8 @@ class HybridControl:
         self.dw += self.dw_dot * self.dt
         lim_t, lim_z = p["hybrid.max_tilt"], p["hybrid.max_dz"]
         dw = self.dw
-        if max(dw.max(), -dw.min()) > min(lim_t, lim_z):  # cheap test first, then the exact limits
+        flat = dw.ravel().tolist()
+        if max(max(flat), -min(flat)) > min(lim_t, lim_z):  # cheap test first, then the exact limits
             np.clip(dw[:, :2], -lim_t, lim_t, out=dw[:, :2])
             np.clip(dw[:, 2], -lim_z, lim_z, out=dw[:, 2])
         return self.dw
