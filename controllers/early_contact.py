@@ -164,7 +164,8 @@ class EarlyContact:
         """
         rising = in_window and not self._prev_window
         self._prev_window = bool(in_window)
-        w_id = np.asarray(w_dot_id_sel, dtype=float).reshape(3)
+        w_id = w_dot_id_sel if isinstance(w_dot_id_sel, np.ndarray) and w_dot_id_sel.shape == (3,) and \
+            w_dot_id_sel.dtype == float else np.asarray(w_dot_id_sel, dtype=float).reshape(3)
         if not self.enabled:  # reference behaviour
             self._lpf.reset(0.0)
             self._new_swing()
@@ -194,7 +195,8 @@ class EarlyContact:
     def _detect(self, t: float, in_window: bool, pads_closed: Sequence[bool], F_z: float) -> None:
         if self.detected or not in_window:
             return
-        if any(bool(c) for c in pads_closed) and F_z > self._p["early_contact.F_th"]:
+        # Force test first (a float compare; both tests are side-effect free, so the order does not matter).
+        if F_z > self._p["early_contact.F_th"] and any(bool(c) for c in pads_closed):
             self.detected = True
             self.t_ec = float(t)
             self.a_ec = 1.0
