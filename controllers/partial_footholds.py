@@ -307,6 +307,10 @@ class ContactModelFilter:
         self.out = ContactModelOutput(contact_geometry([True] * 4, self.layout), self.v_full.copy(), self.v_full.copy())
 
     def step(self, enhanced_code: int) -> ContactModelOutput:
+        settled = self._settled_code
+        if settled is not None and settled[0] == enhanced_code and settled[1] == self.c_z \
+                and self.out.v_f is self.out.v_f_raw:
+            return self.out  # the settled branch below, once it has handed out v_raw itself (fast path)
         key = (int(enhanced_code), self.c_z)
         hit = self._cache.get(key)
         if hit is None:
