@@ -69,6 +69,7 @@ class LolaSim:
         self.s_gyro = sl("imu_gyro")
         self.gyro_xy_idx = np.arange(self.s_gyro.start, self.s_gyro.start + 2)
         self.torso_id = m.body("torso").id
+        self._qacc, self._qpos = self.data.qacc, self.data.qpos  # views on the MjData buffers, for step()
         self.dt = float(m.opt.timestep)
 
     def replace_model(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -114,8 +115,8 @@ class LolaSim:
 
     def step(self) -> None:
         mujoco.mj_step(self.model, self.data)
-        d = self.data
-        if not (math.isfinite(d.qacc @ d.qacc) and math.isfinite(d.qpos @ d.qpos)):  # NaN or Inf anywhere
+        qa, qp = self._qacc, self._qpos
+        if not (math.isfinite(qa @ qa) and math.isfinite(qp @ qp)):  # NaN or Inf anywhere
             raise SimDiverged(f"simulation state became non-finite at t={self.data.time:.3f} s")
 
     # ----- ground truth for metrics (never passed to the controller) --------------------------------
