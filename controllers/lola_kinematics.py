@@ -35,6 +35,7 @@ class LolaKinematics:
         self.mass = float(sum(i.mass for i in self.model.inertias))
         self._J = np.zeros((18, 18))
         self._v = np.zeros(18)
+        self._v_feet = self._v[6:].reshape(2, 6)  # view
         self._q_meas = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], np.zeros(12)])  # torso at the origin
 
     def full_q(self, joints: np.ndarray, base_pos=(0.0, 0.0, 0.0), base_quat_xyzw=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:
@@ -66,12 +67,14 @@ class LolaKinematics:
         # Upright torso, R_d = I: the world-frame error R log3(R^T) equals −log3(R) (R maps its own axis to itself).
         v[3:6] = -gain * pin.log3(oMf[self.torso_id].rotation)
         for f in range(2):
-            r = 6 + 6 * f
-            J[r:r + 6] = pin.getFrameJacobian(m, d, self.tcp_ids[f], pin.LOCAL_WORLD_ALIGNED)
-            tcp = oMf[self.tcp_ids[f]]
-            v[r:r + 3] = foot_vel_d[f] + gain * (foot_pos_d[f] - tcp.translation)
-            # World-frame orientation error R log3(R^T R_d) = log3(R_d R^T) (conjugation by R), one product less.
-            v[r + 3:r + 6] = foot_omega_d[f] + gain * pin.log3(foot_R_d[f] @ tcp.rotation.T)
+            J[6 + 6 * f:12 + 6 * f] = pin.getFrameJacobian(m, d, self.tcp_ids[f], pin.LOCAL_WORLD_ALIGNED)
+        # Both feet at once: rows [ṗ, ω] of each TCP in v_feet = v[6:18] as (2, 6).
+        tcp0, tcp1 = oMf[self.tcp_ids[0]], oMf[self.tcp_ids[1]]
+        v_feet = self._v_feet
+        v_feet[:, :3] = foot_vel_d + gain * (foot_pos_d - np.array([tcp0.translation, tcp1.translation]))
+        # World-frame orientation error R log3(R^T R_d) = log3(R_d R^T) (conjugation by R), one product less.
+        v_feet[:, 3:] = foot_omega_d + gain * np.array([pin.log3(foot_R_d[0] @ tcp0.rotation.T),
+                                                        pin.log3(foot_R_d[1] @ tcp1.rotation.T)])
         lu, piv, qd, info = lapack.dgesv(J, v)  # 2.7 us against 7 us for np.linalg.solve on 18x18
         if info != 0:
             raise np.linalg.LinAlgError(f"IK Jacobian singular (LAPACK dgesv info={info})")
