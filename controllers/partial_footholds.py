@@ -263,8 +263,10 @@ class ContactEstimator:
             return self.out
         if self._enhanced == 15 and self._first_contact:
             # Latched full contact: nothing can change until the next swing (fast path, same result).
-            if self.out.raw_code != raw_code or self.out.cop_foot_xy is not cop_xy:
-                self.out = self.out._replace(raw_code=raw_code, cop_foot_xy=cop_xy)
+            o = self.out
+            if o.raw_code != raw_code or o.cop_foot_xy is not cop_xy:  # o._replace(raw_code=, cop_foot_xy=)
+                self.out = EstimatorOutput(raw_code, o.enhanced_code, o.cop_closed_code, o.first_contact,
+                                           o.boundaries, cop_xy)
             return self.out
         cop = _NAN2 if cop_xy is None else np.asarray(cop_xy, dtype=float)
         self._ticks_closed = np.where(raw, self._ticks_closed + 1, 0)
