@@ -69,7 +69,8 @@ class LolaSim:
         self.s_gyro = sl("imu_gyro")
         self.gyro_xy_idx = np.arange(self.s_gyro.start, self.s_gyro.start + 2)
         self.torso_id = m.body("torso").id
-        self._qacc, self._qpos = self.data.qacc, self.data.qpos  # views on the MjData buffers, for step()
+        d = self.data  # views on the MjData buffers (valid for its lifetime), for read() and step()
+        self._qacc, self._qpos, self._qvel, self._sd = d.qacc, d.qpos, d.qvel, d.sensordata
         self.dt = float(m.opt.timestep)
 
     def replace_model(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -97,12 +98,11 @@ class LolaSim:
     def read(self) -> SensorFrame:
         """The sensor frame at the current time. Every array is a copy (fancy indexing through the precomputed
         index arrays copies), so later physics steps do not change a frame already read."""
-        d = self.data
-        sd = d.sensordata
+        sd = self._sd
         return SensorFrame(
-            t=float(d.time),
-            q=d.qpos[self.qadr],
-            qd=d.qvel[self.vadr],
+            t=float(self.data.time),
+            q=self._qpos[self.qadr],
+            qd=self._qvel[self.vadr],
             ft_force_foot=sd[self.force_idx],
             ft_torque_foot=sd[self.torque_idx],
             pads=sd[self.pad_idx] > self.config.switch_threshold,
