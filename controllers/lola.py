@@ -62,6 +62,7 @@ def foot_rotation(sin_gx: float, sin_gy: float) -> np.ndarray:
 
 
 def _foot_rotation_rows(sx: float, sy: float) -> list[list[float]]:
+    """Rows of R_x(γx) R_y(γy) for sin γx = sx, sin γy = sy (|γ| < 90°, so cos γ = sqrt(1 − sin² γ))."""
     cx, cy = math.sqrt(1.0 - sx * sx), math.sqrt(1.0 - sy * sy)
     return [[cy, 0.0, sy], [sx * sy, cx, -sx * cy], [-cx * sy, sx, cx * cy]]
 
