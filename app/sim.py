@@ -25,7 +25,7 @@ def inclination_from_quat(quat_wxyz: np.ndarray) -> np.ndarray:
 
     φy > 0 leans forward (torso top toward +x), φx > 0 rotates about +x (top toward −y).
     """
-    w, x, y, z = (float(v) for v in quat_wxyz)
+    w, x, y, z = quat_wxyz.tolist() if isinstance(quat_wxyz, np.ndarray) else (float(v) for v in quat_wxyz)
     # Third column of the rotation matrix: the torso z axis in world coordinates.
     zx = 2.0 * (x * z + w * y)
     zy = 2.0 * (y * z - w * x)
@@ -67,7 +67,10 @@ class LolaSim:
         self.torque_idx = np.array([range(s.start, s.stop) for s in self.s_torque])
         self.s_quat = sl("imu_quat")
         self.s_gyro = sl("imu_gyro")
+        self.gyro_xy_idx = np.arange(self.s_gyro.start, self.s_gyro.start + 2)
         self.torso_id = m.body("torso").id
+        d = self.data  # views on the MjData buffers (valid for its lifetime), for read() and step()
+        self._qacc, self._qpos, self._qvel, self._sd = d.qacc, d.qpos, d.qvel, d.sensordata
         self.dt = float(m.opt.timestep)
 
     def replace_model(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -93,21 +96,18 @@ class LolaSim:
         return self.data.sensordata[self.pad_idx].copy()
 
     def read(self) -> SensorFrame:
-        """The sensor frame at the current time (one bulk copy of sensordata)."""
-        d = self.data
-        sd = d.sensordata.copy()
-        pads = sd[self.pad_idx] > self.config.switch_threshold
-        quat = sd[self.s_quat]
-        gyro = sd[self.s_gyro]
+        """The sensor frame at the current time. Every array is a copy (fancy indexing through the precomputed
+        index arrays copies), so later physics steps do not change a frame already read."""
+        sd = self._sd
         return SensorFrame(
-            t=float(d.time),
-            q=d.qpos[self.qadr],
-            qd=d.qvel[self.vadr],
+            t=float(self.data.time),
+            q=self._qpos[self.qadr],
+            qd=self._qvel[self.vadr],
             ft_force_foot=sd[self.force_idx],
             ft_torque_foot=sd[self.torque_idx],
-            pads=pads,
-            incl=inclination_from_quat(quat),
-            incl_rate=gyro[:2].copy(),
+            pads=sd[self.pad_idx] > self.config.switch_threshold,
+            incl=inclination_from_quat(sd[self.s_quat]),
+            incl_rate=sd[self.gyro_xy_idx],
         )
 
     def apply(self, q_des: np.ndarray) -> None:
@@ -115,8 +115,8 @@ class LolaSim:
 
     def step(self) -> None:
         mujoco.mj_step(self.model, self.data)
-        d = self.data
-        if not (math.isfinite(d.qacc @ d.qacc) and math.isfinite(d.qpos @ d.qpos)):  # NaN or Inf anywhere
+        qa, qp = self._qacc, self._qpos
+        if not (math.isfinite(qa @ qa) and math.isfinite(qp @ qp)):  # NaN or Inf anywhere
             raise SimDiverged(f"simulation state became non-finite at t={self.data.time:.3f} s")
 
     # ----- ground truth for metrics (never passed to the controller) --------------------------------
