@@ -3,18 +3,18 @@
      position-controlled joints at 1 kHz, four pads with contact switches per foot, a 6-axis FT sensor between
      each ankle and foot (site *_ft), an IMU on the torso (site imu). The TCP (site *_tcp) is the sole centre.
      Every body carries an explicit <inertial>: pinocchio drops the mass of non-colliding geoms (STACK.md).
-     Ground contact: pad solref="-5880 -36.2" (direct stiffness/damping form), solimp="0.62 0.999 0.006 0.8 6".
-     MuJoCo scales contact forces by the effective mass of the contacting body, so a light, servo-driven swing
-     foot met a ~20x softer ground than the standing robot: with the earlier linear contact (solref -588 -5.6,
-     d = 0.9) it sank 15 mm into a rigid board carrying 5-30 N and tunnelled through 2 cm boards (measured).
-     The impedance d now rises steeply from 0.62 below ~3 mm to 0.999 at 6 mm: a hard stop that bounds the
-     swing foot's sink to ~7 mm, while at stance loads (~1.8 mm) the contact is linear with the measured
-     332 kN/m per foot, the paper's 652 kN/m total (app/calibration.py; tests/test_lola_model.py checks it and
-     c_z = k / A = 4.15e7 N/m^3 against the default of hybrid.c_z). In stance MuJoCo's stiffness goes as
-     d^2/(1-d) k and its damping as d/(1-d) b: these values keep the stance stiffness and damping of the earlier
-     contact. The damping stays light (B/K ~ 0.01 s): with the critically damped default contact the contact
-     force followed the foot velocity, not its position, and the static-contact force controller (8) went
-     unstable. A compliant-pad model (sole pads on spring slide joints, mass-independent) is on branch
+     Ground contact: pad solref="-588 -5.6" (direct stiffness/damping form) with solimp d = 0.9 gives a measured
+     327 kN/m per foot, the paper's 652 kN/m total (app/calibration.py; tests/test_lola_model.py checks it and
+     c_z = k / A = 4.09e7 N/m^3, the default of hybrid.c_z). The damping is light (B/K ~ 0.01 s): with the
+     critically damped default contact the contact force followed the foot velocity, not its position, and the
+     static-contact force controller (8) went unstable.
+     Known limit: MuJoCo scales contact forces by the effective mass of the contacting body, so the light,
+     servo-driven swing foot meets a far softer ground than the standing robot: pressed with 200 N a 2 kg pad
+     sinks 9 mm, and on impact the swing foot sank up to 15 mm into a rigid board while carrying 5-30 N
+     (measured). Boards therefore reach 5 cm into the floor (models/terrain.py) so the foot cannot tunnel.
+     A hard-stop solimp (0.62 -> 0.999 past 3 mm, same stance stiffness) halved the sink but made every flat
+     step register as an early contact (>100 N before the planned double support), so it was not adopted.
+     A mass-independent compliant-pad model (sole pads on spring slide joints) is on branch
      proto/compliant-pads; the present gains do not walk on it yet.
      Joint servos: kp = 2e4 N m/rad, kv = 110 N m s/rad, armature 0.1: the servo mode (~430 rad/s) is resolved
      by the 1 kHz target updates; with kp = 5e5 each 1 ms target step rang the servo and shook the feet. -->
@@ -29,7 +29,7 @@
     </default>
     <default class="pad">
       <geom type="box" size="0.025 0.02 0.005" contype="1" conaffinity="2" priority="1" friction="1 0.005 0.0001"
-            solref="-5880 -36.2" solimp="0.62 0.999 0.006 0.8 6" rgba="0.1 0.1 0.1 1" group="2" mass="0"/>
+            solref="-588 -5.6" solimp="0.9 0.9 0.001 0.5 2" rgba="0.1 0.1 0.1 1" group="2" mass="0"/>
     </default>
     <default class="touch">
       <site type="box" size="0.026 0.021 0.0065" group="4"/>

@@ -7,7 +7,7 @@
   </visual>
   <default>
     <default class="terrain">
-      <geom contype="2" conaffinity="1" friction="1 0.005 0.0001" solref="-5880 -36.2" solimp="0.62 0.999 0.006 0.8 6"/>
+      <geom contype="2" conaffinity="1" friction="1 0.005 0.0001" solref="-588 -5.6" solimp="0.9 0.9 0.001 0.5 2"/>
     </default>
   </default>
   <worldbody>

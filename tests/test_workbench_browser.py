@@ -244,7 +244,7 @@ def test_drop_board_under_right_foot(wb, page) -> None:
     board = wait_for(added, "the board in the session")[0]
     m = wb.session.sim.model
     g = m.geom(board.name).id
-    assert m.geom_bodyid[g] == 0 and m.geom_size[g][2] == pytest.approx(board.height / 2)
+    assert m.geom_bodyid[g] == 0 and m.geom_pos[g][2] + m.geom_size[g][2] == pytest.approx(board.height)
     np.testing.assert_allclose(m.geom_pos[g][:2], [board.x, board.y])
     np.testing.assert_allclose([board.x, board.y], p_td[:2], err_msg="centred on the planned touchdown")
     assert board.y < 0, "under the right foot's track"
@@ -415,14 +415,16 @@ def test_board_edits_keep_the_sim_state(bench) -> None:
     bench.edit_board(b.name, x=b.x + 0.05, height=0.025)
     m = s.sim.model
     g = m.geom(b.name).id
-    np.testing.assert_allclose(m.geom_pos[g], [b.x, b.y, 0.0125])
-    np.testing.assert_allclose(m.geom_size[g], [0.15, 0.1, 0.0125])
-    assert m.geom_rbound[g] == pytest.approx(np.linalg.norm([0.15, 0.1, 0.0125]))
+    moved = Board(b.x, b.y, 0.3, 0.2, 0.025)  # the collision box reaches SKIRT_M into the floor
+    np.testing.assert_allclose(m.geom_pos[g], moved.geom_centre)
+    np.testing.assert_allclose(m.geom_size[g], moved.geom_half_size)
+    assert m.geom_pos[g][2] + m.geom_size[g][2] == pytest.approx(0.025)
+    assert m.geom_rbound[g] == pytest.approx(np.linalg.norm(moved.geom_half_size))
     np.testing.assert_array_equal(s.sim.data.qpos, qpos)  # mj_setConst would have reset it
     # A later recompile (one more board) keeps the moved and resized board: the spec was updated too.
     other = bench.drop_board(0, height=0.01, length=0.3, width=0.2)
     m = s.sim.model
-    np.testing.assert_allclose(m.geom_pos[m.geom(b.name).id], [b.x, b.y, 0.0125])
+    np.testing.assert_allclose(m.geom_pos[m.geom(b.name).id], moved.geom_centre)
     bench.delete_board(other.name)
     assert [x.name for x in s.terrain.boards] == [b.name]
     np.testing.assert_array_equal(s.sim.data.qvel, qvel)

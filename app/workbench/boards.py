@@ -147,15 +147,15 @@ class BoardsPanel:
             self._check_clear(s, new, margin=0.0)
             m = s.sim.model
             g = m.geom(name).id
-            m.geom_pos[g] = new.centre
-            m.geom_size[g] = new.half_size
+            m.geom_pos[g] = new.geom_centre
+            m.geom_size[g] = new.geom_half_size
             # mj_setConst would recompute these but also resets qpos (measured): set them by hand.
-            m.geom_rbound[g] = float(np.linalg.norm(new.half_size))
-            m.geom_aabb[g] = np.concatenate([np.zeros(3), new.half_size])
+            m.geom_rbound[g] = float(np.linalg.norm(new.geom_half_size))
+            m.geom_aabb[g] = np.concatenate([np.zeros(3), new.geom_half_size])
             spec = getattr(s, "spec", None)
             if spec is not None:
                 sg = spec.geom(name)
-                sg.pos, sg.size = new.centre.tolist(), new.half_size.tolist()
+                sg.pos, sg.size = new.geom_centre.tolist(), new.geom_half_size.tolist()
             for k in ("x", "y", "height", "length", "width"):
                 setattr(b, k, getattr(new, k))
             for ub in self._user_boards:
