@@ -301,8 +301,12 @@ def _fall_note(r: dict | None, name: str, metric_window: str = "") -> str:
     return f"{name} fell{at}" + (f" ({why})" if why else "") + metric_window
 
 
-def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, bar_text=None, note="") -> dict:
-    """A 'new is lower than ref' row; with bar_frac the bar is a reduction of at least bar_frac."""
+def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, bar_text=None, note="",
+                   must_walk: tuple = ()) -> dict:
+    """A 'new is lower than ref' row; with bar_frac the bar is a reduction of at least bar_frac.
+
+    must_walk: the runs (result dicts) that walk on in the paper's experiment. If one of them fell here, the
+    maxima are taken up to different falls and do not compare: the row is a miss whatever the numbers say."""
     pct = _pct(ref, new)
     direction = None if ref is None or new is None else new < ref
     if bar_frac is None:
@@ -310,6 +314,9 @@ def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, ba
     else:
         ok = None if pct is None else pct <= -100.0 * bar_frac
         bar = bar_text or f">= {100 * bar_frac:.0f} % reduction"
+    if ok is not None and any(r is not None and r.get("status") == "fell" for r in must_walk):
+        ok = False
+        note = "; ".join(x for x in (note, "a run fell that walks on in the paper: miss") if x)
     ours_new = _fmt(new) + ("" if pct is None else f" ({pct:+.0f} %)")
     return _row(rid, claim, paper_ref, paper_new, _fmt(ref), ours_new, direction, bar, ok, note,
                 {"ref": ref, "new": new, "change_pct": pct})
@@ -376,11 +383,11 @@ def build_rows(runs: dict) -> list[dict]:
     rows.append(_reduction_row(
         "step_down_4cm_forward", "step_down 4 cm: maximum forward inclination (Fig. 16)",
         _num(s4_r, "max_forward_incl_deg"), _num(s4_n, "max_forward_incl_deg"), "ref (100 %)",
-        f"{P['step4_forward_pct']:+.0f} %", bar_frac=STEP4_FORWARD_BAR, note=s4_note))
+        f"{P['step4_forward_pct']:+.0f} %", bar_frac=STEP4_FORWARD_BAR, note=s4_note, must_walk=(s4_r, s4_n)))
     rows.append(_reduction_row(
         "step_down_4cm_left", "step_down 4 cm: maximum left inclination",
         _num(s4_r, "max_left_incl_deg"), _num(s4_n, "max_left_incl_deg"), "ref (100 %)",
-        f"{P['step4_left_pct']:+.0f} %", bar_text="new < ref", note=s4_note))
+        f"{P['step4_left_pct']:+.0f} %", bar_text="new < ref", note=s4_note, must_walk=(s4_r, s4_n)))
 
     to_r, to_n = _res(runs, "toe_only/ref"), _res(runs, "toe_only/new")
     to_note = "; ".join(n for n in (_fall_note(to_r, "ref", "; its maximum is taken up to the fall"),
@@ -388,7 +395,7 @@ def build_rows(runs: dict) -> list[dict]:
     rows.append(_reduction_row(
         "toe_only_sagittal", "toe_only: max sagittal inclination, dynamic contact only (ref) vs combined (Fig. 17)",
         _num(to_r, "max_abs_sagittal_incl_deg"), _num(to_n, "max_abs_sagittal_incl_deg"), "ref (100 %)",
-        f"{P['toe_sagittal_pct']:+.0f} %", bar_text="new < ref", note=to_note))
+        f"{P['toe_sagittal_pct']:+.0f} %", bar_text="new < ref", note=to_note, must_walk=(to_n,)))
 
     un_r, un_n = _res(runs, "uneven/ref"), _res(runs, "uneven/new")
 

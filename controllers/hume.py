@@ -416,7 +416,7 @@ class HumeController:
 
     def _signals(self, t: float, s: HumeSensorFrame, ts: TaskStack, tau: np.ndarray, f_act: float, f_ref: float,
                  R: np.ndarray) -> None:
-        """Named signals of this tick for telemetry (app/telemetry.py HUME_SIGNALS) and the workbench overlays."""
+        """Named signals of this tick for telemetry (app/telemetry/signals.py HUME_SIGNALS) and the workbench overlays."""
         hm, sm, plan = self.hm, self.sm, self.plan
         incl = np.array([math.atan2(R[2, 1], R[2, 2]), math.atan2(-R[2, 0], math.hypot(R[2, 1], R[2, 2]))])
         px, py = self._pip_prediction(t)

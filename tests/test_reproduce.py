@@ -203,3 +203,16 @@ def test_one_short_worker_run_returns_the_figure_series():
     assert set(s["ec"]) >= {"t", "a_ec", "w_id_z", "ff_raw_z", "ff_z", "rho_planned", "rho_mod", "foot"}
     assert len(s["ec"]["t"]) == len(s["t"]) and np.all(np.isfinite(s["ec"]["rho_planned"]))
     assert s["touchdowns"].shape[1] == 2 and len(s["touchdowns"]) > 5
+
+
+def test_a_reduction_measured_up_to_a_fall_is_a_miss():
+    """toe_only/new falling (it walks on in the paper) turns a lower maximum into a miss, named in the note."""
+    runs = paper_like_runs(with_sweep=False)
+    assert {r["id"]: r for r in rp.build_rows(runs)}["toe_only_sagittal"]["result"] == "pass"
+    runs["toe_only/new"]["result"].update(status="fell", fall_time_s=10.1)
+    row = {r["id"]: r for r in rp.build_rows(runs)}["toe_only_sagittal"]
+    assert row["result"] == "miss" and row["direction_match"] is True
+    assert "walks on in the paper" in row["note"]
+    runs["step_down_4cm/ref"]["result"].update(status="fell", fall_time_s=10.0)
+    rows = {r["id"]: r for r in rp.build_rows(runs)}
+    assert rows["step_down_4cm_forward"]["result"] == "miss" and rows["step_down_4cm_left"]["result"] == "miss"
