@@ -54,11 +54,13 @@ class Distribution(NamedTuple):
 def balance_torque(p: dict, incl: np.ndarray, incl_rate: np.ndarray) -> np.ndarray:
     """Eq. (1) with φ_d = φ̇_d = 0: ΔT^CoM = [ΔT_x, ΔT_y, 0] in [N m]."""
     (phx, phy), (rx, ry) = _floats(incl), _floats(incl_rate)
-    return np.array([
-        -p["balance.kp_x"] * phx - p["balance.kd_x"] * rx,
-        -p["balance.kp_y"] * phy - p["balance.kd_y"] * ry,
-        0.0,
-    ])
+    return np.array([*balance_torque_scalars(p, phx, phy, rx, ry), 0.0])
+
+
+def balance_torque_scalars(p: dict, phx: float, phy: float, rx: float, ry: float) -> tuple[float, float]:
+    """Eq. (1) on Python floats: (ΔT_x, ΔT_y) in [N m] from φ = (phx, phy), φ̇ = (rx, ry)."""
+    return (-p["balance.kp_x"] * phx - p["balance.kd_x"] * rx,
+            -p["balance.kp_y"] * phy - p["balance.kd_y"] * ry)
 
 
 def _floats(v) -> list:
@@ -91,18 +93,34 @@ def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_x
         com: (3,) planned CoM [m]; tcp_xy: (2, 2) TCP positions [m]; rho_planned: (2,) planned loads.
         contact_planned: (2,) bool; sole_half: (half length, half width) of the sole [m].
 
-    Computed in Python scalars (2-vectors: numpy's per-call overhead dominated); same operations, same order.
+    Computed in Python scalars by `distribute_scalars` (2-vectors: numpy's per-call overhead dominated).
     """
     Fx, Fy, Fz = _floats(F)
     Tx, Ty = _floats(T_com)[:2]
     cx, cy, cz = _floats(com)
     (x0, y0), (x1, y1) = _floats(tcp_xy)
     r0, r1 = (float(r) for r in _floats(rho_planned))
+    r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz, Tx, Ty, cx, cy, cz, x0, y0, x1, y1, r0, r1,
+                                                  bool(contact_planned[0] and contact_planned[1]), sole_half)
+    Fz0, Fz1 = r0 * Fz, r1 * Fz
+    lam = np.array([[ry * Fz0, -rx * Fz0, Fz0], [ry * Fz1, -rx * Fz1, Fz1]])
+    return Distribution(lam, np.array([r0, r1]), np.zeros(3), np.array([pdx, pdy]), np.array([rx, ry]))
+
+
+def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: float, cx: float, cy: float,
+                       cz: float, x0: float, y0: float, x1: float, y1: float, r0: float, r1: float,
+                       double_support: bool, sole_half: tuple[float, float]
+                       ) -> tuple[float, float, float, float, float, float]:
+    """The three steps of `distribute` on Python floats: returns (ρ_l, ρ_r, p_d,x, p_d,y, r_x, r_y).
+
+    (F, T_com) total force and torque about the CoM, c the planned CoM, (x_f, y_f) the TCPs, (r0, r1) the planned
+    loads; p_d the desired total CoP, (r_x, r_y) the CoP offset of every loaded foot (F_z,f = ρ_f F_z,
+    T_x,f = r_y F_z,f, T_y,f = −r_x F_z,f)."""
     # Step 1, desired_cop: T = (p − c) × F with p_z = 0.
     r_z = -cz
     pdx, pdy = cx + (r_z * Fx - Ty) / Fz, cy + (Tx + r_z * Fy) / Fz
     # Step 2: shift ρ_r along the left→right foot line (double support).
-    if contact_planned[0] and contact_planned[1]:
+    if double_support:
         sx, sy = x1 - x0, y1 - y0
         L2 = sx * sx + sy * sy
         ppx, ppy = r0 * x0 + r1 * x1, r0 * y0 + r1 * y1
@@ -113,10 +131,7 @@ def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_x
     ox, oy = pdx - (r0 * x0 + r1 * x1), pdy - (r0 * y0 + r1 * y1)
     m = p["balance.cop_margin"]
     lx, ly = sole_half[0] - m, sole_half[1] - m
-    rx, ry = min(max(ox, -lx), lx), min(max(oy, -ly), ly)
-    Fz0, Fz1 = r0 * Fz, r1 * Fz
-    lam = np.array([[ry * Fz0, -rx * Fz0, Fz0], [ry * Fz1, -rx * Fz1, Fz1]])
-    return Distribution(lam, np.array([r0, r1]), np.zeros(3), np.array([pdx, pdy]), np.array([rx, ry]))
+    return r0, r1, pdx, pdy, min(max(ox, -lx), lx), min(max(oy, -ly), ly)
 
 
 def torques_from_measured_load(lam_d: np.ndarray, cop_offset: np.ndarray, fz_measured: np.ndarray) -> None:

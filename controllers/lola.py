@@ -14,7 +14,7 @@ from typing import Iterable
 import numpy as np
 
 from controllers import balance, hybrid_control, walking_pattern
-from controllers.balance import balance_torque, distribute, height_force, torques_from_measured_load
+from controllers.balance import balance_torque_scalars, distribute, distribute_scalars, height_force
 from controllers.com_acceleration import ComAcceleration
 from controllers.contact_model import PadLayout, v_full
 from controllers.early_contact import EarlyContact
@@ -29,6 +29,7 @@ from controllers.types import JointCommand, SensorFrame
 FOOT_MASS_BELOW_FT = 1.2  # [kg]
 FOOT_COM_BELOW_FT = np.array([0.0, 0.0, -0.045])  # [m], FT site frame
 GRAVITY = 9.81
+_FOOT_WEIGHT, _FOOT_COM_Z = FOOT_MASS_BELOW_FT * GRAVITY, float(FOOT_COM_BELOW_FT[2])  # as Python floats
 
 SECTION_SAFETY = "Safety"
 SECTION_IK = "Inverse kinematics"
@@ -106,6 +107,7 @@ class LolaController:
         self._dw_ec, self._extra_lambda, self._omega = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
         self._w_dot_id, self._zero2, self._lam = np.zeros(3), np.zeros(2), np.zeros((2, 3))
         self._lam_ff_plan = self._planned_feedforward()
+        self._plan_rows = self._pack_plan()
         self.status, self.fall_time, self.fall_reason = "walking", None, ""
         self._z_prev: float | None = None
         self._zd_filter = ScalarLowPass2(0.02, self.dt)
@@ -121,6 +123,20 @@ class LolaController:
             out[k] = distribute(p, F, T, pat.com[k], pat.foot_pos[k, :, :2], pat.rho[k], pat.contact[k],
                                 self.sole_half).lambda_d_torso
         return out
+
+    # Columns of `_plan_rows`: what a tick reads from the plan, as one (n, 21) float array (one tolist a tick).
+    _ROW_CONTACT, _ROW_SWING, _ROW_WINDOW, _ROW_WDOT, _ROW_RHO, _ROW_COM, _ROW_TCP, _ROW_F, _ROW_T = (
+        0, 2, 3, 4, 6, 8, 11, 15, 18)
+
+    def _pack_plan(self) -> np.ndarray:
+        """The plan samples a tick needs, packed per sample k (n, 21), in the column order of the `_ROW_*` indices:
+        contact (2), swing foot, early-contact window (swing foot in the air, DS not begun: swing_s > 0.1),
+        ż_id of each foot relative to the CoM (2), ρ (2), CoM (3), TCP xy (4), F_id (3), T_id (3)."""
+        pat = self.pattern
+        F, T = pat.ideal_wrench(slice(None))  # a slice indexes every sample
+        return np.column_stack([pat.contact, pat.swing, pat.swing_s > 0.1,
+                                pat.foot_vel[:, :, 2] - pat.com_vel[:, 2:3], pat.rho, pat.com,
+                                pat.foot_pos[:, :, :2].reshape(-1, 4), F, T]).astype(float)
 
     def initial_configuration(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(base position, base quaternion w-x-y-z, joints) of the planned start pose, for the simulator."""
@@ -138,12 +154,19 @@ class LolaController:
         τ_T = R τ_site + p × f_T with (R, p) the FT site placement relative to the TCP (what pinocchio's
         SE3.act on a Force computes), written out in scalars since only [τ_x, τ_y, f_z] are needed.
         """
+        tcp_p = [tcp_T[0].translation.tolist(), tcp_T[1].translation.tolist()]
         lam = self._lam
-        w, rc = FOOT_MASS_BELOW_FT * GRAVITY, FOOT_COM_BELOW_FT[2]
-        F, Tq = s.ft_force_foot.tolist(), s.ft_torque_foot.tolist()
+        lam[:] = self._wrench_rows(s.ft_force_foot.tolist(), s.ft_torque_foot.tolist(), tcp_p, ft_T)
+        return lam.copy()
+
+    @staticmethod
+    def _wrench_rows(F: list, Tq: list, tcp_p: list, ft_T) -> list[tuple[float, float, float]]:
+        """`measured_wrenches` (7) on Python floats: F, Tq the FT readings (2, 3), tcp_p the TCP positions (2, 3)."""
+        w, rc = _FOOT_WEIGHT, _FOOT_COM_Z
+        rows = []
         for f in range(2):
             (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = ft_T[f].homogeneous.tolist()
-            tx, ty, tz = tcp_T[f].translation.tolist()
+            tx, ty, tz = tcp_p[f]
             px, py, pz = px - tx, py - ty, pz - tz
             mg0, mg1, mg2 = -w * r20, -w * r21, -w * r22  # m g_T in the site frame (g_T = (0, 0, -g), torso)
             fx, fy, fz = -F[f][0] - mg0, -F[f][1] - mg1, -F[f][2] - mg2  # f_site
@@ -153,9 +176,9 @@ class LolaController:
             gx = r00 * fx + r01 * fy + r02 * fz  # f_T = R f_site
             gy = r10 * fx + r11 * fy + r12 * fz
             gz = r20 * fx + r21 * fy + r22 * fz
-            lam[f] = (r00 * ux + r01 * uy + r02 * uz + (py * gz - pz * gy),  # τ_T = R τ_site + p × f_T
-                      r10 * ux + r11 * uy + r12 * uz + (pz * gx - px * gz), gz)
-        return lam.copy()
+            rows.append((r00 * ux + r01 * uy + r02 * uz + (py * gz - pz * gy),  # τ_T = R τ_site + p × f_T
+                         r10 * ux + r11 * uy + r12 * uz + (pz * gx - px * gz), gz))
+        return rows
 
     def planned_blend(self, k: int) -> np.ndarray:
         """Planned b_f: 1 in planned contact, ramped over hybrid.t_blend after touchdown and before lift-off.
@@ -194,69 +217,87 @@ class LolaController:
                 pipe.model.v_full = v_full(self.layout, p["hybrid.c_z"])
 
     def step(self, s: SensorFrame) -> JointCommand:
-        """One control tick (1 ms): sensors in, joint position targets out."""
+        """One control tick (1 ms): sensors in, joint position targets out.
+
+        Two- and three-vectors are handled as Python floats (numpy's per-call overhead dominates below ~10
+        elements); the plan row of this tick comes from `_plan_rows` in one tolist."""
         self._sync_params()
         p = self.params.values
         pat = self.pattern
-        k = pat.index(s.t)
+        k = min(max(int(round(s.t / pat.dt)), 0), len(self._plan_rows) - 1)  # pat.index(s.t), inlined
+        row = self._plan_rows[k].tolist()
         tcp_T, ft_T, com_T = self.kin.measured_frames(s.q)
-        lam = self.measured_wrenches(s, tcp_T, ft_T)
-        tilt = math.cos(s.incl[0]) * math.cos(s.incl[1])
-        heights = [(com_T[2] - tcp_T[f].translation[2]) * tilt for f in range(2)]  # CoM over each TCP [m]
-        contact_plan = pat.contact[k]
-        swing = int(pat.swing[k])
+        tcp_p = [tcp_T[0].translation.tolist(), tcp_T[1].translation.tolist()]
+        lam_rows = self._wrench_rows(s.ft_force_foot.tolist(), s.ft_torque_foot.tolist(), tcp_p, ft_T)  # (7)
+        lam = np.array(lam_rows)
+        incl_x, incl_y = s.incl.tolist()
+        tilt = math.cos(incl_x) * math.cos(incl_y)
+        com_z = float(com_T[2])
+        heights = [(com_z - tcp_p[0][2]) * tilt, (com_z - tcp_p[1][2]) * tilt]  # CoM over each TCP [m]
+        c = self._ROW_CONTACT
+        contact_plan = (row[c] != 0.0, row[c + 1] != 0.0)
+        swing = int(row[self._ROW_SWING])
+        in_window = row[self._ROW_WINDOW] != 0.0  # for the swing foot: in the air, DS not begun
+        Fx, Fy, Fz = row[self._ROW_F:self._ROW_F + 3]
+        Tx, Ty, _ = row[self._ROW_T:self._ROW_T + 3]
 
         # Early contacts (section "Early contacts"): detection, a_ec, b_f and load modification, (12).
         b = self.planned_blend(k)
-        rho = pat.rho[k].copy()
-        F_id, T_id = pat.ideal_wrench(k)
-        dw_ec = self._dw_ec
+        rho = row[self._ROW_RHO:self._ROW_RHO + 2]
+        pads = s.pads
+        dw_ec, w_dot_id = self._dw_ec, self._w_dot_id
         for f in range(2):
             ec = self.early[f]
-            in_window = swing == f and pat.swing_s[k] > 0.1  # swing foot in the air, DS not begun
-            self._w_dot_id[2] = pat.foot_vel[k, f, 2] - pat.com_vel[k, 2]
-            out = ec.step(s.t, in_window, bool(contact_plan[f]), s.pads[f], lam[f, 2], self._w_dot_id,
-                          b[f], rho[f], F_id[2])
+            w_dot_id[2] = row[self._ROW_WDOT + f]  # ż_f,id − ż_c,id
+            out = ec.step(s.t, swing == f and in_window, contact_plan[f], pads[f], lam_rows[f][2], w_dot_id,
+                          b[f], rho[f], Fz)
             if ec.detected:  # the module hands back to the plan once the plan catches up
                 b[f] = out.b_f
                 rho[f], rho[1 - f] = out.rho_f, 1.0 - out.rho_f
             dw_ec[f] = out.dw_ec
 
         # Balance control (1) and force distribution.
-        dT = balance_torque(p, s.incl, s.incl_rate)
-        z_err, zd_err = self._com_height_error(heights, rho, pat.com[k, 2])
-        F_mod = F_id
+        dTx, dTy = balance_torque_scalars(p, incl_x, incl_y, *s.incl_rate.tolist())  # (1)
+        dT = np.array([dTx, dTy, 0.0])
+        z_err, zd_err = self._com_height_error(heights, rho, row[self._ROW_COM + 2])
+        Fz_mod = Fz
         if not p["com_accel.enabled"]:
-            F_mod = F_id.copy()
-            F_mod[2] += height_force(p, z_err, zd_err)
-        tcp_xy = pat.foot_pos[k, :, :2]
-        com_plan = pat.com[k]
-        dist = distribute(p, F_mod, T_id + dT, com_plan, tcp_xy, rho, contact_plan, self.sole_half)
-        lam_d = dist.lambda_d_torso
-        if p["balance.torque_from_measured_load"]:
-            torques_from_measured_load(lam_d, dist.cop_offset, lam[:, 2])
+            Fz_mod = Fz + height_force(p, z_err, zd_err)
+        cx, cy, cz = row[self._ROW_COM:self._ROW_COM + 3]
+        x0, y0, x1, y1 = row[self._ROW_TCP:self._ROW_TCP + 4]
+        r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz_mod, Tx + dTx, Ty + dTy, cx, cy, cz, x0, y0,
+                                                      x1, y1, rho[0], rho[1], contact_plan[0] and contact_plan[1],
+                                                      self.sole_half)
+        Fz0, Fz1 = r0 * Fz_mod, r1 * Fz_mod
+        if p["balance.torque_from_measured_load"]:  # `torques_from_measured_load`: offset x measured F_z
+            f0, f1 = max(lam_rows[0][2], 0.0), max(lam_rows[1][2], 0.0)
+        else:
+            f0, f1 = Fz0, Fz1
+        lam_d = np.array([[ry * f0, -rx * f0, Fz0], [ry * f1, -rx * f1, Fz1]])
+        rho_d, cop_desired = np.array([r0, r1]), np.array([pdx, pdy])
         # The plan's own share of λ_f,d (no feedback), differentiated for λ̇_f,d in (8): precomputed, or
         # online while an early contact modifies the loads.
-        if rho[0] == pat.rho[k, 0]:
+        if rho[0] == row[self._ROW_RHO]:
             lam_ff = self._lam_ff_plan[k]
         else:
-            lam_ff = distribute(p, F_id, T_id, com_plan, tcp_xy, rho, contact_plan, self.sole_half).lambda_d_torso
+            F_id, T_id = pat.ideal_wrench(k)
+            lam_ff = distribute(p, F_id, T_id, pat.com[k], pat.foot_pos[k, :, :2], rho, pat.contact[k],
+                                self.sole_half).lambda_d_torso
 
         # Contact model: static V_full (13), or V_f(t) of the partial-foothold pipeline (Fig. 9) in (21).
         V_full = self._v_full_both(p["hybrid.c_z"])
         V = V_full
         for f in range(2):
             pipe = self.partial[f]
-            V_f = pipe.step(lam[f], s.pads[f], swing == f and not self.early[f].detected)
+            V_f = pipe.step(lam_rows[f], pads[f], swing == f and not self.early[f].detected)
             if pipe.enabled and V_f is not pipe.model.v_full:
                 if V is V_full:
                     V = V_full.copy()
                 V[f] = control_matrix(V_f, V_full[f], p["partial.g_p"])
 
         # Contact forces through CoM acceleration (23)-(26), added to ẇ_f,λ of (8).
-        pads_any = [any(row) for row in s.pads.tolist()]
-        ca = self.com_accel.step(lam_d[0, 2] - lam[0, 2], lam_d[1, 2] - lam[1, 2], bool(pads_any[0]),
-                                 bool(pads_any[1]), z_err, zd_err)
+        pads_l, pads_r = pads.tolist()
+        ca = self.com_accel.step(Fz0 - lam_rows[0][2], Fz1 - lam_rows[1][2], any(pads_l), any(pads_r), z_err, zd_err)
         extra_lambda = self._extra_lambda
         extra_lambda[0, 2], extra_lambda[1, 2] = ca.dw_l3, ca.dw_r3
 
@@ -272,21 +313,21 @@ class LolaController:
         foot_R = foot_rotations(dw)
         omega = self._omega
         omega[:, :2] = dw_dot[:, :2]
-        self.q_ik, qd = self.kin.ik_step(self.q_ik, com_plan, pat.com_vel[k], foot_pos, foot_vel, foot_R, omega,
+        self.q_ik, qd = self.kin.ik_step(self.q_ik, pat.com[k], pat.com_vel[k], foot_pos, foot_vel, foot_R, omega,
                                          self.dt, p["ik.gain"])
 
         stop = self._fall_check(s, max(heights))
-        self._record(s, k, lam_d, lam, dist, b, dw, dw_dot, dw_ec, dT, V, swing)
+        self._record(s, k, lam_d, lam, rho_d, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing)
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
 
-    def _record(self, s, k, lam_d, lam, dist, b, dw, dw_dot, dw_ec, dT, V, swing) -> None:
+    def _record(self, s, k, lam_d, lam, rho, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing) -> None:
         """Expose this tick's intermediate values as named signals (references, no copies of big data)."""
         pat, est = self.pattern, (self.partial[0].estimator.out, self.partial[1].estimator.out)
         self.signals = {
             "t": s.t, "k": k, "incl": s.incl, "incl_rate": s.incl_rate, "incl_desired": self._zero2,
-            "lambda_d": lam_d, "lambda": lam, "force_error": self.hybrid.force_error, "rho": dist.rho, "b": b,
+            "lambda_d": lam_d, "lambda": lam, "force_error": self.hybrid.force_error, "rho": rho, "b": b,
             "dw": dw.copy(), "dw_dot": dw_dot.copy(), "dw_ec": dw_ec.copy(), "delta_T_com": dT,
-            "cop_desired": dist.cop_desired, "V": V,
+            "cop_desired": cop_desired, "V": V,
             "V_raw": (self.partial[0].model.out.v_f_raw, self.partial[1].model.out.v_f_raw),
             "pads_raw": s.pads, "code_raw": (est[0].raw_code, est[1].raw_code),
             "code_enh": (est[0].enhanced_code, est[1].enhanced_code),
