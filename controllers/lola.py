@@ -68,10 +68,17 @@ def _foot_rotation_rows(sx: float, sy: float) -> list[list[float]]:
     return [[cy, 0.0, sy], [sx * sy, cx, -sx * cy], [-cx * sy, sx, cx * cy]]
 
 
-def foot_rotations(dw: np.ndarray) -> np.ndarray:
-    """(2, 3, 3) `foot_rotation` of both feet from Δw (2, 3) (its first two columns), in one array build."""
-    (gx0, gy0, _), (gx1, gy1, _) = dw.tolist()
-    return np.array([_foot_rotation_rows(gx0, gy0), _foot_rotation_rows(gx1, gy1)])
+def foot_rotations(dw: np.ndarray | list) -> np.ndarray:
+    """(2, 3, 3) `foot_rotation` of both feet from Δw (2, 3) (its first two columns), in one array build
+    (from a flat list: a third of the time of a nested one)."""
+    (gx0, gy0, _), (gx1, gy1, _) = dw.tolist() if isinstance(dw, np.ndarray) else dw
+    return np.array(_foot_rotation_flat(gx0, gy0) + _foot_rotation_flat(gx1, gy1)).reshape(2, 3, 3)
+
+
+def _foot_rotation_flat(sx: float, sy: float) -> list[float]:
+    """`_foot_rotation_rows` in one row-major list of 9."""
+    cx, cy = math.sqrt(1.0 - sx * sx), math.sqrt(1.0 - sy * sy)
+    return [cy, 0.0, sy, sx * sy, cx, -sx * cy, -cx * sy, sx, cx * cy]
 
 
 class LolaController:
@@ -104,7 +111,7 @@ class LolaController:
                                                 self.layout, self.dt, p) for _ in range(2)]
         self.com_accel = ComAcceleration(p, self.dt)
         self._params_seen = len(self.params.history)
-        self._dw_ec, self._extra_lambda, self._omega = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
+        self._dw_ec, self._extra_lambda = np.zeros((2, 3)), np.zeros((2, 3))
         self._w_dot_id, self._zero2, self._lam = np.zeros(3), np.zeros(2), np.zeros((2, 3))
         self._lam_ff_plan = self._planned_feedforward()
         self._plan_rows = self._pack_plan()
@@ -124,19 +131,23 @@ class LolaController:
                                 self.sole_half).lambda_d_torso
         return out
 
-    # Columns of `_plan_rows`: what a tick reads from the plan, as one (n, 21) float array (one tolist a tick).
+    # Columns of `_plan_rows`: what a tick reads from the plan, as one (n, 36) float array (one tolist a tick).
     _ROW_CONTACT, _ROW_SWING, _ROW_WINDOW, _ROW_WDOT, _ROW_RHO, _ROW_COM, _ROW_TCP, _ROW_F, _ROW_T = (
         0, 2, 3, 4, 6, 8, 11, 15, 18)
+    _ROW_COM_VEL, _ROW_FOOT_POS, _ROW_FOOT_VEL = 21, 24, 30
 
     def _pack_plan(self) -> np.ndarray:
-        """The plan samples a tick needs, packed per sample k (n, 21), in the column order of the `_ROW_*` indices:
+        """The plan samples a tick needs, packed per sample k (n, 36), in the column order of the `_ROW_*` indices:
         contact (2), swing foot, early-contact window (swing foot in the air, DS not begun: swing_s > 0.1),
-        ż_id of each foot relative to the CoM (2), ρ (2), CoM (3), TCP xy (4), F_id (3), T_id (3)."""
+        ż_id of each foot relative to the CoM (2), ρ (2), CoM (3), TCP xy (4), F_id (3), T_id (3), CoM velocity (3),
+        TCP positions (2 x 3) and velocities (2 x 3)."""
         pat = self.pattern
         F, T = pat.ideal_wrench(slice(None))  # a slice indexes every sample
+        n = pat.n
         return np.column_stack([pat.contact, pat.swing, pat.swing_s > 0.1,
                                 pat.foot_vel[:, :, 2] - pat.com_vel[:, 2:3], pat.rho, pat.com,
-                                pat.foot_pos[:, :, :2].reshape(-1, 4), F, T]).astype(float)
+                                pat.foot_pos[:, :, :2].reshape(n, 4), F, T, pat.com_vel,
+                                pat.foot_pos.reshape(n, 6), pat.foot_vel.reshape(n, 6)]).astype(float)
 
     def initial_configuration(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(base position, base quaternion w-x-y-z, joints) of the planned start pose, for the simulator."""
@@ -305,15 +316,15 @@ class LolaController:
         dw = self.hybrid.step(p, lam_d, lam, b, V, lam_ff, extra=dw_ec, extra_lambda=extra_lambda)
         dw_dot = self.hybrid.dw_dot
 
-        # w_mod -> task-space targets -> velocity IK.
-        foot_pos = pat.foot_pos[k].copy()
-        foot_vel = pat.foot_vel[k].copy()
-        foot_pos[:, 2] += dw[:, 2]
-        foot_vel[:, 2] += dw_dot[:, 2]
-        foot_R = foot_rotations(dw)
-        omega = self._omega
-        omega[:, :2] = dw_dot[:, :2]
-        self.q_ik, qd = self.kin.ik_step(self.q_ik, pat.com[k], pat.com_vel[k], foot_pos, foot_vel, foot_R, omega,
+        # w_mod = w_id + Δw (2) -> task-space targets -> velocity IK: z and ż of each TCP, the tilt (4) as R and ω.
+        dwl, ddl = dw.tolist(), dw_dot.tolist()
+        fp, fv = self._ROW_FOOT_POS, self._ROW_FOOT_VEL
+        foot_pos = [[row[fp], row[fp + 1], row[fp + 2] + dwl[0][2]], [row[fp + 3], row[fp + 4], row[fp + 5] + dwl[1][2]]]
+        foot_vel = [[row[fv], row[fv + 1], row[fv + 2] + ddl[0][2]], [row[fv + 3], row[fv + 4], row[fv + 5] + ddl[1][2]]]
+        omega = [[ddl[0][0], ddl[0][1], 0.0], [ddl[1][0], ddl[1][1], 0.0]]
+        foot_R = foot_rotations(dwl)
+        cv = self._ROW_COM_VEL
+        self.q_ik, qd = self.kin.ik_step(self.q_ik, [cx, cy, cz], row[cv:cv + 3], foot_pos, foot_vel, foot_R, omega,
                                          self.dt, p["ik.gain"])
 
         stop = self._fall_check(s, max(heights))

@@ -19,6 +19,16 @@ TCP_FRAMES = ("l_tcp", "r_tcp")
 FT_FRAMES = ("l_ft", "r_ft")
 
 
+def _rows(x):
+    """Nested Python floats of an array (one tolist); lists pass through."""
+    return x.tolist() if isinstance(x, np.ndarray) else x
+
+
+def _track(vel_d: list[float], pos_d: list[float], pos: list[float], gain: float) -> list[float]:
+    """ẇ_d + K (w_d − w) of a 3-vector, element by element."""
+    return [vd + gain * (pd - pa) for vd, pd, pa in zip(vel_d, pos_d, pos)]
+
+
 class LolaKinematics:
     """Pinocchio model of LOLA plus two data buffers: one for the IK, one for the measured configuration."""
 
@@ -35,7 +45,6 @@ class LolaKinematics:
         self.mass = float(sum(i.mass for i in self.model.inertias))
         self._J = np.zeros((18, 18))
         self._v = np.zeros(18)
-        self._v_feet = self._v[6:].reshape(2, 6)  # view
         self._q_meas = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], np.zeros(12)])  # torso at the origin
 
     def full_q(self, joints: np.ndarray, base_pos=(0.0, 0.0, 0.0), base_quat_xyzw=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:
@@ -54,28 +63,34 @@ class LolaKinematics:
                 gain: float) -> tuple[np.ndarray, np.ndarray]:
         """One IK tick. Shapes: com (3,), foot_pos/vel/omega (2,3), foot_R (2,3,3); torso held upright.
 
-        Returns (q_next (19,), q̇ (18,)).
+        Returns (q_next (19,), q̇ (18,)). The targets other than foot_R may be arrays or nested lists of floats.
         """
         m, d = self.model, self.data_ik
         pin.jacobianCenterOfMass(m, d, q, False)  # FK, CoM, Jcom and the joint Jacobians data.J (as task_state)
         pin.updateFramePlacements(m, d)
         oMf = d.oMf
-        J, v = self._J, self._v
+        J = self._J
         J[0:3] = d.Jcom
         J[3:6] = pin.getFrameJacobian(m, d, self.torso_id, pin.LOCAL_WORLD_ALIGNED)[3:]
-        v[0:3] = com_vel_d + gain * (com_d - d.com[0])
-        # Upright torso, R_d = I: the world-frame error R log3(R^T) equals −log3(R) (R maps its own axis to itself).
-        v[3:6] = -gain * pin.log3(oMf[self.torso_id].rotation)
-        for f in range(2):
-            J[6 + 6 * f:12 + 6 * f] = pin.getFrameJacobian(m, d, self.tcp_ids[f], pin.LOCAL_WORLD_ALIGNED)
-        # Both feet at once: rows [ṗ, ω] of each TCP in v_feet = v[6:18] as (2, 6).
+        J[6:12] = pin.getFrameJacobian(m, d, self.tcp_ids[0], pin.LOCAL_WORLD_ALIGNED)
+        J[12:18] = pin.getFrameJacobian(m, d, self.tcp_ids[1], pin.LOCAL_WORLD_ALIGNED)
         tcp0, tcp1 = oMf[self.tcp_ids[0]], oMf[self.tcp_ids[1]]
-        v_feet = self._v_feet
-        v_feet[:, :3] = foot_vel_d + gain * (foot_pos_d - np.array([tcp0.translation, tcp1.translation]))
-        # World-frame orientation error R log3(R^T R_d) = log3(R_d R^T) (conjugation by R), one product less.
-        v_feet[:, 3:] = foot_omega_d + gain * np.array([pin.log3(foot_R_d[0] @ tcp0.rotation.T),
-                                                        pin.log3(foot_R_d[1] @ tcp1.rotation.T)])
-        lu, piv, qd, info = lapack.dgesv(J, v)  # 2.7 us against 7 us for np.linalg.solve on 18x18
+        # Task velocities v = ẇ_mod + K_ik (w_mod − w(q)), in Python floats (3-vectors), rows [CoM, torso ω,
+        # ṗ and ω of each TCP]. Upright torso, R_d = I: the world-frame error R log3(R^T) equals −log3(R) (R maps
+        # its own axis to itself). Feet: the world-frame orientation error R log3(R^T R_d) = log3(R_d R^T)
+        # (conjugation by R), one product less.
+        (pl, pr), (vl, vr), (wl, wr) = _rows(foot_pos_d), _rows(foot_vel_d), _rows(foot_omega_d)
+        e_torso = pin.log3(oMf[self.torso_id].rotation).tolist()
+        e_l = pin.log3(foot_R_d[0] @ tcp0.rotation.T).tolist()
+        e_r = pin.log3(foot_R_d[1] @ tcp1.rotation.T).tolist()
+        v = _track(_rows(com_vel_d), _rows(com_d), d.com[0].tolist(), gain)
+        v += [-gain * e for e in e_torso]
+        v += _track(vl, pl, tcp0.translation.tolist(), gain)
+        v += [w + gain * e for w, e in zip(wl, e_l)]
+        v += _track(vr, pr, tcp1.translation.tolist(), gain)
+        v += [w + gain * e for w, e in zip(wr, e_r)]
+        self._v[:] = v
+        lu, piv, qd, info = lapack.dgesv(J, self._v)  # 2.7 us against 7 us for np.linalg.solve on 18x18
         if info != 0:
             raise np.linalg.LinAlgError(f"IK Jacobian singular (LAPACK dgesv info={info})")
         return pin.integrate(m, q, qd * dt), qd
