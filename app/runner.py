@@ -66,7 +66,10 @@ class LolaSession(SessionEdits):
         if self.done:
             return False
         s, cmd = self._control()
-        np.maximum(self.max_abs_incl, np.abs(s.incl), out=self.max_abs_incl)
+        ix, iy = s.incl.tolist()
+        mx, my = self.max_abs_incl.tolist()
+        if not (abs(ix) <= mx and abs(iy) <= my):  # a new maximum (or NaN): as np.maximum
+            np.maximum(self.max_abs_incl, np.abs(s.incl), out=self.max_abs_incl)
         if cmd.stop:
             self._stop(s.t)
         else:

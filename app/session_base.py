@@ -67,7 +67,7 @@ class SessionEdits:
 
     @property
     def done(self) -> bool:
-        return self.status != "walking" or self.t >= self.duration - 1e-9
+        return self.status != "walking" or self.sim.data.time >= self.duration - 1e-9  # self.t, inlined
 
     def run(self, progress: Callable[[float], None] | None = None) -> dict:
         t0 = time.perf_counter()

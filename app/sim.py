@@ -16,6 +16,13 @@ from controllers.types import LOLA_JOINTS, SensorFrame
 from models import LOLA_SCENE
 
 
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """A slice for consecutive ascending addresses (a copy of a slice is cheaper than fancy indexing), else idx."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
+
 class SimDiverged(RuntimeError):
     """The physics state became non-finite (NaN/Inf)."""
 
@@ -69,6 +76,13 @@ class LolaSim:
         self.s_gyro = sl("imu_gyro")
         self.gyro_xy_idx = np.arange(self.s_gyro.start, self.s_gyro.start + 2)
         self.torso_id = m.body("torso").id
+        # read(): every controller sensor in one gather, in the order force (2, 3), torque (2, 3), pads (2, 4),
+        # IMU quaternion (4), gyro x/y (2); the frame's arrays are views of that one copy.
+        self._gather = np.concatenate([self.force_idx.ravel(), self.torque_idx.ravel(), self.pad_idx.ravel(),
+                                       np.arange(self.s_quat.start, self.s_quat.stop), self.gyro_xy_idx])
+        self._q_slice = _as_slice(self.qadr)
+        self._qd_slice = _as_slice(self.vadr)
+        self._act_slice = _as_slice(self.act)
         d = self.data  # views on the MjData buffers (valid for its lifetime), for read() and step()
         self._qacc, self._qpos, self._qvel, self._sd = d.qacc, d.qpos, d.qvel, d.sensordata
         self.dt = float(m.opt.timestep)
@@ -96,22 +110,22 @@ class LolaSim:
         return self.data.sensordata[self.pad_idx].copy()
 
     def read(self) -> SensorFrame:
-        """The sensor frame at the current time. Every array is a copy (fancy indexing through the precomputed
-        index arrays copies), so later physics steps do not change a frame already read."""
-        sd = self._sd
+        """The sensor frame at the current time. Every array is a copy (or a view of one gathered copy), so later
+        physics steps do not change a frame already read."""
+        g = self._sd[self._gather]
         return SensorFrame(
             t=float(self.data.time),
-            q=self._qpos[self.qadr],
-            qd=self._qvel[self.vadr],
-            ft_force_foot=sd[self.force_idx],
-            ft_torque_foot=sd[self.torque_idx],
-            pads=sd[self.pad_idx] > self.config.switch_threshold,
-            incl=inclination_from_quat(sd[self.s_quat]),
-            incl_rate=sd[self.gyro_xy_idx],
+            q=self._qpos[self._q_slice].copy(),
+            qd=self._qvel[self._qd_slice].copy(),
+            ft_force_foot=g[0:6].reshape(2, 3),
+            ft_torque_foot=g[6:12].reshape(2, 3),
+            pads=g[12:20].reshape(2, 4) > self.config.switch_threshold,
+            incl=inclination_from_quat(g[20:24]),
+            incl_rate=g[24:26],
         )
 
     def apply(self, q_des: np.ndarray) -> None:
-        self.data.ctrl[self.act] = q_des
+        self.data.ctrl[self._act_slice] = q_des
 
     def step(self) -> None:
         mujoco.mj_step(self.model, self.data)
