@@ -43,6 +43,9 @@ class HybridControl:
         self.w_dot_lambda = np.zeros((2, 3))
         self.force_error = np.zeros((2, 3))
         self._lam_d_prev: np.ndarray | None = None
+        self._dw_flat = self.dw.reshape(6)  # view
+        self._rate, self._wdl = np.zeros((2, 3, 1)), np.zeros((2, 3, 1))  # matmul operand and result of (8)
+        self._rate2, self._wdl2 = self._rate[:, :, 0], self._wdl[:, :, 0]  # their (2, 3) views
 
     def reset(self) -> None:
         self.dw[:] = 0.0
@@ -68,22 +71,29 @@ class HybridControl:
         self.lambda_d_dot = (lam_d_ff - prev) * (1.0 / self.dt)
         self._lam_d_prev = lam_d_ff.copy()
         self.force_error = lam_d - lam
-        target_rate = self.lambda_d_dot + self.force_error * (1.0 / p["hybrid.delta"])
-        wdl = np.matmul(V, target_rate[:, :, None])[:, :, 0]  # (8), or (21) with the blended V
+        rate = self._rate2  # λ̇_f,d + (λ_f,d − λ_f)/δ, a view of the (2, 3, 1) matmul operand
+        np.multiply(self.force_error, 1.0 / p["hybrid.delta"], out=rate)
+        np.add(self.lambda_d_dot, rate, out=rate)
+        np.matmul(V, self._rate, out=self._wdl)  # (8), or (21) with the blended V
+        wdl = self._wdl2
         if extra_lambda is not None:
             wdl += extra_lambda  # (26)
         self.w_dot_lambda = wdl
-        kx = p["hybrid.K_x"]
-        w_dot_x = self.dw * -kx  # (9): w_id − w_mod = −Δw
-        w_dot_x[0, 2] += kx * self.dw[1, 2]  # (10): follow the other foot's height modification
-        w_dot_x[1, 2] += kx * self.dw[0, 2]
-        self.dw_dot = w_dot_x + b[:, None] * (wdl - w_dot_x)  # (5): b ẇ_λ + (1 − b) ẇ_x
-        if extra is not None:
-            self.dw_dot += extra
-        self.dw += self.dw_dot * self.dt
+        # The rest on the six entries as Python floats (numpy's per-call overhead dominates at this size).
+        kx, dt = p["hybrid.K_x"], self.dt
+        (a0, a1, a2), (c0, c1, c2) = self.dw.tolist()
+        # (9): ẇ_x = K_x (w_id − w_mod) = −K_x Δw; (10): z also follows the other foot's height modification.
+        wx = ((a0 * -kx, a1 * -kx, a2 * -kx + kx * c2), (c0 * -kx, c1 * -kx, c2 * -kx + kx * a2))
+        b0, b1 = b.tolist()
+        ex = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)) if extra is None else extra.tolist()
+        dd = [[x + bf * (w - x) + e for x, w, e in zip(wx_f, wl_f, e_f)]  # (5): b ẇ_λ + (1 − b) ẇ_x, + (11)
+              for bf, wx_f, wl_f, e_f in zip((b0, b1), wx, wdl.tolist(), ex)]
+        self.dw_dot = np.array(dd)
+        flat = [a0 + dd[0][0] * dt, a1 + dd[0][1] * dt, a2 + dd[0][2] * dt,  # (2), (3): Δw = ∫ Δẇ dt
+                c0 + dd[1][0] * dt, c1 + dd[1][1] * dt, c2 + dd[1][2] * dt]
+        self._dw_flat[:] = flat
         lim_t, lim_z = p["hybrid.max_tilt"], p["hybrid.max_dz"]
         dw = self.dw
-        flat = dw.ravel().tolist()
         if max(max(flat), -min(flat)) > min(lim_t, lim_z):  # cheap test first, then the exact limits
             np.clip(dw[:, :2], -lim_t, lim_t, out=dw[:, :2])
             np.clip(dw[:, 2], -lim_z, lim_z, out=dw[:, 2])
