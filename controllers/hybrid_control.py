@@ -84,13 +84,15 @@ class HybridControl:
         (a0, a1, a2), (c0, c1, c2) = self.dw.tolist()
         # (9): ẇ_x = K_x (w_id − w_mod) = −K_x Δw; (10): z also follows the other foot's height modification.
         wx = ((a0 * -kx, a1 * -kx, a2 * -kx + kx * c2), (c0 * -kx, c1 * -kx, c2 * -kx + kx * a2))
+        x0, x1, x2, x3, x4, x5 = wx[0] + wx[1]
+        (w0, w1, w2), (w3, w4, w5) = wdl.tolist()
+        (e0, e1, e2), (e3, e4, e5) = ((0.0,) * 3,) * 2 if extra is None else extra.tolist()
         b0, b1 = b.tolist()
-        ex = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)) if extra is None else extra.tolist()
-        dd = [[x + bf * (w - x) + e for x, w, e in zip(wx_f, wl_f, e_f)]  # (5): b ẇ_λ + (1 − b) ẇ_x, + (11)
-              for bf, wx_f, wl_f, e_f in zip((b0, b1), wx, wdl.tolist(), ex)]
-        self.dw_dot = np.array(dd)
-        flat = [a0 + dd[0][0] * dt, a1 + dd[0][1] * dt, a2 + dd[0][2] * dt,  # (2), (3): Δw = ∫ Δẇ dt
-                c0 + dd[1][0] * dt, c1 + dd[1][1] * dt, c2 + dd[1][2] * dt]
+        # (5): Δẇ = b ẇ_λ + (1 − b) ẇ_x, written ẇ_x + b (ẇ_λ − ẇ_x); plus the feed-forward (11).
+        d0, d1, d2 = x0 + b0 * (w0 - x0) + e0, x1 + b0 * (w1 - x1) + e1, x2 + b0 * (w2 - x2) + e2
+        d3, d4, d5 = x3 + b1 * (w3 - x3) + e3, x4 + b1 * (w4 - x4) + e4, x5 + b1 * (w5 - x5) + e5
+        self.dw_dot = np.array([[d0, d1, d2], [d3, d4, d5]])
+        flat = [a0 + d0 * dt, a1 + d1 * dt, a2 + d2 * dt, c0 + d3 * dt, c1 + d4 * dt, c2 + d5 * dt]  # (2), (3)
         self._dw_flat[:] = flat
         lim_t, lim_z = p["hybrid.max_tilt"], p["hybrid.max_dz"]
         dw = self.dw

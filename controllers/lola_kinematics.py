@@ -24,9 +24,7 @@ def _rows(x):
     return x.tolist() if isinstance(x, np.ndarray) else x
 
 
-def _track(vel_d: list[float], pos_d: list[float], pos: list[float], gain: float) -> list[float]:
-    """ẇ_d + K (w_d − w) of a 3-vector, element by element."""
-    return [vd + gain * (pd - pa) for vd, pd, pa in zip(vel_d, pos_d, pos)]
+_ZERO3 = [0.0, 0.0, 0.0]
 
 
 class LolaKinematics:
@@ -83,13 +81,12 @@ class LolaKinematics:
         e_torso = pin.log3(oMf[self.torso_id].rotation).tolist()
         e_l = pin.log3(foot_R_d[0] @ tcp0.rotation.T).tolist()
         e_r = pin.log3(foot_R_d[1] @ tcp1.rotation.T).tolist()
-        v = _track(_rows(com_vel_d), _rows(com_d), d.com[0].tolist(), gain)
-        v += [-gain * e for e in e_torso]
-        v += _track(vl, pl, tcp0.translation.tolist(), gain)
-        v += [w + gain * e for w, e in zip(wl, e_l)]
-        v += _track(vr, pr, tcp1.translation.tolist(), gain)
-        v += [w + gain * e for w, e in zip(wr, e_r)]
-        self._v[:] = v
+        # All 18 rows as v_i = ẇ_d,i + K (w_d,i − w_i): an orientation row enters as (e − 0), the torso's as
+        # 0 + K (0 − e) = −K e (the same values; only the sign of a zero can differ).
+        vel_d = _rows(com_vel_d) + _ZERO3 + vl + wl + vr + wr
+        pos_d = _rows(com_d) + _ZERO3 + pl + e_l + pr + e_r
+        pos = d.com[0].tolist() + e_torso + tcp0.translation.tolist() + _ZERO3 + tcp1.translation.tolist() + _ZERO3
+        self._v[:] = [vd + gain * (wd - w) for vd, wd, w in zip(vel_d, pos_d, pos)]
         lu, piv, qd, info = lapack.dgesv(J, self._v)  # 2.7 us against 7 us for np.linalg.solve on 18x18
         if info != 0:
             raise np.linalg.LinAlgError(f"IK Jacobian singular (LAPACK dgesv info={info})")
