@@ -65,13 +65,14 @@ class LolaKinematics:
         """
         m, d = self.model, self.data_ik
         pin.jacobianCenterOfMass(m, d, q, False)  # FK, CoM, Jcom and the joint Jacobians data.J (as task_state)
-        pin.updateFramePlacements(m, d)
-        oMf = d.oMf
+        # getFrameJacobian first stores the frame's placement data.oMf[i] = oMi[parent] * placement, the product
+        # updateFramePlacements would compute: only the three frames used here, of the model's 44, are updated.
         J = self._J
         J[0:3] = d.Jcom
         J[3:6] = pin.getFrameJacobian(m, d, self.torso_id, pin.LOCAL_WORLD_ALIGNED)[3:]
         J[6:12] = pin.getFrameJacobian(m, d, self.tcp_ids[0], pin.LOCAL_WORLD_ALIGNED)
         J[12:18] = pin.getFrameJacobian(m, d, self.tcp_ids[1], pin.LOCAL_WORLD_ALIGNED)
+        oMf = d.oMf
         tcp0, tcp1 = oMf[self.tcp_ids[0]], oMf[self.tcp_ids[1]]
         # Task velocities v = ẇ_mod + K_ik (w_mod − w(q)), in Python floats (3-vectors), rows [CoM, torso ω,
         # ṗ and ω of each TCP]. Upright torso, R_d = I: the world-frame error R log3(R^T) equals −log3(R) (R maps
