@@ -91,7 +91,7 @@ class HybridControl:
         # (5): Δẇ = b ẇ_λ + (1 − b) ẇ_x, written ẇ_x + b (ẇ_λ − ẇ_x); plus the feed-forward (11).
         d0, d1, d2 = x0 + b0 * (w0 - x0) + e0, x1 + b0 * (w1 - x1) + e1, x2 + b0 * (w2 - x2) + e2
         d3, d4, d5 = x3 + b1 * (w3 - x3) + e3, x4 + b1 * (w4 - x4) + e4, x5 + b1 * (w5 - x5) + e5
-        self.dw_dot = np.array([[d0, d1, d2], [d3, d4, d5]])
+        self.dw_dot = np.array([[d0, d1, d2], [d3, d4, d5]])  # a new array every tick (signals keep it)
         flat = [a0 + d0 * dt, a1 + d1 * dt, a2 + d2 * dt, c0 + d3 * dt, c1 + d4 * dt, c2 + d5 * dt]  # (2), (3)
         self._dw_flat[:] = flat
         lim_t, lim_z = p["hybrid.max_tilt"], p["hybrid.max_dz"]

@@ -131,23 +131,23 @@ class LolaController:
                                 self.sole_half).lambda_d_torso
         return out
 
-    # Columns of `_plan_rows`: what a tick reads from the plan, as one (n, 36) float array (one tolist a tick).
+    # Columns of `_plan_rows`: what a tick reads from the plan, as one (n, 38) float array (one tolist a tick).
     _ROW_CONTACT, _ROW_SWING, _ROW_WINDOW, _ROW_WDOT, _ROW_RHO, _ROW_COM, _ROW_TCP, _ROW_F, _ROW_T = (
         0, 2, 3, 4, 6, 8, 11, 15, 18)
-    _ROW_COM_VEL, _ROW_FOOT_POS, _ROW_FOOT_VEL = 21, 24, 30
+    _ROW_COM_VEL, _ROW_FOOT_POS, _ROW_FOOT_VEL, _ROW_STEP, _ROW_DS = 21, 24, 30, 36, 37
 
     def _pack_plan(self) -> np.ndarray:
-        """The plan samples a tick needs, packed per sample k (n, 36), in the column order of the `_ROW_*` indices:
+        """The plan samples a tick needs, packed per sample k (n, 38), in the column order of the `_ROW_*` indices:
         contact (2), swing foot, early-contact window (swing foot in the air, DS not begun: swing_s > 0.1),
         ż_id of each foot relative to the CoM (2), ρ (2), CoM (3), TCP xy (4), F_id (3), T_id (3), CoM velocity (3),
-        TCP positions (2 x 3) and velocities (2 x 3)."""
+        TCP positions (2 x 3) and velocities (2 x 3), step index, double support."""
         pat = self.pattern
         F, T = pat.ideal_wrench(slice(None))  # a slice indexes every sample
         n = pat.n
         return np.column_stack([pat.contact, pat.swing, pat.swing_s > 0.1,
                                 pat.foot_vel[:, :, 2] - pat.com_vel[:, 2:3], pat.rho, pat.com,
                                 pat.foot_pos[:, :, :2].reshape(n, 4), F, T, pat.com_vel,
-                                pat.foot_pos.reshape(n, 6), pat.foot_vel.reshape(n, 6)]).astype(float)
+                                pat.foot_pos.reshape(n, 6), pat.foot_vel.reshape(n, 6), pat.step, pat.ds]).astype(float)
 
     def initial_configuration(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(base position, base quaternion w-x-y-z, joints) of the planned start pose, for the simulator."""
@@ -328,28 +328,30 @@ class LolaController:
                                          self.dt, p["ik.gain"])
 
         stop = self._fall_check(s, max(heights))
-        self._record(s, k, lam_d, lam, rho_d, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing)
+        self._record(s, k, row, lam_d, lam, rho_d, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing)
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
 
-    def _record(self, s, k, lam_d, lam, rho, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing) -> None:
-        """Expose this tick's intermediate values as named signals (references, no copies of big data)."""
-        pat, est = self.pattern, (self.partial[0].estimator.out, self.partial[1].estimator.out)
+    def _record(self, s, k, row, lam_d, lam, rho, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing) -> None:
+        """Expose this tick's intermediate values as named signals (references, no copies of big data).
+
+        Arrays that a later tick writes into (Δw, Δẇ_ec) are copied; the others are new every tick (dw_dot too:
+        HybridControl.step builds a new Δẇ each tick)."""
+        (p0, p1), (e0, e1), ca = self.partial, self.early, self.com_accel
+        est = (p0.estimator.out, p1.estimator.out)
         self.signals = {
             "t": s.t, "k": k, "incl": s.incl, "incl_rate": s.incl_rate, "incl_desired": self._zero2,
             "lambda_d": lam_d, "lambda": lam, "force_error": self.hybrid.force_error, "rho": rho, "b": b,
-            "dw": dw.copy(), "dw_dot": dw_dot.copy(), "dw_ec": dw_ec.copy(), "delta_T_com": dT,
+            "dw": dw.copy(), "dw_dot": dw_dot, "dw_ec": dw_ec.copy(), "delta_T_com": dT,
             "cop_desired": cop_desired, "V": V,
-            "V_raw": (self.partial[0].model.out.v_f_raw, self.partial[1].model.out.v_f_raw),
+            "V_raw": (p0.model.out.v_f_raw, p1.model.out.v_f_raw),
             "pads_raw": s.pads, "code_raw": (est[0].raw_code, est[1].raw_code),
             "code_enh": (est[0].enhanced_code, est[1].enhanced_code),
-            "cop_foot": (self.partial[0].cop.out.cop_foot_xy, self.partial[1].cop.out.cop_foot_xy),
+            "cop_foot": (p0.cop.out.cop_foot_xy, p1.cop.out.cop_foot_xy),
             "boundaries": (est[0].boundary_segments, est[1].boundary_segments),
-            "a_ec": (self.early[0].a_ec, self.early[1].a_ec),
-            "ec_detected": (self.early[0].detected, self.early[1].detected),
-            "a_contact": (self.com_accel.a_l, self.com_accel.a_r),
-            "ddz_c": self.com_accel.ddz_c, "ddz_c_h": self.com_accel.ddz_c_h,
-            "com_height": self.com_height, "com_height_ref": float(pat.com[k, 2]),
-            "step": int(pat.step[k]), "swing": swing, "ds": bool(pat.ds[k]), "status": self.status,
+            "a_ec": (e0.a_ec, e1.a_ec), "ec_detected": (e0.detected, e1.detected), "a_contact": (ca.a_l, ca.a_r),
+            "ddz_c": ca.ddz_c, "ddz_c_h": ca.ddz_c_h,
+            "com_height": self.com_height, "com_height_ref": row[self._ROW_COM + 2],
+            "step": int(row[self._ROW_STEP]), "swing": swing, "ds": row[self._ROW_DS] != 0.0, "status": self.status,
         }
 
     def _com_height_error(self, heights: list[float], rho: np.ndarray, z_ref: float) -> tuple[float, float]:
@@ -366,7 +368,8 @@ class LolaController:
         if self.status == "fell":
             return True
         p = self.params.values
-        incl_deg = math.degrees(max(abs(s.incl[0]), abs(s.incl[1])))
+        incl_x, incl_y = s.incl.tolist()
+        incl_deg = math.degrees(max(abs(incl_x), abs(incl_y)))
         reason = ""
         if incl_deg > p["safety.max_incl_deg"]:
             reason = f"torso inclination {incl_deg:.1f} deg > {p['safety.max_incl_deg']:g} deg"

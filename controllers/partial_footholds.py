@@ -298,7 +298,7 @@ class ContactModelFilter:
         self.layout, self.c_z = layout or PadLayout.default(), float(c_z)
         self.v_full = v_full(self.layout, self.c_z)
         self._lpf = LowPass2(T, dt, shape=(3, 3), initial=self.v_full)
-        self._cache: dict[tuple[int, float], tuple[ContactGeometry, np.ndarray]] = {}
+        self._cache: dict[tuple[int, float], tuple[ContactGeometry, np.ndarray, float]] = {}  # + max |V_f,r|
         self._settled_code: tuple[int, float] | None = None
         self.reset()
 
@@ -318,14 +318,14 @@ class ContactModelFilter:
         if hit is None:
             g = contact_geometry(code_to_pads(enhanced_code), self.layout)  # 0 -> full contact
             v_raw = self.v_full if enhanced_code in (0, 15) else inverse_stiffness_closed_form(g, self.c_z)
-            hit = self._cache[key] = (g, v_raw)
-        g, v_raw = hit
+            hit = self._cache[key] = (g, v_raw, float(np.abs(v_raw).max()))
+        g, v_raw, v_raw_max = hit
         if self._settled_code == key:  # input unchanged and the filter at rest on it: output is v_raw
             if self.out.v_f is not v_raw:
                 self.out = ContactModelOutput(g, v_raw, v_raw)
             return self.out
-        y = self._lpf(v_raw).copy()
-        if float(np.abs(y - v_raw).max()) <= 1e-12 * float(np.abs(v_raw).max()):
+        y = self._lpf(v_raw)  # a new array every call: the filter never writes into an output it handed out
+        if float(np.abs(y - v_raw).max()) <= 1e-12 * v_raw_max:
             self._lpf.reset(v_raw)
             self._settled_code = key
         else:
