@@ -42,6 +42,11 @@ class LolaKinematics:
         self.torso_id = self.model.getFrameId("torso")
         self.mass = float(sum(i.mass for i in self.model.inertias))
         self._J = np.zeros((18, 18))
+        # The torso frame is the free-flyer root joint's own frame: its LOCAL_WORLD_ALIGNED angular Jacobian is
+        # [0 R_torso 0] (checked bit for bit against getFrameJacobian), so ik_step writes only R_torso into J[3:6].
+        torso = self.model.frames[self.torso_id]
+        self._torso_is_root = (torso.parentJoint == 1 and torso.placement.isIdentity()
+                               and self.model.joints[1].shortname() == "JointModelFreeFlyer")
         self._v = np.zeros(18)
         self._q_meas = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], np.zeros(12)])  # torso at the origin
 
@@ -66,10 +71,15 @@ class LolaKinematics:
         m, d = self.model, self.data_ik
         pin.jacobianCenterOfMass(m, d, q, False)  # FK, CoM, Jcom and the joint Jacobians data.J (as task_state)
         # getFrameJacobian first stores the frame's placement data.oMf[i] = oMi[parent] * placement, the product
-        # updateFramePlacements would compute: only the three frames used here, of the model's 44, are updated.
+        # updateFramePlacements would compute: only the frames used here, of the model's 44, are updated.
         J = self._J
         J[0:3] = d.Jcom
-        J[3:6] = pin.getFrameJacobian(m, d, self.torso_id, pin.LOCAL_WORLD_ALIGNED)[3:]
+        if self._torso_is_root:
+            R_torso = d.oMi[1].rotation
+            J[3:6, 3:6] = R_torso  # the rest of J[3:6] stays zero
+        else:
+            J[3:6] = pin.getFrameJacobian(m, d, self.torso_id, pin.LOCAL_WORLD_ALIGNED)[3:]
+            R_torso = d.oMf[self.torso_id].rotation
         J[6:12] = pin.getFrameJacobian(m, d, self.tcp_ids[0], pin.LOCAL_WORLD_ALIGNED)
         J[12:18] = pin.getFrameJacobian(m, d, self.tcp_ids[1], pin.LOCAL_WORLD_ALIGNED)
         oMf = d.oMf
@@ -79,7 +89,7 @@ class LolaKinematics:
         # its own axis to itself). Feet: the world-frame orientation error R log3(R^T R_d) = log3(R_d R^T)
         # (conjugation by R), one product less.
         (pl, pr), (vl, vr), (wl, wr) = _rows(foot_pos_d), _rows(foot_vel_d), _rows(foot_omega_d)
-        e_torso = pin.log3(oMf[self.torso_id].rotation).tolist()
+        e_torso = pin.log3(R_torso).tolist()
         e_l = pin.log3(foot_R_d[0] @ tcp0.rotation.T).tolist()
         e_r = pin.log3(foot_R_d[1] @ tcp1.rotation.T).tolist()
         # All 18 rows as v_i = ẇ_d,i + K (w_d,i − w_i): an orientation row enters as (e − 0), the torso's as
