@@ -84,7 +84,7 @@ class LolaSim:
         self._qd_slice = _as_slice(self.vadr)
         self._act_slice = _as_slice(self.act)
         d = self.data  # views on the MjData buffers (valid for its lifetime), for read() and step()
-        self._qacc, self._qpos, self._qvel, self._sd = d.qacc, d.qpos, d.qvel, d.sensordata
+        self._qacc, self._qpos, self._qvel, self._sd, self._ctrl = d.qacc, d.qpos, d.qvel, d.sensordata, d.ctrl
         self.dt = float(m.opt.timestep)
 
     def replace_model(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -125,7 +125,7 @@ class LolaSim:
         )
 
     def apply(self, q_des: np.ndarray) -> None:
-        self.data.ctrl[self._act_slice] = q_des
+        self._ctrl[self._act_slice] = q_des
 
     def step(self) -> None:
         mujoco.mj_step(self.model, self.data)

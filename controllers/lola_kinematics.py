@@ -123,5 +123,5 @@ class LolaKinematics:
         q[7:] = joints
         com = pin.centerOfMass(m, d, q, False)
         # updateFramePlacement returns the placement it just stored, i.e. d.oMf[i] (a reference, as before).
-        return ([pin.updateFramePlacement(m, d, i) for i in self.tcp_ids],
-                [pin.updateFramePlacement(m, d, i) for i in self.ft_ids], com.copy())
+        upd, (t0, t1), (f0, f1) = pin.updateFramePlacement, self.tcp_ids, self.ft_ids
+        return [upd(m, d, t0), upd(m, d, t1)], [upd(m, d, f0), upd(m, d, f1)], com.copy()
