@@ -17,6 +17,7 @@ by the margin d into the open side; the CoP must cross it to close pads:
 """
 from __future__ import annotations
 
+import math
 from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
@@ -197,7 +198,7 @@ def enhance_by_cop(code: int, cop: np.ndarray, layout: PadLayout, margin_d: floa
     if code == 0 or code == 15:
         return code
     cop = np.asarray(cop, dtype=float)
-    if not np.all(np.isfinite(cop)):
+    if not all(math.isfinite(c) for c in cop.ravel().tolist()):
         return code
     # The rules of one state close disjoint pads, so their sum is the union of their bits.
     while (new := code | sum(b.closes for b in boundaries(code, layout, margin_d) if b.crossed(cop))) != code:
@@ -237,8 +238,8 @@ class ContactEstimator:
 
     def reset(self) -> None:
         """Swing state: nothing closed, closing delay armed."""
-        self._ticks_closed = np.zeros(4, dtype=int)  # consecutive closed ticks; n + 1 = persisted n dt
-        self._any_ticks = False  # self._ticks_closed.any(), kept as a bool
+        self._ticks_closed = [0, 0, 0, 0]  # consecutive closed ticks per pad; n + 1 = persisted n dt
+        self._any_ticks = False  # any(self._ticks_closed), kept as a bool
         self._first_contact, self._enhanced = False, 0
         self.out = EstimatorOutput(0, 0, 0, False, [], np.full(2, np.nan))
 
@@ -269,9 +270,10 @@ class ContactEstimator:
                                            o.boundaries, cop_xy)
             return self.out
         cop = _NAN2 if cop_xy is None else np.asarray(cop_xy, dtype=float)
-        self._ticks_closed = np.where(raw, self._ticks_closed + 1, 0)
+        self._ticks_closed = ticks = [n + 1 if c else 0 for n, c in zip(self._ticks_closed, (b0, b1, b2, b3))]
         self._any_ticks = raw_code != 0
-        self._first_contact |= bool(np.any(self._ticks_closed - 1 >= round(self.dt_c / self.dt)))
+        n_c = round(self.dt_c / self.dt)
+        self._first_contact |= any(n - 1 >= n_c for n in ticks)
         if self._first_contact:
             self._enhanced |= raw_code
         before = self._enhanced
