@@ -130,7 +130,8 @@ class LolaSim:
     def step(self) -> None:
         mujoco.mj_step(self.model, self.data)
         qa, qp = self._qacc, self._qpos
-        if not (math.isfinite(qa @ qa) and math.isfinite(qp @ qp)):  # NaN or Inf anywhere
+        # NaN or Inf anywhere; np.vdot is the same BLAS ddot as qa @ qa at under half the call cost.
+        if not (math.isfinite(np.vdot(qa, qa)) and math.isfinite(np.vdot(qp, qp))):
             raise SimDiverged(f"simulation state became non-finite at t={self.data.time:.3f} s")
 
     # ----- ground truth for metrics (never passed to the controller) --------------------------------

@@ -101,15 +101,17 @@ class ComAcceleration:
             raise ValueError(f"dt must be > 0, got {dt}")
         self.dt = float(dt)
         self._p = resolve_params(params, PARAMS)
+        self._enabled = self._p["com_accel.enabled"] >= 0.5  # derived once per parameter update
         self.reset()
 
     def update_params(self, params: Mapping[str, float]) -> None:
         """Re-read the parameters; they apply from the next `step`."""
         self._p = resolve_params(params, PARAMS)
+        self._enabled = self._p["com_accel.enabled"] >= 0.5
 
     @property
     def enabled(self) -> bool:
-        return self._p["com_accel.enabled"] >= 0.5
+        return self._enabled
 
     def reset(self) -> None:
         """No contact, integrator at zero."""
@@ -132,7 +134,7 @@ class ComAcceleration:
             Δẇ_f,λ,3 of (26) for the left and right foot in [m/s].
         """
         p = self._p
-        if not self.enabled:
+        if not self._enabled:
             self.reset()
             return ComAccelerationOutput(0.0, 0.0)
         step = self.dt / p["com_accel.dt_ramp"]  # max|ȧ| dt = dt / 0.02 s

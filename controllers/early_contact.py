@@ -112,6 +112,7 @@ class EarlyContact:
         """
         self.dt = float(dt)
         self._p = resolve_params(params, PARAMS)
+        self._enabled = self._p["early_contact.enabled"] >= 0.5  # derived once per parameter update
         self._lpf = LowPass2(self._p["early_contact.T_ff"], self.dt, shape=(3,))
         self._prev_window = False
         self._idle = True
@@ -125,10 +126,11 @@ class EarlyContact:
         if new["early_contact.T_ff"] != self._p["early_contact.T_ff"]:
             self._lpf = LowPass2(new["early_contact.T_ff"], self.dt, shape=(3,), initial=self._lpf.y)
         self._p = new
+        self._enabled = new["early_contact.enabled"] >= 0.5
 
     @property
     def enabled(self) -> bool:
-        return self._p["early_contact.enabled"] >= 0.5
+        return self._enabled
 
     def _new_swing(self) -> None:
         """Forget the last early contact: one early contact per swing."""
@@ -166,7 +168,7 @@ class EarlyContact:
         self._prev_window = bool(in_window)
         w_id = w_dot_id_sel if isinstance(w_dot_id_sel, np.ndarray) and w_dot_id_sel.shape == (3,) and \
             w_dot_id_sel.dtype == float else np.asarray(w_dot_id_sel, dtype=float).reshape(3)
-        if not self.enabled:  # reference behaviour
+        if not self._enabled:  # reference behaviour
             self._lpf.reset(0.0)
             self._new_swing()
             self.b_f, self.rho_f = float(b_planned), float(rho_planned)
