@@ -255,7 +255,7 @@ class LolaController:
         # Early contacts (section "Early contacts"): detection, a_ec, b_f and load modification, (12).
         b = self.planned_blend(k)
         rho = row[self._ROW_RHO:self._ROW_RHO + 2]
-        pads = s.pads
+        pads = s.pads.tolist()  # [[4 x bool], [4 x bool]]
         dw_ec, w_dot_id = self._dw_ec, self._w_dot_id
         for f in range(2):
             ec = self.early[f]
@@ -307,8 +307,7 @@ class LolaController:
                 V[f] = control_matrix(V_f, V_full[f], p["partial.g_p"])
 
         # Contact forces through CoM acceleration (23)-(26), added to ẇ_f,λ of (8).
-        pads_l, pads_r = pads.tolist()
-        ca = self.com_accel.step(Fz0 - lam_rows[0][2], Fz1 - lam_rows[1][2], any(pads_l), any(pads_r), z_err, zd_err)
+        ca = self.com_accel.step(Fz0 - lam_rows[0][2], Fz1 - lam_rows[1][2], any(pads[0]), any(pads[1]), z_err, zd_err)
         extra_lambda = self._extra_lambda
         extra_lambda[0, 2], extra_lambda[1, 2] = ca.dw_l3, ca.dw_r3
 
@@ -319,8 +318,10 @@ class LolaController:
         # w_mod = w_id + Δw (2) -> task-space targets -> velocity IK: z and ż of each TCP, the tilt (4) as R and ω.
         dwl, ddl = dw.tolist(), dw_dot.tolist()
         fp, fv = self._ROW_FOOT_POS, self._ROW_FOOT_VEL
-        foot_pos = [[row[fp], row[fp + 1], row[fp + 2] + dwl[0][2]], [row[fp + 3], row[fp + 4], row[fp + 5] + dwl[1][2]]]
-        foot_vel = [[row[fv], row[fv + 1], row[fv + 2] + ddl[0][2]], [row[fv + 3], row[fv + 4], row[fv + 5] + ddl[1][2]]]
+        foot_pos = [[row[fp], row[fp + 1], row[fp + 2] + dwl[0][2]],
+                    [row[fp + 3], row[fp + 4], row[fp + 5] + dwl[1][2]]]
+        foot_vel = [[row[fv], row[fv + 1], row[fv + 2] + ddl[0][2]],
+                    [row[fv + 3], row[fv + 4], row[fv + 5] + ddl[1][2]]]
         omega = [[ddl[0][0], ddl[0][1], 0.0], [ddl[1][0], ddl[1][1], 0.0]]
         foot_R = foot_rotations(dwl)
         cv = self._ROW_COM_VEL

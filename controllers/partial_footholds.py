@@ -250,11 +250,16 @@ class ContactEstimator:
             raw_closed: four raw pad switch states. in_swing: the foot is in its planned swing phase.
             cop_xy: foot CoP in [m] from the CopCalculator; None or NaN when inactive.
         """
-        raw = raw_closed if isinstance(raw_closed, np.ndarray) and raw_closed.dtype == bool else \
-            np.asarray(raw_closed, dtype=bool)
-        if raw.shape != (4,):
-            raise ValueError(f"expected 4 pad states, got {raw.shape}")
-        b0, b1, b2, b3 = raw.tolist()
+        if isinstance(raw_closed, np.ndarray):
+            raw = raw_closed if raw_closed.dtype == bool else raw_closed.astype(bool)
+            if raw.shape != (4,):
+                raise ValueError(f"expected 4 pad states, got {raw.shape}")
+            b0, b1, b2, b3 = raw.tolist()
+        else:  # a sequence of four truth values (the controller passes Python lists)
+            closed = [bool(c) for c in raw_closed]
+            if len(closed) != 4:
+                raise ValueError(f"expected 4 pad states, got {(len(closed),)}")
+            b0, b1, b2, b3 = closed
         raw_code = int(b0) | int(b1) << 1 | int(b2) << 2 | int(b3) << 3
         if in_swing:
             if self._first_contact or self._enhanced or self._any_ticks:
