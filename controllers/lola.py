@@ -144,10 +144,12 @@ class LolaController:
         pat = self.pattern
         F, T = pat.ideal_wrench(slice(None))  # a slice indexes every sample
         n = pat.n
-        return np.column_stack([pat.contact, pat.swing, pat.swing_s > 0.1,
+        rows = np.column_stack([pat.contact, pat.swing, pat.swing_s > 0.1,
                                 pat.foot_vel[:, :, 2] - pat.com_vel[:, 2:3], pat.rho, pat.com,
                                 pat.foot_pos[:, :, :2].reshape(n, 4), F, T, pat.com_vel,
                                 pat.foot_pos.reshape(n, 6), pat.foot_vel.reshape(n, 6), pat.step, pat.ds]).astype(float)
+        assert rows.shape == (n, self._ROW_DS + 1), rows.shape  # the _ROW_* indices match the columns
+        return rows
 
     def initial_configuration(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(base position, base quaternion w-x-y-z, joints) of the planned start pose, for the simulator."""
@@ -270,7 +272,7 @@ class LolaController:
         # Balance control (1) and force distribution.
         dTx, dTy = balance_torque_scalars(p, incl_x, incl_y, *s.incl_rate.tolist())  # (1)
         dT = np.array([dTx, dTy, 0.0])
-        z_err, zd_err = self._com_height_error(heights, rho, row[self._ROW_COM + 2])
+        z_err, zd_err = self._com_height_error(heights, np.array(rho), row[self._ROW_COM + 2])  # its signature
         Fz_mod = Fz
         if not p["com_accel.enabled"]:
             Fz_mod = Fz + height_force(p, z_err, zd_err)
