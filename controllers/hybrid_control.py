@@ -86,7 +86,8 @@ class HybridControl:
         wx = ((a0 * -kx, a1 * -kx, a2 * -kx + kx * c2), (c0 * -kx, c1 * -kx, c2 * -kx + kx * a2))
         x0, x1, x2, x3, x4, x5 = wx[0] + wx[1]
         (w0, w1, w2), (w3, w4, w5) = wdl.tolist()
-        (e0, e1, e2), (e3, e4, e5) = ((0.0,) * 3,) * 2 if extra is None else extra.tolist()
+        # No feed-forward: add −0.0, the exact additive identity (x + −0.0 == x bit for bit, also for x = −0.0).
+        (e0, e1, e2), (e3, e4, e5) = ((-0.0,) * 3,) * 2 if extra is None else extra.tolist()
         b0, b1 = b.tolist()
         # (5): Δẇ = b ẇ_λ + (1 − b) ẇ_x, written ẇ_x + b (ẇ_λ − ẇ_x); plus the feed-forward (11).
         d0, d1, d2 = x0 + b0 * (w0 - x0) + e0, x1 + b0 * (w1 - x1) + e1, x2 + b0 * (w2 - x2) + e2
