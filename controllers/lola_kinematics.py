@@ -24,7 +24,7 @@ def _rows(x):
     return x.tolist() if isinstance(x, np.ndarray) else x
 
 
-_ZERO3 = [0.0, 0.0, 0.0]
+_ZERO3, _NEG_ZERO3 = [0.0, 0.0, 0.0], [-0.0, -0.0, -0.0]
 
 
 class LolaKinematics:
@@ -92,10 +92,10 @@ class LolaKinematics:
         e_torso = pin.log3(R_torso).tolist()
         e_l = pin.log3(foot_R_d[0] @ tcp0.rotation.T).tolist()
         e_r = pin.log3(foot_R_d[1] @ tcp1.rotation.T).tolist()
-        # All 18 rows as v_i = ẇ_d,i + K (w_d,i − w_i): an orientation row enters as (e − 0), the torso's as
-        # 0 + K (0 − e) = −K e (the same values; only the sign of a zero can differ).
-        vel_d = _rows(com_vel_d) + _ZERO3 + vl + wl + vr + wr
-        pos_d = _rows(com_d) + _ZERO3 + pl + e_l + pr + e_r
+        # All 18 rows as v_i = ẇ_d,i + K (w_d,i − w_i): a foot orientation row enters as (e − 0) = e, the torso's
+        # as −0 + K (−0 − e) = −K e, bit for bit (−0.0 is the exact additive identity, −0.0 − e the exact −e).
+        vel_d = _rows(com_vel_d) + _NEG_ZERO3 + vl + wl + vr + wr
+        pos_d = _rows(com_d) + _NEG_ZERO3 + pl + e_l + pr + e_r
         pos = d.com[0].tolist() + e_torso + tcp0.translation.tolist() + _ZERO3 + tcp1.translation.tolist() + _ZERO3
         self._v[:] = [vd + gain * (wd - w) for vd, wd, w in zip(vel_d, pos_d, pos)]
         lu, piv, qd, info = lapack.dgesv(J, self._v)  # 2.7 us against 7 us for np.linalg.solve on 18x18
