@@ -183,6 +183,33 @@ register(Scenario(
     terrain=single_board, metrics=ImpactTracker, layout="step_down"))
 
 
+def platform(values: dict, pattern) -> Terrain:
+    """A platform under the start and the first steps, ending `platform.gap` behind planned step
+    `platform.step`, which lands on the floor: a step-down (late contact) with no step-up before it."""
+    step, h = int(values["platform.step"]), values["platform.height"]
+    if not 1 <= step < len(pattern.footsteps):
+        raise ValueError(f"platform.step {step} is not a planned step (1..{len(pattern.footsteps) - 1})")
+    x_end = float(pattern.footsteps[step, 0]) - values["platform.gap"]
+    x_start = float(pattern.footsteps[:, 0].min()) - 0.5
+    t = Terrain(start_height=h)
+    t.add(Board(x=(x_start + x_end) / 2, y=0.0, length=x_end - x_start, width=1.0, height=h, name="platform"))
+    return t
+
+
+# Diagnostic, not in the paper: the late contact of step_down without the early contact and the CoM-height
+# transient of stepping up first. The walk starts settled on an undetected platform and steps off it.
+register(Scenario(
+    "step_off", "lola", "start on an undetected platform and step off it (late contact only)", "Fig. 16 (diagnostic)",
+    params=(Param("platform.height", 0.02, 0.005, 0.08, "m", "", "", SEC, "platform height (undetected)"),
+            Param("platform.step", 8, 1, 30, "1", "", "", SEC, "first planned step (0-based) on the floor",
+                  kind="int"),
+            Param("platform.gap", 0.2, 0.12, 0.4, "m", "", "", SEC,
+                  "platform edge behind that step's planned touchdown (> half a sole: the foot lands clear)")),
+    overrides={"pattern.n_steps": 12},
+    variants={"ref": {**ALL_METHODS_ON, "com_accel.enabled": 0.0}, "new": ALL_METHODS_ON},
+    terrain=platform, layout="step_down"))
+
+
 def uneven_plate(values: dict, pattern) -> Terrain:
     """Fig. 1: an irregular plate, tiles of random height in [0, height variation], seeded."""
     rng = np.random.default_rng(int(values["plate.seed"]))

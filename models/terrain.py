@@ -73,9 +73,16 @@ class Board:
 
 @dataclass
 class Terrain:
-    """A list of boards. `spec()` builds the scene spec with them."""
+    """A list of boards. `spec()` builds the scene spec with them.
+
+    Attributes:
+        boards: the boards, world frame.
+        start_height: height of the ground under the start pose in [m] (a platform the walk starts on); the
+            session raises the robot's initial pose by it. The controller is not told.
+    """
 
     boards: list[Board] = field(default_factory=list)
+    start_height: float = 0.0
 
     def add(self, board: Board) -> Board:
         board.validate()

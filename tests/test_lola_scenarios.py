@@ -49,3 +49,19 @@ def test_partial_foothold_estimator_sees_heel_only_contact():
     codes_enh = tr["code"][after, 1, 1]
     assert (codes_enh == 12).any() or (codes_enh & 12 == 12).any()  # rear pads (heel) in the enhanced state
     assert not np.all(codes_enh == 15)
+
+
+def test_step_off_starts_settled_on_the_platform():
+    """step_off (diagnostic): the robot starts standing on the undetected platform, all pads closed, and the
+    platform ends `platform.gap` behind the planned touchdown of `platform.step` (that foot lands on the floor)."""
+    s = LolaSession("step_off", "new", {"platform.height": 0.03}, duration=0.6)
+    r = s.run()
+    assert r["status"] == "ok"
+    assert s.sensors.pads.all()
+    m, d = s.sim.model, s.sim.data
+    for site in ("l_tcp", "r_tcp"):
+        assert d.site_xpos[m.site(site).id][2] == pytest.approx(0.03, abs=0.004)
+    (b,) = s.terrain.boards
+    step_x = float(s.pattern.footsteps[int(s.params["platform.step"]), 0])
+    assert b.x + b.length / 2 == pytest.approx(step_x - s.params["platform.gap"])
+    assert s.terrain.start_height == 0.03
