@@ -1,5 +1,5 @@
 """`footlab`: the command line, built with tyro. Subcommands: run, params, scenarios, bench, serve, reproduce,
-replay. Bad input (unknown key, value out of range, corrupt file) exits non-zero with one line on stderr."""
+replay, trace. Bad input (unknown key, value out of range, corrupt file) exits non-zero with one line on stderr."""
 from __future__ import annotations
 
 import json
@@ -106,6 +106,28 @@ class Reproduce:
 
 
 @dataclass
+class Trace:
+    """Why did a step fail? A tick table of the controller's signals around the fall, and a short diagnosis."""
+
+    robot: Robot = "lola"
+    scenario: str = "step_down"
+    variant: str | None = None
+    set: list[str] = field(default_factory=list)
+    """KEY=VALUE overrides of robot or scenario parameters."""
+    duration: float | None = None
+    start: float | None = None
+    """window start [s] (default: 1 s before the fall, or before the end)."""
+    end: float | None = None
+    """window end [s] (default: the fall, or the end)."""
+    every_ms: float = 10.0
+    """table row spacing in [ms] of simulated time."""
+    csv: str | None = None
+    """also write the table to this CSV file."""
+    json: bool = False
+    seed: int = 0
+
+
+@dataclass
 class Replay:
     """Open a recording for scrubbing."""
 
@@ -122,6 +144,7 @@ Command = Union[
     Annotated[Serve, tyro.conf.subcommand("serve")],
     Annotated[Reproduce, tyro.conf.subcommand("reproduce")],
     Annotated[Replay, tyro.conf.subcommand("replay")],
+    Annotated[Trace, tyro.conf.subcommand("trace")],
 ]
 
 

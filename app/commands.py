@@ -32,6 +32,10 @@ def dispatch(cmd) -> int:
         from app import replay
 
         return replay.main(cmd)
+    if isinstance(cmd, cli.Trace):
+        from app import trace
+
+        return trace.main(cmd)
     raise cli.CliError(f"unknown command {cmd!r}")
 
 

@@ -1,0 +1,219 @@
+"""`footlab trace`: why did that step fail? A tick table of what LOLA's controller measured and computed around
+the fall (or any window), and a short diagnosis read off the same run.
+
+The table samples the controller's own signals (the named record of `LolaController.step`) every `every_ms`:
+planned phase, pad switches, measured and desired normal forces and foot torques, the hybrid controller's
+modifications Δw, the blending factors b_f, torso inclination and CoM height. The diagnosis lists, over the
+whole run, the late contacts (a planned touchdown whose foot carries < 100 N for longer than 30 ms), the early
+contacts the detector saw, and, for the last 0.5 s before a fall, how often the stance foot's torque demand
+sat at the sole limit (ankle saturation) and how few pads carried it. Nothing here changes the run: the same
+session as `footlab run`, observed after each tick.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+LATE_CONTACT_FORCE_N = 100.0  # a foot carries its load once F_z exceeds this
+LATE_CONTACT_MIN_S = 0.03  # shorter delays are ordinary timing noise
+SATURATION_FRAC = 0.95  # |T_d| at >= 95 % of the sole limit counts as saturated
+DIAG_WINDOW_S = 0.5  # the part of the run before a fall that the saturation figures cover
+
+
+@dataclass(frozen=True)
+class Column:
+    """One table column: header, printf format, and how to read it from (session, signals)."""
+
+    name: str
+    fmt: str
+    get: Callable[[object, dict], float]
+
+
+def _foot_cols(f: int, tag: str) -> list[Column]:
+    return [
+        Column(f"pads{tag}", "{:>5s}", lambda s, g: "".join("x" if c else "." for c in g["pads_raw"][f])),
+        Column(f"Fz{tag}", "{:6.0f}", lambda s, g: g["lambda"][f][2]),
+        Column(f"Fzd{tag}", "{:6.0f}", lambda s, g: g["lambda_d"][f][2]),
+        Column(f"Tx{tag}", "{:5.0f}", lambda s, g: g["lambda"][f][0]),
+        Column(f"Txd{tag}", "{:5.0f}", lambda s, g: g["lambda_d"][f][0]),
+        Column(f"Ty{tag}", "{:5.0f}", lambda s, g: g["lambda"][f][1]),
+        Column(f"Tyd{tag}", "{:5.0f}", lambda s, g: g["lambda_d"][f][1]),
+        Column(f"dwz{tag}", "{:7.3f}", lambda s, g: g["dw"][f][2]),
+        Column(f"dwx{tag}", "{:6.3f}", lambda s, g: g["dw"][f][0]),
+        Column(f"dwy{tag}", "{:6.3f}", lambda s, g: g["dw"][f][1]),
+        Column(f"b{tag}", "{:4.2f}", lambda s, g: g["b"][f]),
+    ]
+
+
+COLUMNS: list[Column] = [
+    Column("t", "{:7.3f}", lambda s, g: g["t"]),
+    Column("phase", "{:>5s}", lambda s, g: "DS" if g["ds"] else ("swL" if g["swing"] == 0 else "swR")),
+    *_foot_cols(0, "L"),
+    *_foot_cols(1, "R"),
+    Column("incx", "{:6.2f}", lambda s, g: math.degrees(g["incl"][0])),
+    Column("incy", "{:6.2f}", lambda s, g: math.degrees(g["incl"][1])),
+    Column("zc", "{:6.3f}", lambda s, g: g["com_height"]),
+    Column("ddzc", "{:6.2f}", lambda s, g: g["ddz_c"]),
+]
+"""Units: forces [N], torques [N m] about each TCP (torso axes), dw: [sin γx, sin γy] and z [m], incl [deg],
+zc: CoM height over the loaded feet [m], ddzc: Δz̈_c of (23) [m/s^2]."""
+
+
+@dataclass
+class TraceResult:
+    result: dict
+    rows: list[list]
+    window: tuple[float, float]
+    late_contacts: list[dict] = field(default_factory=list)
+    early_contacts: list[dict] = field(default_factory=list)
+    saturation: dict = field(default_factory=dict)
+
+    def diagnosis(self) -> list[str]:
+        r, lines = self.result, []
+        lines.append(f"{r['scenario']} [{r['variant']}]: {r['status']}"
+                     + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else ""))
+        for c in self.late_contacts:
+            lines.append(f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s, carried "
+                         f"{LATE_CONTACT_FORCE_N:.0f} N only {1000 * c['delay_s']:.0f} ms later")
+        for c in self.early_contacts:
+            lines.append(f"early contact detected: {c['foot']} foot at t={c['t']:.3f} s, F_z {c['fz']:.0f} N")
+        if self.saturation:
+            sat = self.saturation
+            lines.append(f"last {DIAG_WINDOW_S:.1f} s before the fall: stance-foot torque demand at the sole limit "
+                         f"{100 * sat['tx']:.0f} % (roll) / {100 * sat['ty']:.0f} % (pitch) of ticks; fewest "
+                         f"closed pads on a loaded foot {sat['min_pads']}")
+        return lines
+
+
+class _Observer:
+    """Samples the table every `every` ticks and gathers the diagnosis over the whole run."""
+
+    def __init__(self, session, every: int):
+        self.every, self.rows = every, []
+        c = session.controller
+        self.sole = c.sole_half
+        self.pattern = c.pattern
+        self.fz_hist: list[tuple[float, float, float]] = []
+        self.sat: list[tuple[float, bool, bool, int]] = []
+        self.ec_prev = (False, False)
+        self.early: list[dict] = []
+
+    def __call__(self, s) -> None:
+        g = s.controller.signals
+        if not g:
+            return
+        t = float(g["t"])
+        lam, lam_d = g["lambda"], g["lambda_d"]
+        self.fz_hist.append((t, float(lam[0][2]), float(lam[1][2])))
+        ec = tuple(bool(x) for x in g["ec_detected"])
+        for f in range(2):
+            if ec[f] and not self.ec_prev[f]:
+                self.early.append({"foot": "left" if f == 0 else "right", "t": t, "fz": float(lam[f][2])})
+        self.ec_prev = ec
+        margin = float(s.params["balance.cop_margin"])
+        lx, ly = self.sole[0] - margin, self.sole[1] - margin
+        for f in range(2):
+            fz = float(lam[f][2])
+            if fz > LATE_CONTACT_FORCE_N:
+                sx = abs(float(lam_d[f][0])) >= SATURATION_FRAC * ly * fz
+                sy = abs(float(lam_d[f][1])) >= SATURATION_FRAC * lx * fz
+                self.sat.append((t, sx, sy, int(sum(bool(p) for p in g["pads_raw"][f]))))
+        if s.ticks % self.every == 0:
+            self.rows.append([col.get(s, g) for col in COLUMNS])
+
+    def late_contacts(self) -> list[dict]:
+        """Planned touchdowns whose foot carried LATE_CONTACT_FORCE_N only more than LATE_CONTACT_MIN_S later."""
+        if not self.fz_hist:
+            return []
+        h = np.array(self.fz_hist)  # (n, 3): t, Fz_l, Fz_r
+        pat, out = self.pattern, []
+        contact = pat.contact.astype(int)
+        for f in range(2):
+            for k in np.flatnonzero(np.diff(contact[:, f]) > 0) + 1:
+                t_td = float(k * pat.dt)
+                if t_td > h[-1, 0]:
+                    break
+                after = h[h[:, 0] >= t_td]
+                loaded = np.flatnonzero(after[:, 1 + f] > LATE_CONTACT_FORCE_N)
+                delay = float(after[loaded[0], 0] - t_td) if len(loaded) else float(h[-1, 0] - t_td)
+                if delay > LATE_CONTACT_MIN_S:
+                    out.append({"foot": "left" if f == 0 else "right", "t_planned": t_td, "delay_s": delay})
+        return sorted(out, key=lambda c: c["t_planned"])
+
+    def saturation(self, t_end: float) -> dict:
+        recent = [x for x in self.sat if x[0] >= t_end - DIAG_WINDOW_S]
+        if not recent:
+            return {}
+        return {"tx": float(np.mean([x[1] for x in recent])), "ty": float(np.mean([x[2] for x in recent])),
+                "min_pads": int(min(x[3] for x in recent))}
+
+
+def trace(session, start: float | None = None, end: float | None = None, every_ms: float = 10.0) -> TraceResult:
+    """Run `session` to its end and return the table rows in [start, end] (default: the last second before
+    the fall, or of the run) with the diagnosis."""
+    if every_ms <= 0:
+        raise ValueError(f"--every-ms must be > 0, got {every_ms}")
+    every = max(1, round(every_ms * 1e-3 / session.sim.dt))
+    obs = _Observer(session, every)
+    session.observers.append(obs)
+    res = session.run()
+    t_end = res["fall_time_s"] if res["status"] == "fell" and res["fall_time_s"] is not None else res["sim_time_s"]
+    lo = t_end - 1.0 if start is None else start
+    hi = t_end if end is None else end
+    if hi < lo:
+        raise ValueError(f"trace window is empty: start {lo:.3f} s > end {hi:.3f} s")
+    rows = [r for r in obs.rows if lo - 1e-9 <= r[0] <= hi + 1e-9]
+    sat = obs.saturation(t_end) if res["status"] == "fell" else {}
+    return TraceResult(res, rows, (lo, hi), obs.late_contacts(), obs.early, sat)
+
+
+def format_table(rows: list[list]) -> str:
+    head = []
+    for col in COLUMNS:
+        w = len(col.fmt.format(0.0 if "s" not in col.fmt[-2:] else ""))
+        head.append(col.name.rjust(max(w, len(col.name))))
+    lines = [" ".join(head)]
+    for r in rows:
+        cells = []
+        for col, v, h in zip(COLUMNS, r, head):
+            cells.append(col.fmt.format(v).rjust(len(h)))
+        lines.append(" ".join(cells))
+    return "\n".join(lines)
+
+
+def write_csv(path: str, rows: list[list]) -> None:
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow([c.name for c in COLUMNS])
+        w.writerows(rows)
+
+
+def main(cmd) -> int:
+    """`footlab trace`."""
+    from app import cli, scenarios
+    from app.sessions import make_session
+
+    if cmd.robot != "lola":
+        raise cli.CliError("trace supports --robot lola (Hume: use `footlab run` and the recording)")
+    sc = scenarios.get(cmd.scenario)
+    if sc.custom_run is not None:
+        raise cli.CliError(f"scenario {cmd.scenario} is a sweep of several runs; trace one of its runs instead")
+    session = make_session("lola", cmd.scenario, cmd.variant, cli.parse_sets(cmd.set), seed=cmd.seed,
+                           duration=cmd.duration)
+    tr = trace(session, cmd.start, cmd.end, cmd.every_ms)
+    print(format_table(tr.rows))
+    print("\n".join(tr.diagnosis()))
+    if cmd.csv:
+        write_csv(cmd.csv, tr.rows)
+        print(f"table written to {cmd.csv}")
+    if cmd.json:
+        import json
+
+        print(json.dumps({"result": tr.result, "window_s": list(tr.window), "late_contacts": tr.late_contacts,
+                          "early_contacts": tr.early_contacts, "saturation": tr.saturation,
+                          "columns": [c.name for c in COLUMNS], "n_rows": len(tr.rows)}, default=float))
+    return 0

@@ -1,0 +1,54 @@
+"""app/trace.py (`footlab trace`): the table samples the controller's own signals, the window defaults to the
+second before the fall, and the diagnosis finds a late contact. Checked against the session's signals and the
+plan directly; does not judge the controller."""
+import csv
+
+import numpy as np
+import pytest
+
+from app import trace
+from app.cli import main
+from app.runner import LolaSession
+
+
+def test_rows_are_the_controllers_signals():
+    s = LolaSession("flat", "new", {}, duration=1.0)
+    seen = {}
+    s.observers.append(lambda sess: seen.__setitem__(round(sess.controller.signals["t"], 6),
+                                                     np.array(sess.controller.signals["lambda"])))
+    tr = trace.trace(s, every_ms=50.0)
+    names = [c.name for c in trace.COLUMNS]
+    assert tr.result["status"] == "ok" and tr.window == pytest.approx((0.0, 1.0), abs=1e-3)
+    assert len(tr.rows) == 20
+    for row in tr.rows:
+        lam = seen[round(row[0], 6)]
+        assert row[names.index("FzL")] == lam[0, 2] and row[names.index("TyR")] == lam[1, 1]
+    assert not tr.late_contacts and not tr.early_contacts and tr.saturation == {}
+
+
+def test_step_off_diagnosis_names_the_late_contact(tmp_path):
+    s = LolaSession("step_off", "ref", {"platform.height": 0.04})
+    tr = trace.trace(s)
+    assert tr.result["status"] == "fell"
+    t_fall = tr.result["fall_time_s"]
+    assert tr.window == pytest.approx((t_fall - 1.0, t_fall))
+    assert all(t_fall - 1.0 - 1e-9 <= r[0] <= t_fall + 1e-9 for r in tr.rows)
+    # the first planned touchdown on the floor (platform.step) is late, by more than 30 ms
+    k = int(s.params["platform.step"])
+    foot = "left" if int(s.pattern.footstep_foot[k]) == 0 else "right"
+    first = tr.late_contacts[0]
+    assert first["foot"] == foot and first["delay_s"] > trace.LATE_CONTACT_MIN_S
+    text = "\n".join(tr.diagnosis())
+    assert "late contact" in text and "fell" in text and "sole limit" in text
+    out = tmp_path / "t.csv"
+    trace.write_csv(str(out), tr.rows)
+    with open(out) as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == [c.name for c in trace.COLUMNS] and len(rows) == len(tr.rows) + 1
+
+
+def test_cli_errors_are_one_line(capsys):
+    assert main(["trace", "--robot", "hume"]) == 2
+    assert "trace supports --robot lola" in capsys.readouterr().err
+    assert main(["trace", "--scenario", "flat", "--start", "5", "--end", "1", "--duration", "0.2"]) == 2
+    assert "window is empty" in capsys.readouterr().err
