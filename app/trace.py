@@ -73,26 +73,32 @@ class TraceResult:
     saturation: dict = field(default_factory=dict)
 
     def diagnosis(self) -> list[str]:
-        r, lines = self.result, []
-        lines.append(f"{r['scenario']} [{r['variant']}]: {r['status']}"
-                     + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else ""))
-        for c in self.late_contacts:
-            lines.append(f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s, carried "
-                         f"{LATE_CONTACT_FORCE_N:.0f} N only {1000 * c['delay_s']:.0f} ms later")
-        for c in self.early_contacts:
-            lines.append(f"early contact detected: {c['foot']} foot at t={c['t']:.3f} s, F_z {c['fz']:.0f} N")
-        if self.saturation:
-            sat = self.saturation
-            lines.append(f"last {DIAG_WINDOW_S:.1f} s before the fall: stance-foot torque demand at the sole limit "
-                         f"{100 * sat['tx']:.0f} % (roll) / {100 * sat['ty']:.0f} % (pitch) of ticks; fewest "
-                         f"closed pads on a loaded foot {sat['min_pads']}")
-        return lines
+        r = self.result
+        head = (f"{r['scenario']} [{r['variant']}]: {r['status']}"
+                + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else ""))
+        return [head, *_summary_lines(self.late_contacts, self.early_contacts, self.saturation)]
 
 
-class _Observer:
-    """Samples the table every `every` ticks and gathers the diagnosis over the whole run."""
+def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
+    lines = [f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s, carried "
+             f"{LATE_CONTACT_FORCE_N:.0f} N only {1000 * c['delay_s']:.0f} ms later" for c in late]
+    lines += [f"early contact detected: {c['foot']} foot at t={c['t']:.3f} s, F_z {c['fz']:.0f} N" for c in early]
+    if sat:
+        lines.append(f"last {DIAG_WINDOW_S:.1f} s before the fall: stance-foot torque demand at the sole limit "
+                     f"{100 * sat['tx']:.0f} % (roll) / {100 * sat['ty']:.0f} % (pitch) of ticks; fewest "
+                     f"closed pads on a loaded foot {sat['min_pads']}")
+    return lines
 
-    def __init__(self, session, every: int):
+
+class FallDiagnosis:
+    """Session observer: gathers, over the whole run, what `diagnosis` reports (late and early contacts, the
+    stance foot's torque saturation before a fall); with `every` > 0 it also samples the table rows.
+
+    Cheap enough for the live workbench (a few appends per tick); `footlab trace` and the workbench status
+    line both use it.
+    """
+
+    def __init__(self, session, every: int = 0):
         self.every, self.rows = every, []
         c = session.controller
         self.sole = c.sole_half
@@ -122,7 +128,7 @@ class _Observer:
                 sx = abs(float(lam_d[f][0])) >= SATURATION_FRAC * ly * fz
                 sy = abs(float(lam_d[f][1])) >= SATURATION_FRAC * lx * fz
                 self.sat.append((t, sx, sy, int(sum(bool(p) for p in g["pads_raw"][f]))))
-        if s.ticks % self.every == 0:
+        if self.every and s.ticks % self.every == 0:
             self.rows.append([col.get(s, g) for col in COLUMNS])
 
     def late_contacts(self) -> list[dict]:
@@ -151,6 +157,14 @@ class _Observer:
         return {"tx": float(np.mean([x[1] for x in recent])), "ty": float(np.mean([x[2] for x in recent])),
                 "min_pads": int(min(x[3] for x in recent))}
 
+    def summary(self, t_end: float, fell: bool, last: int | None = None) -> list[str]:
+        """Diagnosis lines: late contacts, early contacts and (after a fall) the saturation figures; `last`
+        keeps only the latest `last` late contacts and the latest early contact."""
+        late, early = self.late_contacts(), self.early
+        if last is not None:
+            late, early = late[-last:], early[-1:]
+        return _summary_lines(late, early, self.saturation(t_end) if fell else {})
+
 
 def trace(session, start: float | None = None, end: float | None = None, every_ms: float = 10.0) -> TraceResult:
     """Run `session` to its end and return the table rows in [start, end] (default: the last second before
@@ -158,7 +172,7 @@ def trace(session, start: float | None = None, end: float | None = None, every_m
     if every_ms <= 0:
         raise ValueError(f"--every-ms must be > 0, got {every_ms}")
     every = max(1, round(every_ms * 1e-3 / session.sim.dt))
-    obs = _Observer(session, every)
+    obs = FallDiagnosis(session, every)
     session.observers.append(obs)
     res = session.run()
     t_end = res["fall_time_s"] if res["status"] == "fell" and res["fall_time_s"] is not None else res["sim_time_s"]

@@ -52,3 +52,22 @@ def test_cli_errors_are_one_line(capsys):
     assert "trace supports --robot lola" in capsys.readouterr().err
     assert main(["trace", "--scenario", "flat", "--start", "5", "--end", "1", "--duration", "0.2"]) == 2
     assert "window is empty" in capsys.readouterr().err
+
+
+def test_workbench_sessions_carry_the_fall_diagnosis():
+    """The workbench's session hook attaches a FallDiagnosis to LOLA sessions (read by the status line after a
+    fall) and leaves Hume sessions alone."""
+    from app.sessions import make_session
+    from app.workbench.server import _attach_fall_diagnosis
+
+    s = LolaSession("step_off", "ref", {"platform.height": 0.04})
+    _attach_fall_diagnosis(s)
+    r = s.run()
+    assert r["status"] == "fell"
+    lines = s.diagnosis.summary(s.t, True, last=1)
+    assert lines[0].startswith("late contact:") and "sole limit" in lines[-1]
+    assert len([x for x in lines if x.startswith("late contact")]) == 1
+    assert len([x for x in s.diagnosis.summary(s.t, True, last=2) if x.startswith("late contact")]) == 2
+    h = make_session("hume", "balance", None, {}, duration=0.01)
+    _attach_fall_diagnosis(h)
+    assert not hasattr(h, "diagnosis")

@@ -306,6 +306,8 @@ def test_fall_is_shown_and_reset_restarts(wb, page) -> None:
     tab(page, "Run")
     if wb.session.status == "fell":
         page.get_by_text("fell").first.wait_for()
+        if wb.session.diagnosis.summary(wb.session.t, True, last=1):
+            page.get_by_text("why:").first.wait_for()
     old, boards = wb.session, [b.name for b in wb._user_boards]
     kp_x = old.params["balance.kp_x"]
     button(page, "Reset")
@@ -471,3 +473,17 @@ def test_restart_keeps_edits_and_boards_and_a_variant_switches_methods(bench) ->
     bench.restart(variant="ref")
     assert bench.session.variant == "ref" and bench.session.params["partial.enabled"] == 0.0
     assert bench.session.params["balance.kp_y"] == 1700.0
+
+
+def test_scenario_boards_longer_than_the_drop_limit_show(wb, page) -> None:
+    """step_off's platform (~4 m) is longer than a dropped board may be (2 m): its edit fields widen to fit
+    instead of failing the scene update (it did: "initial_value (3.5) is outside of [0.05, 2.0]")."""
+    n_msgs = len(wb.messages)
+    wb.restart(scenario="step_off", keep_boards=False)
+    n = wb.frames_sent
+    wait_for(lambda: wb.frames_sent > n + 5, "scene updates with the platform")
+    new = [m for m in list(wb.messages)[: len(wb.messages) - n_msgs] if "scene update failed" in m[2]]
+    assert not new, new
+    assert wb.session.terrain.boards[0].length > 2.0
+    page.get_by_text("step_off").first.wait_for()
+    wb.restart(scenario="flat_long", keep_boards=False)

@@ -215,9 +215,11 @@ class BoardItems:
         with wb._boards_folder:
             folder = self.srv.gui.add_folder(name)
         with folder:
-            hh = self.srv.gui.add_number("height [cm]", round(b["height"] * 100, 2), min=0.1, max=8.0, step=0.1)
-            ll = self.srv.gui.add_number("length [m]", round(b["length"], 3), min=0.05, max=2.0, step=0.01)
-            ww = self.srv.gui.add_number("width [m]", round(b["width"], 3), min=0.05, max=2.0, step=0.01)
+            # a scenario's own boards may exceed the drop limits (step_off's platform is ~4 m long): widen to fit
+            h_cm, L, W = round(b["height"] * 100, 2), round(b["length"], 3), round(b["width"], 3)
+            hh = self.srv.gui.add_number("height [cm]", h_cm, min=0.1, max=max(8.0, h_cm), step=0.1)
+            ll = self.srv.gui.add_number("length [m]", L, min=0.05, max=max(2.0, L), step=0.01)
+            ww = self.srv.gui.add_number("width [m]", W, min=0.05, max=max(2.0, W), step=0.01)
             dl = self.srv.gui.add_button(f"Delete {name}", color="red")
         G = wb.guard
 

@@ -65,7 +65,7 @@ class Workbench(SimLoop, TransportPanel, GainsPanel, BoardsPanel, OverlaysPanel,
         self._quiet_depth = 0
         self._history_text = ""
         self._last_report = 0.0
-        self.session_hooks: list[Callable[[Any], None]] = []
+        self.session_hooks: list[Callable[[Any], None]] = [_attach_fall_diagnosis]
         self.messages: collections.deque = collections.deque(maxlen=3)
         self.stats = LoopStats()
         self.frames_sent = 0
@@ -254,3 +254,13 @@ class Workbench(SimLoop, TransportPanel, GainsPanel, BoardsPanel, OverlaysPanel,
             self._sync_param_controls()
             self._scene.rebuild()
         self.server.flush()
+
+
+def _attach_fall_diagnosis(session: Any) -> None:
+    """LOLA sessions carry an `app.trace.FallDiagnosis`, read by the status line once the robot falls."""
+    if getattr(session, "robot", "") != "lola":
+        return
+    from app.trace import FallDiagnosis
+
+    session.diagnosis = FallDiagnosis(session)
+    session.observers.append(session.diagnosis)

@@ -1,4 +1,5 @@
-"""The status line at the top of the page: run state, sim time, real-time factor, controller time, gait phase."""
+"""The status line at the top of the page: run state, sim time, real-time factor, controller time, gait phase,
+and after a LOLA fall the `app.trace.FallDiagnosis` lines (the latest late and early contact, ankle saturation)."""
 from __future__ import annotations
 
 import html
@@ -25,6 +26,8 @@ class StatusLine:
             reason = getattr(s.controller, "fall_reason", "") or getattr(s, "error", "")
             paused = self.paused
             st = self.stats
+            diag = getattr(s, "diagnosis", None)
+            why = diag.summary(t, True, last=2) if status == "fell" and diag is not None else []
         w0, t0 = self._rtf_window[0]
         rtf = (t - t0) / (now - w0) if now - w0 > 0.2 else float("nan")
         step, swing, ds = sig.get("step"), sig.get("swing"), sig.get("ds")
@@ -43,10 +46,12 @@ class StatusLine:
         slip = f" · <span style='color:#c60'>behind real time {st.resyncs}x ({st.resync_s:.1f} s)</span>" \
             if st.resyncs else ""
         line = "<div style='white-space:nowrap;overflow:hidden;text-overflow:ellipsis;padding:0 0.6em'>{}</div>"
+        wrap = "<div style='padding:0.1em 0.6em;color:#a00;font-size:0.9em'>why: {}</div>"  # read in full
         self._gui["status"].content = "".join(line.format(x) for x in (
             state,
             f"t = {t:.3f} s · RTF {_fmt(rtf, '.2f')} · controller {_fmt(med, '.0f')} µs{slip}",
-            f"{phase} · {self.robot} · {self.scenario} [{s.variant}]"))
+            f"{phase} · {self.robot} · {self.scenario} [{s.variant}]")) + "".join(
+            wrap.format(html.escape(w)) for w in why)
         self._sync_param_controls()
         self._update_history()
 
