@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -71,11 +72,14 @@ class TraceResult:
     late_contacts: list[dict] = field(default_factory=list)
     early_contacts: list[dict] = field(default_factory=list)
     saturation: dict = field(default_factory=dict)
+    stopped_early: bool = False
+    """the run was stopped at the window end, before the scenario's end"""
 
     def diagnosis(self) -> list[str]:
         r = self.result
         head = (f"{r['scenario']} [{r['variant']}]: {r['status']}"
-                + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else ""))
+                + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else "")
+                + (f" up to t={r['sim_time_s']:.3f} s (stopped at the window end)" if self.stopped_early else ""))
         return [head, *_summary_lines(self.late_contacts, self.early_contacts, self.saturation)]
 
 
@@ -167,14 +171,20 @@ class FallDiagnosis:
 
 
 def trace(session, start: float | None = None, end: float | None = None, every_ms: float = 10.0) -> TraceResult:
-    """Run `session` to its end and return the table rows in [start, end] (default: the last second before
-    the fall, or of the run) with the diagnosis."""
+    """Run `session` to its end (or just past `end`) and return the table rows in [start, end] (default: the
+    last second before the fall, or of the run) with the diagnosis."""
     if every_ms <= 0:
         raise ValueError(f"--every-ms must be > 0, got {every_ms}")
     every = max(1, round(every_ms * 1e-3 / session.sim.dt))
     obs = FallDiagnosis(session, every)
     session.observers.append(obs)
-    res = session.run()
+    t0, stopped = time.perf_counter(), False
+    while session.tick():
+        if end is not None and session.t > end + 1e-9:
+            stopped = True
+            break
+    session.wall += time.perf_counter() - t0
+    res = session.result()
     t_end = res["fall_time_s"] if res["status"] == "fell" and res["fall_time_s"] is not None else res["sim_time_s"]
     lo = t_end - 1.0 if start is None else start
     hi = t_end if end is None else end
@@ -182,7 +192,7 @@ def trace(session, start: float | None = None, end: float | None = None, every_m
         raise ValueError(f"trace window is empty: start {lo:.3f} s > end {hi:.3f} s")
     rows = [r for r in obs.rows if lo - 1e-9 <= r[0] <= hi + 1e-9]
     sat = obs.saturation(t_end) if res["status"] == "fell" else {}
-    return TraceResult(res, rows, (lo, hi), obs.late_contacts(), obs.early, sat)
+    return TraceResult(res, rows, (lo, hi), obs.late_contacts(), obs.early, sat, stopped)
 
 
 def format_table(rows: list[list]) -> str:
