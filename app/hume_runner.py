@@ -48,10 +48,7 @@ class HumeSession(SessionEdits):
     def __init__(self, scenario: str | scenarios.Scenario = "balance", variant: str | None = None,
                  sets: dict[str, object] | None = None, seed: int = 0, duration: float | None = None,
                  params: ParamSet | None = None):
-        self.scenario = scenarios.get(scenario) if isinstance(scenario, str) else scenario
-        self.variant = variant or self.scenario.default_variant
-        self.seed = seed
-        self.params = params if params is not None else build_params(self.scenario, self.variant, sets or {})
+        self._bind_run(scenario, variant, sets, seed, params, build_params)
         v = self.params.values
         self.hold = v["controller.hold"] > 0.5
         self.terrain = self.scenario.build_terrain(v, None) if self.scenario.terrain else Terrain()

@@ -60,6 +60,15 @@ class SessionEdits:
     progress_every = 1000  # ticks between progress callbacks
     sim_error: type[Exception] = RuntimeError
 
+    def _bind_run(self, scenario: str | scenarios.Scenario, variant: str | None, sets: dict | None, seed: int,
+                  params: ParamSet | None, build: Callable[..., ParamSet]) -> None:
+        """The run's identity: scenario, variant (default: the scenario's own), seed and the parameter registry
+        (`params`, or `build(scenario, variant, sets)`)."""
+        self.scenario = scenarios.get(scenario) if isinstance(scenario, str) else scenario
+        self.variant = variant or self.scenario.default_variant
+        self.seed = seed
+        self.params = params if params is not None else build(self.scenario, self.variant, sets or {})
+
     # ----- the loop -----------------------------------------------------------------------------------
     @property
     def t(self) -> float:
