@@ -134,11 +134,13 @@ def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: 
     return r0, r1, pdx, pdy, min(max(ox, -lx), lx), min(max(oy, -ly), ly)
 
 
-def torques_from_measured_load(lam_d: np.ndarray, cop_offset: np.ndarray, fz_measured: np.ndarray) -> None:
-    """Our choice for the foot torques of λ_f,d: the desired CoP offset times the *measured* normal force,
-    T_x = r_y F_z,m, T_y = −r_x F_z,m (in place). Equal to the desired-load form once F_z tracks, but a foot that
-    is still in the air (a late contact) gets no torque demand, so the tilt loop (8) does not wind up the foot
-    angle before it lands. The paper's distribution heuristic (ref. 21) is not given; see `distribute`."""
-    ox, oy = _floats(cop_offset)
-    f0, f1 = (max(f, 0.0) for f in _floats(fz_measured))
-    lam_d[:, :2] = ((oy * f0, -ox * f0), (oy * f1, -ox * f1))
+def foot_torque_loads(p: dict, fz_meas_l: float, fz_meas_r: float, fz_d_l: float, fz_d_r: float
+                      ) -> tuple[float, float]:
+    """The normal forces that scale each foot's torques of λ_f,d, T_x = r_y F, T_y = −r_x F (r the CoP offset of
+    `distribute_scalars`). Our choice (balance.torque_from_measured_load, default on): the *measured* F_z, not
+    negative. Equal to the desired-load form once F_z tracks, but a foot that is still in the air (a late
+    contact) gets no torque demand, so the tilt loop (8) does not wind up the foot angle before it lands. Off:
+    the desired F_z. The paper's distribution heuristic (ref. 21) is not given; see `distribute`."""
+    if p["balance.torque_from_measured_load"]:
+        return max(fz_meas_l, 0.0), max(fz_meas_r, 0.0)
+    return fz_d_l, fz_d_r

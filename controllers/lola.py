@@ -14,7 +14,8 @@ from typing import Iterable
 import numpy as np
 
 from controllers import balance, hybrid_control, walking_pattern
-from controllers.balance import balance_torque_scalars, distribute, distribute_scalars, height_force
+from controllers.balance import (balance_torque_scalars, distribute, distribute_scalars, foot_torque_loads,
+                                 height_force)
 from controllers.com_acceleration import ComAcceleration
 from controllers.contact_model import PadLayout, v_full
 from controllers.early_contact import EarlyContact
@@ -59,13 +60,7 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def foot_rotation(sin_gx: float, sin_gy: float) -> np.ndarray:
     """Foot orientation for tilt coordinates [sin γx, sin γy] (4): R = R_x(γx) R_y(γy), torso axes."""
-    return np.array(_foot_rotation_rows(float(sin_gx), float(sin_gy)))
-
-
-def _foot_rotation_rows(sx: float, sy: float) -> list[list[float]]:
-    """Rows of R_x(γx) R_y(γy) for sin γx = sx, sin γy = sy (|γ| < 90°, so cos γ = sqrt(1 − sin² γ))."""
-    cx, cy = math.sqrt(1.0 - sx * sx), math.sqrt(1.0 - sy * sy)
-    return [[cy, 0.0, sy], [sx * sy, cx, -sx * cy], [-cx * sy, sx, cx * cy]]
+    return np.array(_foot_rotation_flat(float(sin_gx), float(sin_gy))).reshape(3, 3)
 
 
 def foot_rotations(dw: np.ndarray | list) -> np.ndarray:
@@ -76,7 +71,8 @@ def foot_rotations(dw: np.ndarray | list) -> np.ndarray:
 
 
 def _foot_rotation_flat(sx: float, sy: float) -> list[float]:
-    """`_foot_rotation_rows` in one row-major list of 9."""
+    """R_x(γx) R_y(γy) for sin γx = sx, sin γy = sy, row-major in one list of 9 (|γ| < 90°, so
+    cos γ = sqrt(1 − sin² γ))."""
     cx, cy = math.sqrt(1.0 - sx * sx), math.sqrt(1.0 - sy * sy)
     return [cy, 0.0, sy, sx * sy, cx, -sx * cy, -cx * sy, sx, cx * cy]
 
@@ -112,7 +108,7 @@ class LolaController:
         self.com_accel = ComAcceleration(p, self.dt)
         self._params_seen = len(self.params.history)
         self._dw_ec, self._extra_lambda = np.zeros((2, 3)), np.zeros((2, 3))
-        self._w_dot_id, self._zero2, self._lam = np.zeros(3), np.zeros(2), np.zeros((2, 3))
+        self._w_dot_id, self._zero2 = np.zeros(3), np.zeros(2)
         self._lam_ff_plan = self._planned_feedforward()
         self._plan_rows = self._pack_plan()
         self.status, self.fall_time, self.fall_reason = "walking", None, ""
@@ -158,8 +154,10 @@ class LolaController:
         return q[:3].copy(), np.array([w, x, y, z]), q[7:].copy()
 
     # ----- sensing ----------------------------------------------------------------------------------
-    def measured_wrenches(self, s: SensorFrame, tcp_T, ft_T) -> np.ndarray:
-        """λ_f = A_TF λ_f,m (7): [T_x, T_y, F_z] of the ground on each foot about its TCP, torso frame. (2, 3)
+    @staticmethod
+    def _wrench_rows(F: list, Tq: list, tcp_p: list, ft_T) -> list[tuple[float, float, float]]:
+        """λ_f = A_TF λ_f,m (7): [T_x, T_y, F_z] of the ground on each foot about its TCP, torso frame, as two rows
+        of Python floats. F, Tq: the FT readings (2, 3) in the site frames; tcp_p: the TCP positions (2, 3).
 
         The FT sensor measures the ankle's wrench on the foot; the ground's wrench on the foot is its negative
         minus the static weight of the foot below the sensor. The wrench is then moved to the TCP and rotated
@@ -167,14 +165,6 @@ class LolaController:
         τ_T = R τ_site + p × f_T with (R, p) the FT site placement relative to the TCP (what pinocchio's
         SE3.act on a Force computes), written out in scalars since only [τ_x, τ_y, f_z] are needed.
         """
-        tcp_p = [tcp_T[0].translation.tolist(), tcp_T[1].translation.tolist()]
-        lam = self._lam
-        lam[:] = self._wrench_rows(s.ft_force_foot.tolist(), s.ft_torque_foot.tolist(), tcp_p, ft_T)
-        return lam.copy()
-
-    @staticmethod
-    def _wrench_rows(F: list, Tq: list, tcp_p: list, ft_T) -> list[tuple[float, float, float]]:
-        """`measured_wrenches` (7) on Python floats: F, Tq the FT readings (2, 3), tcp_p the TCP positions (2, 3)."""
         w, rc = _FOOT_WEIGHT, _FOOT_COM_Z
         rows = []
         for f in range(2):
@@ -282,10 +272,7 @@ class LolaController:
                                                       x1, y1, rho[0], rho[1], contact_plan[0] and contact_plan[1],
                                                       self.sole_half)
         Fz0, Fz1 = r0 * Fz_mod, r1 * Fz_mod
-        if p["balance.torque_from_measured_load"]:  # `torques_from_measured_load`: offset x measured F_z
-            f0, f1 = max(lam_rows[0][2], 0.0), max(lam_rows[1][2], 0.0)
-        else:
-            f0, f1 = Fz0, Fz1
+        f0, f1 = foot_torque_loads(p, lam_rows[0][2], lam_rows[1][2], Fz0, Fz1)
         lam_d = np.array([[ry * f0, -rx * f0, Fz0], [ry * f1, -rx * f1, Fz1]])
         rho_d, cop_desired = np.array([r0, r1]), np.array([pdx, pdy])
         # The plan's own share of λ_f,d (no feedback), differentiated for λ̇_f,d in (8): precomputed, or
