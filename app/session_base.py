@@ -78,11 +78,14 @@ class SessionEdits:
     def done(self) -> bool:
         return self.status != "walking" or self.sim.data.time >= self.duration - 1e-9  # self.t, inlined
 
-    def run(self, progress: Callable[[float], None] | None = None) -> dict:
+    def run(self, progress: Callable[[float], None] | None = None, until: float | None = None) -> dict:
+        """Tick to the end of the run (or, with `until`, to the first tick past that sim time [s]); the result."""
         t0 = time.perf_counter()
         while self.tick():
             if progress is not None and self.ticks % self.progress_every == 0:
                 progress(self.t)
+            if until is not None and self.t > until + 1e-9:
+                break
         self.wall += time.perf_counter() - t0
         return self.result()
 

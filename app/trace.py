@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import csv
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -111,6 +110,7 @@ class FallDiagnosis:
         self.sat: list[tuple[float, bool, bool, int]] = []
         self.ec_prev = (False, False)
         self.early: list[dict] = []
+        self._summary: tuple[tuple, list[str]] | None = None  # (arguments and history length, lines)
 
     def __call__(self, s) -> None:
         g = s.controller.signals
@@ -163,11 +163,18 @@ class FallDiagnosis:
 
     def summary(self, t_end: float, fell: bool, last: int | None = None) -> list[str]:
         """Diagnosis lines: late contacts, early contacts and (after a fall) the saturation figures; `last`
-        keeps only the latest `last` late contacts and the latest early contact."""
+        keeps only the latest `last` late contacts and the latest early contact.
+
+        Remembered until the run goes on: the workbench status line asks every 0.25 s once the robot fell."""
+        key = (t_end, fell, last, len(self.fz_hist))
+        if self._summary is not None and self._summary[0] == key:
+            return self._summary[1]
         late, early = self.late_contacts(), self.early
         if last is not None:
             late, early = late[-last:], early[-1:]
-        return _summary_lines(late, early, self.saturation(t_end) if fell else {})
+        lines = _summary_lines(late, early, self.saturation(t_end) if fell else {})
+        self._summary = (key, lines)
+        return lines
 
 
 def trace(session, start: float | None = None, end: float | None = None, every_ms: float = 10.0) -> TraceResult:
@@ -178,13 +185,8 @@ def trace(session, start: float | None = None, end: float | None = None, every_m
     every = max(1, round(every_ms * 1e-3 / session.sim.dt))
     obs = FallDiagnosis(session, every)
     session.observers.append(obs)
-    t0, stopped = time.perf_counter(), False
-    while session.tick():
-        if end is not None and session.t > end + 1e-9:
-            stopped = True
-            break
-    session.wall += time.perf_counter() - t0
-    res = session.result()
+    res = session.run(until=end)
+    stopped = not session.done  # stopped at the window end, before the scenario's end
     t_end = res["fall_time_s"] if res["status"] == "fell" and res["fall_time_s"] is not None else res["sim_time_s"]
     lo = t_end - 1.0 if start is None else start
     hi = t_end if end is None else end
