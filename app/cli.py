@@ -1,5 +1,5 @@
 """`footlab`: the command line, built with tyro. Subcommands: run, params, scenarios, bench, serve, reproduce,
-replay, trace. Bad input (unknown key, value out of range, corrupt file) exits non-zero with one line on stderr."""
+replay, trace, sweep. Bad input (unknown key, value out of range, corrupt file) exits non-zero with one line on stderr."""
 from __future__ import annotations
 
 import json
@@ -128,6 +128,29 @@ class Trace:
 
 
 @dataclass
+class Sweep:
+    """One scenario over a grid of parameter values in each variant, on all cores: a survival table + CSV."""
+
+    robot: Robot = "lola"
+    scenario: str = "step_off"
+    variant: list[str] = field(default_factory=lambda: ["ref", "new"])
+    """variants to run at every grid point."""
+    grid: list[str] = field(default_factory=list)
+    """axes, each KEY=a,b,c or KEY=start:stop:n (both ends included); combined as a Cartesian product."""
+    set: list[str] = field(default_factory=list)
+    """KEY=VALUE overrides held fixed over the sweep."""
+    duration: float | None = None
+    seed: int = 0
+    workers: int | None = None
+    """worker processes (default: one per core)."""
+    out: str | None = None
+    """CSV path (default: recordings/sweeps/SCENARIO_TIME.csv)."""
+    max_runs: int = 2000
+    """refuse larger sweeps unless raised."""
+    json: bool = False
+
+
+@dataclass
 class Replay:
     """Open a recording for scrubbing."""
 
@@ -145,22 +168,32 @@ Command = Union[
     Annotated[Reproduce, tyro.conf.subcommand("reproduce")],
     Annotated[Replay, tyro.conf.subcommand("replay")],
     Annotated[Trace, tyro.conf.subcommand("trace")],
+    Annotated[Sweep, tyro.conf.subcommand("sweep")],
 ]
 
 
+REPEATABLE = ("--set", "--grid", "--variant")  # list options that may also be given once per value
+
+
 def _merge_repeated_sets(argv: list[str]) -> list[str]:
-    """Accept both `--set a=1 b=2` and `--set a=1 --set b=2`."""
-    out, vals, i = [], [], 0
+    """Accept both `--set a=1 b=2` and `--set a=1 --set b=2` (likewise --grid, and --variant of sweep)."""
+    out, vals, i = [], {f: [] for f in REPEATABLE}, 0
+    seen: list[str] = []
     while i < len(argv):
-        if argv[i] == "--set":
+        flag = argv[i]
+        if flag in REPEATABLE and (flag != "--variant" or "sweep" in argv[:i]):
             i += 1
+            if flag not in seen:
+                seen.append(flag)
             while i < len(argv) and not argv[i].startswith("--"):
-                vals.append(argv[i])
+                vals[flag].append(argv[i])
                 i += 1
             continue
-        out.append(argv[i])
+        out.append(flag)
         i += 1
-    return out + (["--set", *vals] if vals else [])
+    for flag in seen:
+        out += [flag, *vals[flag]]
+    return out
 
 
 def emit(obj: dict, as_json: bool, text: str) -> None:

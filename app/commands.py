@@ -36,6 +36,10 @@ def dispatch(cmd) -> int:
         from app import trace
 
         return trace.main(cmd)
+    if isinstance(cmd, cli.Sweep):
+        from app import sweep
+
+        return sweep.main(cmd)
     raise cli.CliError(f"unknown command {cmd!r}")
 
 

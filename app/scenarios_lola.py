@@ -161,24 +161,33 @@ register(Scenario(
     variants={"ref": ALL_METHODS_OFF, "new": EC_ON_ONLY}, terrain=single_board, metrics=ImpactTracker,
     layout="early_contact"))
 
+# The boards of heel_only, toe_only and step_down lie in the right foot's lane only: y from -0.31 to -0.01 m
+# (width 0.3 m, centre 7 cm right of the planned touchdown at y = -0.09). The feet land at y = -0.09..-0.10
+# (right) and +0.077..+0.087 (left) with a 0.13 m wide sole, so the board covers the right sole with 1.5 cm to
+# spare on the inner side and stays 2.2 cm clear of the left one. Our first boards (0.4 m wide, centred on the
+# right foot) reached y = +0.11, under the inner 10 cm of the left foot's lane: in heel_only the left swing foot
+# struck the board's edge in early swing (an early contact of the wrong foot at t = 8.3 s), which is not the
+# paper's experiment ("positioned to induce a heel-only contact of the right foot").
+RIGHT_LANE = {"width": 0.3, "dy": -0.07}
+
 # Figs 11-14: heel-only contact of the right foot: the board's front edge 2 cm behind the sole centre.
 register(Scenario(
     "heel_only", "lola", "board under the heel of the right foot only (partial foothold)", "Figs 11-14",
-    params=board_params(0.04, -0.17, 0.3), overrides={"pattern.n_steps": 12},
+    params=board_params(0.04, -0.17, 0.3, **RIGHT_LANE), overrides={"pattern.n_steps": 12},
     variants={"ref": EC_ON_ONLY, "new": {**EC_ON_ONLY, "partial.enabled": 1.0}}, terrain=single_board,
     metrics=ImpactTracker, layout="heel_only"))
 
 # Fig. 17: toe-only contact: the board's rear edge 2 cm ahead of the sole centre.
 register(Scenario(
     "toe_only", "lola", "board under the toes of the right foot only", "Fig. 17",
-    params=board_params(0.04, 0.17, 0.3), overrides={"pattern.n_steps": 12},
+    params=board_params(0.04, 0.17, 0.3, **RIGHT_LANE), overrides={"pattern.n_steps": 12},
     variants={"ref": {**EC_ON_ONLY, "partial.enabled": 1.0}, "new": ALL_METHODS_ON}, terrain=single_board,
     metrics=ImpactTracker, layout="toe_only"))
 
 # Fig. 16: step onto an undetected board with the right foot and off it with the next (left) step.
 register(Scenario(
     "step_down", "lola", "walk onto an undetected 4 cm (or 6 cm) board and off it again", "Fig. 16",
-    params=board_params(0.06, 0.0, 0.3), overrides={"pattern.n_steps": 12},
+    params=board_params(0.06, 0.0, 0.3, **RIGHT_LANE), overrides={"pattern.n_steps": 12},
     variants={"ref": {**ALL_METHODS_ON, "com_accel.enabled": 0.0}, "new": ALL_METHODS_ON},
     terrain=single_board, metrics=ImpactTracker, layout="step_down"))
 

@@ -25,7 +25,11 @@ PARAMS = [
     Param("hybrid.c_z", 4.1e7, 3.0e7, 8.0e7, "N/m^3", "c_z", "(13)", SECTION,
           "ground stiffness per contact area (calibrated on the simulated contact)"),
     Param("hybrid.t_blend", 0.04, 0.02, 0.1, "s", "", "b_f in (5)", SECTION,
-          "ramp time of b_f after touchdown and before lift-off"),
+          "ramp time of b_f after the planned touchdown and around the planned lift-off"),
+    Param("hybrid.blend_out_after_liftoff", 0.0, 0.0, 1.0, "1", "", "b_f in (5)", SECTION,
+          "on: b_f falls to 0 over t_blend after the planned lift-off (position control (9)-(10) takes over "
+          "once the foot is in the air); off: over t_blend before it, while the foot is still planned on the "
+          "ground", kind="bool"),
     Param("hybrid.max_tilt", 0.25, 0.1, 0.4, "1", "", "(4)", SECTION,
           "limit on |sin γ| of the force-controlled foot tilt (kinematic safety)"),
     Param("hybrid.max_dz", 0.10, 0.04, 0.15, "m", "", "(4)", SECTION,

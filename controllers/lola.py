@@ -184,14 +184,31 @@ class LolaController:
         return rows
 
     def planned_blend(self, k: int) -> np.ndarray:
-        """Planned b_f: 1 in planned contact, ramped over hybrid.t_blend after touchdown and before lift-off.
+        """Planned b_f of (5): 0 -> 1 over hybrid.t_blend after the planned touchdown, 1 -> 0 over t_blend after
+        the planned lift-off (hybrid.blend_out_after_liftoff on) or before it (off, the default).
 
-        A copy of row k of the whole plan's b_f, cached per (pattern, t_blend)."""
-        pat, tb = self.pattern, self.params.values["hybrid.t_blend"]
+        The paper gives b_f's purpose ("smoothly switch from position to force control and vice versa") and
+        says the position-control part (9)/(10) drives the modifications back "once the respective foot is in
+        the air", not the timing. Default (off): b_f falls in the last t_blend of planned contact. That order
+        has a known weakness in a late contact: the trailing foot still carries the robot while (10) drives its
+        height modification to the other foot's, so the loaded leg extends by the leading foot's search depth
+        (`footlab trace --scenario step_off --set platform.height=0.02`: the trailing foot's load rises from
+        ~500 to ~1000 N in that ramp). Ramping after the lift-off removes that push, but over a grid of step_off
+        heights and edge gaps it kept the robot up no more often (`footlab sweep --scenario step_off --grid
+        platform.height=0.005:0.03:6 --grid platform.gap=0.15:0.3:4`: ref 7/24 before vs 5/24 after, new 8/24
+        vs 6/24), so it is an option, not the default.
+
+        A copy of row k of the whole plan's b_f, cached per (pattern, t_blend, order)."""
+        pat, p = self.pattern, self.params.values
+        tb, after = p["hybrid.t_blend"], bool(p["hybrid.blend_out_after_liftoff"])
         cache = getattr(self, "_blend_cache", None)
-        if cache is None or cache[0] is not pat or cache[1] != tb:
-            b = np.minimum(np.minimum(1.0, pat.since_touchdown / tb), pat.to_liftoff / tb)
-            cache = self._blend_cache = (pat, tb, np.where(pat.contact, b, 0.0))
+        if cache is None or cache[0] is not pat or cache[1] != (tb, after):
+            b_in = np.minimum(1.0, pat.since_touchdown / tb)
+            if after:
+                b = np.where(pat.contact, b_in, np.maximum(0.0, 1.0 - pat.since_liftoff / tb))
+            else:
+                b = np.where(pat.contact, np.minimum(b_in, pat.to_liftoff / tb), 0.0)
+            cache = self._blend_cache = (pat, (tb, after), b)
         return cache[2][k].copy()
 
     def _v_full_both(self, c_z: float) -> np.ndarray:

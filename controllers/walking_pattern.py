@@ -93,6 +93,8 @@ class WalkingPattern:
         footsteps: (m, 3) planned touchdown points, with the foot index in column 3 of `footstep_foot`.
         mass: total mass [kg]; Λ_id follows from `ideal_wrench`.
         since_touchdown, to_liftoff: (n, 2) planned contact clocks [s] (inf where none).
+        since_liftoff: (n, 2) time since the planned lift-off while the foot is planned in the air [s] (inf in
+            planned contact and before the foot's first lift-off).
     """
 
     dt: float
@@ -114,6 +116,7 @@ class WalkingPattern:
     t_end_walk: float
     since_touchdown: np.ndarray
     to_liftoff: np.ndarray
+    since_liftoff: np.ndarray
 
     @property
     def n(self) -> int:
@@ -224,32 +227,39 @@ def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> Walki
     rho[~contact[:, 1]] = [1.0, 0.0]
 
     com, com_vel, com_acc = _preview_com(zmp, z_c, dt, horizon)
-    since_td, to_lo = _contact_clocks(contact, dt)
+    since_td, to_lo, since_lo = _contact_clocks(contact, dt)
     return WalkingPattern(dt, mass, com, com_vel, com_acc, zmp, feet, foot_vel, contact, rho, ds, swing, swing_s,
-                          step, np.array(footsteps), np.array(footstep_foot), t_end_walk, since_td, to_lo)
+                          step, np.array(footsteps), np.array(footstep_foot), t_end_walk, since_td, to_lo, since_lo)
 
 
-def _contact_clocks(contact: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per sample and foot: time since the planned touchdown and time to the planned lift-off, in [s]
-    (inf where there is none), for the blending factors b_f."""
+def _contact_clocks(contact: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per sample and foot: time since the planned touchdown and time to the planned lift-off (in planned
+    contact), and time since the planned lift-off (in the air), in [s] (inf where there is none), for the
+    blending factors b_f."""
     n = len(contact)
     since = np.full((n, 2), np.inf)
     to_lo = np.full((n, 2), np.inf)
+    since_lo = np.full((n, 2), np.inf)
     for f in range(2):
         c = contact[:, f]
         last = None
+        lift = None
         for k in range(n):
             if c[k] and (k == 0 or not c[k - 1]) and k > 0:
                 last = k
             if c[k] and last is not None:
                 since[k, f] = (k - last) * dt
+            if not c[k] and k > 0 and c[k - 1]:
+                lift = k
+            if not c[k] and lift is not None:
+                since_lo[k, f] = (k - lift) * dt
         nxt = None
         for k in range(n - 1, -1, -1):
             if c[k] and k + 1 < n and not c[k + 1]:
                 nxt = k + 1
             if c[k] and nxt is not None:
                 to_lo[k, f] = (nxt - k) * dt
-    return since, to_lo
+    return since, to_lo, since_lo
 
 
 def _preview_com(zmp: np.ndarray, z_c: float, dt: float, horizon: float):

@@ -65,3 +65,36 @@ def test_step_off_starts_settled_on_the_platform():
     step_x = float(s.pattern.footsteps[int(s.params["platform.step"]), 0])
     assert b.x + b.length / 2 == pytest.approx(step_x - s.params["platform.gap"])
     assert s.terrain.start_height == 0.03
+
+
+@pytest.mark.parametrize("after", [0.0, 1.0])
+def test_planned_blend_ramps(after):
+    """b_f of (5): 0 -> 1 over t_blend after the planned touchdown; 1 -> 0 over t_blend before the planned
+    lift-off (default) or after it (hybrid.blend_out_after_liftoff)."""
+    s = LolaSession("flat", "ref", {"hybrid.blend_out_after_liftoff": after}, duration=0.01)
+    ctl, pat = s.controller, s.pattern
+    tb, n_tb = s.params["hybrid.t_blend"], int(round(s.params["hybrid.t_blend"] / pat.dt))
+    c = pat.contact[:, 1]  # right foot: swings first
+    lo = int(np.flatnonzero(c[:-1] & ~c[1:])[1]) + 1  # first air sample of its second swing
+    td = int(np.flatnonzero(~c[:-1] & c[1:])[1]) + 1  # first contact sample of its second touchdown
+    b = np.array([ctl.planned_blend(k)[1] for k in range(len(c))])
+    assert b[td] == 0.0 and b[td + n_tb // 2] == pytest.approx(0.5, abs=0.03) and b[td + n_tb] == 1.0
+    if after:
+        assert b[lo - 1] == 1.0 and b[lo] == 1.0
+        assert b[lo + n_tb // 2] == pytest.approx(0.5, abs=0.03) and b[lo + n_tb] == 0.0
+    else:
+        assert b[lo - n_tb - 1] == 1.0 and b[lo - 1] == pytest.approx(pat.dt / tb)
+        assert b[lo] == 0.0
+    assert np.all((b >= 0.0) & (b <= 1.0))
+
+
+@pytest.mark.parametrize("name", ["heel_only", "toe_only", "step_down"])
+def test_board_lies_in_the_right_foot_lane_only(name):
+    """The partial-foothold and step-down boards cover the right sole (with margin for where the feet really
+    land: y = -0.09..-0.10 right, +0.077..+0.087 left) and stay clear of the left foot's lane."""
+    s = LolaSession(name, duration=0.01)
+    (board,) = s.terrain.boards
+    half_w = 0.065  # sole half width
+    y_lo, y_hi = board.y - board.width / 2, board.y + board.width / 2
+    assert y_hi < 0.077 - half_w - 0.015  # >= 1.5 cm clear of the left sole's inner edge
+    assert y_lo < -0.10 - half_w - 0.05 and y_hi > -0.09 + half_w + 0.01  # covers the right sole

@@ -52,3 +52,21 @@ def test_swing_descent_speed_near_paper_impact_speed(pattern):
     vz = w.foot_vel[np.arange(w.n), np.maximum(w.swing, 0), 2]
     descending = sw & (vz < 0) & (np.abs(z - 0.04) < 0.002)
     assert -vz[descending].mean() == pytest.approx(0.6, abs=0.1)  # Fig. 6: ~0.6 m/s at 4 cm
+
+
+def test_contact_clocks_around_lift_off(pattern):
+    """since_liftoff counts from the first planned air sample (0 there), is inf in planned contact and before
+    a foot's first lift-off; since_touchdown and to_liftoff are inf in the air."""
+    _, w = pattern
+    dt = w.dt
+    for f in range(2):
+        c = w.contact[:, f]
+        lifts = np.flatnonzero(c[:-1] & ~c[1:]) + 1  # first air sample of each swing
+        assert len(lifts) >= 3
+        k = lifts[1]
+        assert w.since_liftoff[k, f] == 0.0
+        assert w.since_liftoff[k + 25, f] == pytest.approx(25 * dt)
+        assert w.to_liftoff[k - 1, f] == pytest.approx(dt)
+        assert np.all(np.isinf(w.since_liftoff[c, f]))
+        assert np.all(np.isinf(w.since_liftoff[: lifts[0], f]))
+        assert np.all(np.isinf(w.since_touchdown[~c, f])) and np.all(np.isinf(w.to_liftoff[~c, f]))
