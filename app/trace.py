@@ -136,22 +136,30 @@ class FallDiagnosis:
             self.rows.append([col.get(s, g) for col in COLUMNS])
 
     def late_contacts(self) -> list[dict]:
-        """Planned touchdowns whose foot carried LATE_CONTACT_FORCE_N only more than LATE_CONTACT_MIN_S later."""
+        """Planned touchdowns whose foot carried LATE_CONTACT_FORCE_N only more than LATE_CONTACT_MIN_S later.
+
+        A touchdown whose foot the early-contact detector caught in the swing before it is not late: that foot
+        met the ground early and the method holds its load at F_z,ec = 30 N on purpose."""
         if not self.fz_hist:
             return []
         h = np.array(self.fz_hist)  # (n, 3): t, Fz_l, Fz_r
         pat, out = self.pattern, []
         contact = pat.contact.astype(int)
         for f in range(2):
+            name = "left" if f == 0 else "right"
+            lifts = (np.flatnonzero(np.diff(contact[:, f]) < 0) + 1) * pat.dt
             for k in np.flatnonzero(np.diff(contact[:, f]) > 0) + 1:
                 t_td = float(k * pat.dt)
                 if t_td > h[-1, 0]:
                     break
+                t_lo = float(lifts[lifts < t_td].max()) if np.any(lifts < t_td) else 0.0
+                if any(e["foot"] == name and t_lo <= e["t"] <= t_td for e in self.early):
+                    continue
                 after = h[h[:, 0] >= t_td]
                 loaded = np.flatnonzero(after[:, 1 + f] > LATE_CONTACT_FORCE_N)
                 delay = float(after[loaded[0], 0] - t_td) if len(loaded) else float(h[-1, 0] - t_td)
                 if delay > LATE_CONTACT_MIN_S:
-                    out.append({"foot": "left" if f == 0 else "right", "t_planned": t_td, "delay_s": delay})
+                    out.append({"foot": name, "t_planned": t_td, "delay_s": delay})
         return sorted(out, key=lambda c: c["t_planned"])
 
     def saturation(self, t_end: float) -> dict:

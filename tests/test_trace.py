@@ -67,7 +67,22 @@ def test_workbench_sessions_carry_the_fall_diagnosis():
     lines = s.diagnosis.summary(s.t, True, last=1)
     assert lines[0].startswith("late contact:") and "sole limit" in lines[-1]
     assert len([x for x in lines if x.startswith("late contact")]) == 1
-    assert len([x for x in s.diagnosis.summary(s.t, True, last=2) if x.startswith("late contact")]) == 2
+    n_late = len(s.diagnosis.late_contacts())
+    assert n_late >= 1
+    assert len([x for x in s.diagnosis.summary(s.t, True, last=2) if x.startswith("late contact")]) == min(2, n_late)
     h = make_session("hume", "balance", None, {}, duration=0.01)
     _attach_fall_diagnosis(h)
     assert not hasattr(h, "diagnosis")
+
+
+def test_an_early_contact_is_not_reported_late():
+    """early_contact (new): the right foot meets the board before its planned touchdown, and the method then
+    holds its load at F_z,ec = 30 N (< 100 N) on purpose; that touchdown is an early contact, not a late one."""
+    s = LolaSession("early_contact", "new", {}, duration=8.4)
+    tr = trace.trace(s, every_ms=100.0)
+    (ec,) = [e for e in tr.early_contacts if e["foot"] == "right"]
+    c = s.pattern.contact[:, 1]
+    tds = (np.flatnonzero(~c[:-1] & c[1:]) + 1) * s.pattern.dt  # the right foot's planned touchdowns
+    t_td = float(tds[tds > ec["t"]].min())  # the one the early contact came before
+    assert ec["t"] < t_td
+    assert not [c for c in tr.late_contacts if c["foot"] == "right" and abs(c["t_planned"] - t_td) < 0.01]
