@@ -214,6 +214,48 @@ def summary_table(rows: list[dict], keys: list[str], variants: list[str]) -> str
     return "\n".join(lines) + "\n\n" + "; ".join(tally)
 
 
+def plot_survival(rows: list[dict], keys: list[str], variants: list[str], path: str) -> str | None:
+    """PNG survival map beside the CSV: one panel per variant; with one axis a strip of cells along it, with two a
+    grid (first axis across, second up). Green: walks on; red: fell (the fall time printed); grey: error.
+    Returns the path, or None for sweeps of more than two axes (the CSV holds those)."""
+    if len(keys) > 2 or not rows:
+        return None
+    from matplotlib.colors import ListedColormap
+
+    from app.reproduce_io import pyplot
+
+    plt = pyplot()
+    xs = sorted({r[keys[0]] for r in rows}) if keys else [0.0]
+    ys = sorted({r[keys[1]] for r in rows}) if len(keys) == 2 else [0.0]
+    fig, axes = plt.subplots(1, len(variants), figsize=(1.2 + 0.9 * len(xs) * len(variants), 1.2 + 0.6 * len(ys)),
+                             squeeze=False)
+    cmap = ListedColormap(["#d9d9d9", "#d62728", "#2ca02c"])  # error, fell, ok
+    code = {"error": 0, "fell": 1, "ok": 2}
+    for ax, v in zip(axes[0], variants):
+        grid = [[float("nan")] * len(xs) for _ in ys]
+        for r in rows:
+            if r["variant"] != v:
+                continue
+            i = xs.index(r[keys[0]]) if keys else 0
+            j = ys.index(r[keys[1]]) if len(keys) == 2 else 0
+            grid[j][i] = code.get(r["status"], 0)
+            label = {"ok": "ok", "error": "err"}.get(r["status"], f"{r.get('fall_time_s') or 0:.1f}s")
+            ax.text(i, j, label, ha="center", va="center", fontsize=7, color="white" if r["status"] != "error" else "k")
+        ax.imshow(grid, cmap=cmap, vmin=0, vmax=2, origin="lower", aspect="auto")
+        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs], fontsize=7)
+        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys] if len(keys) == 2 else [""], fontsize=7)
+        ax.set_xlabel(keys[0] if keys else "")
+        if len(keys) == 2:
+            ax.set_ylabel(keys[1])
+        n_ok = sum(1 for r in rows if r["variant"] == v and r["status"] == "ok")
+        ax.set_title(f"{v}: {n_ok}/{sum(1 for r in rows if r['variant'] == v)} walk on", fontsize=9)
+    from pathlib import Path
+
+    from app.reproduce_io import save_figure
+
+    return str(save_figure(plt, fig, Path(path)))
+
+
 def _st(by: dict, v: str, g: tuple) -> str | None:
     r = by.get((v, g))
     return None if r is None else r["status"]
@@ -239,14 +281,17 @@ def main(cmd) -> int:
     wall = time.perf_counter() - t0
     out = cmd.out or os.path.join("recordings", "sweeps", f"{cmd.scenario}_{time.strftime('%Y%m%d-%H%M%S')}.csv")
     write_csv(out, rows, keys)
+    png = plot_survival(rows, keys, variants, os.path.splitext(out)[0] + ".png")
     sim = sum(r.get("sim_time_s") or 0.0 for r in rows)
     done = f"{len(rows)}/{len(points)} runs" + ("" if len(rows) == len(points) else " (interrupted)")
     text = (summary_table(rows, keys, variants)
             + f"\n{done} in {wall:.1f} s wall ({sim:.0f} s simulated, {sim / wall if wall else 0:.1f}x real time "
-              f"over all workers); table written to {out}")
+              f"over all workers); table written to {out}"
+              + (f", survival map {png}" if png else ""))
     print(text)
     if cmd.json:
         print(json.dumps({"scenario": cmd.scenario, "grid": keys, "variants": variants, "sets": sets,
-                          "seed": cmd.seed, "runs": rows, "planned": len(points), "wall_s": wall, "csv": out},
+                          "seed": cmd.seed, "runs": rows, "planned": len(points), "wall_s": wall, "csv": out,
+                          "png": png},
                          default=float))
     return 0 if len(rows) == len(points) else 130

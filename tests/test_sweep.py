@@ -75,6 +75,8 @@ def test_cli_sweep_writes_table_and_csv(tmp_path, capsys):
     res = json.loads(lines[-1])
     assert res["planned"] == 2 and len(res["runs"]) == 2
     assert "| platform.height | ref |" in "\n".join(lines)
+    png = tmp_path / "s.png"
+    assert res["png"] == str(png) and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     rows = list(csv.DictReader(open(out)))
     assert [r["platform.height"] for r in rows] == ["0.01", "0.02"] and {r["status"] for r in rows} == {"ok"}
 
