@@ -16,6 +16,9 @@ Runs are independent processes (`multiprocessing`, spawn): the result of a point
 the same `--set` (tests/test_sweep.py checks it). A run that raises is recorded as status "error" with its
 message; the sweep goes on. Ctrl-C stops the pool and still writes the points that finished.
 
+From Python, call `run_sweep` under `if __name__ == "__main__":` in a script: the spawned workers import the
+calling module, and without the guard each one would start the sweep again.
+
 See also: `app.scenarios_lola.run_impact_sweep` (the paper's impact-speed sweep, a scenario of its own).
 """
 from __future__ import annotations
