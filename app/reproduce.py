@@ -301,8 +301,19 @@ def _fall_note(r: dict | None, name: str, metric_window: str = "") -> str:
     return f"{name} fell{at}" + (f" ({why})" if why else "") + metric_window
 
 
+def _board_missed(runs_by_variant: dict) -> str:
+    """A note naming the runs whose board foot never touched the board ("" if every run met it).
+
+    Such a run tested nothing: the robot walked past the board (lateral drift), so its row cannot pass."""
+    missed = [v for v, r in runs_by_variant.items()
+              if r is not None and r.get("board_foot") and r["board_foot"] not in (r.get("board_touched_by") or [])]
+    return (" and ".join(missed) + " never touched the board with the "
+            + next(r["board_foot"] for v, r in runs_by_variant.items() if v in missed)
+            + " foot (walked past it): miss") if missed else ""
+
+
 def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, bar_text=None, note="",
-                   must_walk: tuple = ()) -> dict:
+                   must_walk: tuple = (), board_runs: dict | None = None) -> dict:
     """A 'new is lower than ref' row; with bar_frac the bar is a reduction of at least bar_frac.
 
     must_walk: the runs (result dicts) that walk on in the paper's experiment. If one of them fell here, the
@@ -317,6 +328,10 @@ def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, ba
     if ok is not None and any(r is not None and r.get("status") == "fell" for r in must_walk):
         ok = False
         note = "; ".join(x for x in (note, "a run fell that walks on in the paper: miss") if x)
+    missed = _board_missed(board_runs or {})
+    if missed:
+        ok = False
+        note = "; ".join(x for x in (note, missed) if x)
     ours_new = _fmt(new) + ("" if pct is None else f" ({pct:+.0f} %)")
     return _row(rid, claim, paper_ref, paper_new, _fmt(ref), ours_new, direction, bar, ok, note,
                 {"ref": ref, "new": new, "change_pct": pct})
@@ -367,8 +382,11 @@ def build_rows(runs: dict) -> list[dict]:
         r, n = _res(runs, kr), _res(runs, kn)
         fr, fn = _fell(r), _fell(n)
         direction = None if fr is None or fn is None else (fr and not fn)
+        ok, missed = direction, _board_missed({"ref": r, "new": n})
+        if missed:
+            ok, note = False, "; ".join(x for x in (note, missed) if x)
         return _row(rid, claim, paper_ref, "walks on", _outcome(r), _outcome(n), direction,
-                    "ref falls and new walks on", direction, note,
+                    "ref falls and new walks on", ok, note,
                     {"ref_fell": fr, "new_fell": fn, "ref_fall_time_s": _num(r, "fall_time_s"),
                      "new_fall_time_s": _num(n, "fall_time_s")})
 
@@ -383,11 +401,13 @@ def build_rows(runs: dict) -> list[dict]:
     rows.append(_reduction_row(
         "step_down_4cm_forward", "step_down 4 cm: maximum forward inclination (Fig. 16)",
         _num(s4_r, "max_forward_incl_deg"), _num(s4_n, "max_forward_incl_deg"), "ref (100 %)",
-        f"{P['step4_forward_pct']:+.0f} %", bar_frac=STEP4_FORWARD_BAR, note=s4_note, must_walk=(s4_r, s4_n)))
+        f"{P['step4_forward_pct']:+.0f} %", bar_frac=STEP4_FORWARD_BAR, note=s4_note, must_walk=(s4_r, s4_n),
+        board_runs={"ref": s4_r, "new": s4_n}))
     rows.append(_reduction_row(
         "step_down_4cm_left", "step_down 4 cm: maximum left inclination",
         _num(s4_r, "max_left_incl_deg"), _num(s4_n, "max_left_incl_deg"), "ref (100 %)",
-        f"{P['step4_left_pct']:+.0f} %", bar_text="new < ref", note=s4_note, must_walk=(s4_r, s4_n)))
+        f"{P['step4_left_pct']:+.0f} %", bar_text="new < ref", note=s4_note, must_walk=(s4_r, s4_n),
+        board_runs={"ref": s4_r, "new": s4_n}))
 
     to_r, to_n = _res(runs, "toe_only/ref"), _res(runs, "toe_only/new")
     to_note = "; ".join(n for n in (_fall_note(to_r, "ref", "; its maximum is taken up to the fall"),
@@ -395,7 +415,8 @@ def build_rows(runs: dict) -> list[dict]:
     rows.append(_reduction_row(
         "toe_only_sagittal", "toe_only: max sagittal inclination, dynamic contact only (ref) vs combined (Fig. 17)",
         _num(to_r, "max_abs_sagittal_incl_deg"), _num(to_n, "max_abs_sagittal_incl_deg"), "ref (100 %)",
-        f"{P['toe_sagittal_pct']:+.0f} %", bar_text="new < ref", note=to_note, must_walk=(to_n,)))
+        f"{P['toe_sagittal_pct']:+.0f} %", bar_text="new < ref", note=to_note, must_walk=(to_n,),
+        board_runs={"ref": to_r, "new": to_n}))
 
     un_r, un_n = _res(runs, "uneven/ref"), _res(runs, "uneven/new")
 

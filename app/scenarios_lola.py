@@ -87,6 +87,8 @@ class ImpactTracker:
         self.v_impact: float | None = None
         self._site = [session.sim.model.site("l_tcp").id, session.sim.model.site("r_tcp").id]
         self._z_prev = None
+        self.board_touch: dict[int, float] = {}  # foot -> first time one of its pads touched a board
+        self._geoms: tuple | None = None  # (model, {geom id: foot} of the pads, board geom ids)
 
     def update(self, s) -> None:
         sig = s.controller.signals
@@ -115,7 +117,30 @@ class ImpactTracker:
             self.t_impact = sig["t"]
             self.v_impact = float(-(z[f] - self._z_prev[f]) / s.sim.dt) if self._z_prev is not None else None
         self._z_prev = z
+        if i % 10 == 0 and self.foot not in self.board_touch:  # every 10 ms until the board foot touched
+            self._board_contacts(s.sim.model, d, float(sig["t"]))
         self.n += 1
+
+    def _board_contacts(self, m, d, t: float) -> None:
+        """Record the first time each foot's pads touch one of the scenario's boards (MuJoCo contacts, sampled
+        every 10 ms).
+
+        A board run only tests its method if the board foot met the board: a robot that drifts sideways can
+        walk past it and report a walk that proves nothing (see `board_result` and `app.reproduce`)."""
+        if self._geoms is None or self._geoms[0] is not m:
+            pads = {m.geom(f"{side}_pad{j}").id: f for f, side in enumerate("lr") for j in range(4)}
+            boards = {m.geom(b.name).id for b in self.s.terrain.boards}
+            self._geoms = (m, pads, boards)
+        _, pads, boards = self._geoms
+        if not d.ncon or not boards:
+            return
+        g = d.contact.geom[: d.ncon]  # (ncon, 2) geom ids, one numpy view
+        hit = np.isin(g, list(boards)).any(axis=1)
+        if hit.any():
+            for g1, g2 in g[hit].tolist():
+                f = pads.get(g1, pads.get(g2))
+                if f is not None and f not in self.board_touch:
+                    self.board_touch[f] = t
 
     def window(self, t0: float, dt: float) -> slice:
         i0 = int(np.searchsorted(self.t[: self.n], t0))
@@ -129,6 +154,9 @@ class ImpactTracker:
             "max_forward_incl_deg": float(incl[:, 1].max()) if n else None,
             "max_left_incl_deg": float((-incl[:, 0]).max()) if n else None,
             "impact_time_s": self.t_impact,
+            "board_touched_by": [("left", "right")[f] for f in sorted(self.board_touch)],
+            "board_foot": ("left", "right")[self.foot],
+            "board_touch_s": min(self.board_touch.values()) if self.board_touch else None,
             "impact_velocity_mps": self.v_impact,
             "ec_delta_sagittal_deg": None, "ec_delta_frontal_deg": None, "force_peaks_after_impact": None,
         }

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 BASE_KEYS = ("status", "fall_time_s", "fall_reason", "sim_time_s", "steps", "distance_m", "lateral_drift_m",
              "max_abs_sagittal_incl_deg", "max_abs_frontal_incl_deg")
 METRIC_KEYS = ("max_forward_incl_deg", "max_left_incl_deg", "impact_velocity_mps", "ec_delta_sagittal_deg",
-               "ec_delta_frontal_deg", "force_peaks_after_impact", "plate_crossed")
+               "ec_delta_frontal_deg", "force_peaks_after_impact", "plate_crossed", "board_touch_s", "board_missed")
 
 
 class SweepError(ValueError):
@@ -126,6 +126,8 @@ def _run_point(args: tuple[str, Point, dict[str, str], int, float | None]) -> di
         row.update(status="error", fall_reason=f"{type(e).__name__}: {e}")
         row["wall_s"] = time.perf_counter() - t0
         return row
+    if res.get("board_foot"):  # a board run whose board foot never met the board tested nothing
+        res["board_missed"] = res["board_foot"] not in (res.get("board_touched_by") or [])
     for k in BASE_KEYS + METRIC_KEYS:
         if k in res:
             row[k] = res[k]
@@ -190,9 +192,10 @@ def write_csv(path: str, rows: list[dict], keys: list[str]) -> None:
 def _cell(r: dict | None) -> str:
     if r is None:
         return "-"
+    missed = " (board missed)" if r.get("board_missed") else ""
     if r["status"] == "fell":
-        return f"fell {r['fall_time_s']:.2f}"
-    return r["status"]
+        return f"fell {r['fall_time_s']:.2f}{missed}"
+    return r["status"] + missed
 
 
 def summary_table(rows: list[dict], keys: list[str], variants: list[str]) -> str:
@@ -208,7 +211,9 @@ def summary_table(rows: list[dict], keys: list[str], variants: list[str]) -> str
         mine = [r for r in rows if r["variant"] == v]
         ok = sum(r["status"] == "ok" for r in mine)
         err = sum(r["status"] == "error" for r in mine)
-        tally.append(f"{v}: {ok}/{len(mine)} walk on" + (f", {err} errors" if err else ""))
+        miss = sum(bool(r.get("board_missed")) for r in mine)
+        tally.append(f"{v}: {ok}/{len(mine)} walk on" + (f", {err} errors" if err else "")
+                     + (f", {miss} never touched the board" if miss else ""))
     if len(variants) == 2:
         a, b = variants
         only_b = sum(1 for g in grid if _st(by, a, g) == "fell" and _st(by, b, g) == "ok")

@@ -98,3 +98,14 @@ def test_board_lies_in_the_right_foot_lane_only(name):
     y_lo, y_hi = board.y - board.width / 2, board.y + board.width / 2
     assert y_hi < 0.077 - half_w - 0.015  # >= 1.5 cm clear of the left sole's inner edge
     assert y_lo < -0.10 - half_w - 0.05 and y_hi > -0.09 + half_w + 0.01  # covers the right sole
+
+
+def test_board_contact_is_reported(early_contact_runs):
+    """board_touched_by / board_touch_s come from MuJoCo's contacts (pads against the board geom): the
+    impacting foot touches the board within 10 ms of the pad-switch impact; a board moved out of both lanes is
+    touched by no foot."""
+    r = early_contact_runs["new"][1]
+    assert r["board_foot"] == "right" and "right" in r["board_touched_by"]
+    assert abs(r["board_touch_s"] - r["impact_time_s"]) <= 0.011
+    far = LolaSession("heel_only", "new", {"board.dy": 0.5}, duration=8.3).run()
+    assert far["board_touched_by"] == [] and far["board_touch_s"] is None

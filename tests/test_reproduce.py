@@ -216,3 +216,19 @@ def test_a_reduction_measured_up_to_a_fall_is_a_miss():
     runs["step_down_4cm/ref"]["result"].update(status="fell", fall_time_s=10.0)
     rows = {r["id"]: r for r in rp.build_rows(runs)}
     assert rows["step_down_4cm_forward"]["result"] == "miss" and rows["step_down_4cm_left"]["result"] == "miss"
+
+
+def test_a_run_that_walked_past_its_board_is_a_miss():
+    """A board run whose board foot never touched the board (the robot drifted past it) proves nothing: the
+    rows that use it are misses, named in the note, even where the numbers would pass."""
+    runs = paper_like_runs(with_sweep=False)
+    for key in ("heel_only/ref", "heel_only/new", "step_down_4cm/ref", "step_down_4cm/new"):
+        runs[key]["result"].update(board_foot="right", board_touched_by=["right"])
+    rows = {r["id"]: r for r in rp.build_rows(runs)}
+    assert rows["heel_only"]["result"] == "pass" and rows["step_down_4cm_forward"]["result"] == "pass"
+    runs["heel_only/new"]["result"]["board_touched_by"] = []
+    runs["step_down_4cm/new"]["result"]["board_touched_by"] = ["left"]
+    rows = {r["id"]: r for r in rp.build_rows(runs)}
+    assert rows["heel_only"]["result"] == "miss" and "new never touched the board" in rows["heel_only"]["note"]
+    assert rows["step_down_4cm_forward"]["result"] == "miss" and rows["step_down_4cm_left"]["result"] == "miss"
+    assert "right foot" in rows["step_down_4cm_left"]["note"]
