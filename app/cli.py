@@ -147,6 +147,8 @@ class Sweep:
     """CSV path (default: recordings/sweeps/SCENARIO_TIME.csv)."""
     max_runs: int = 2000
     """refuse larger sweeps unless raised."""
+    metric: str | None = None
+    """a result key to show in every table cell, e.g. max_forward_incl_deg or internal_force_err_ratio."""
     json: bool = False
 
 

@@ -1,4 +1,5 @@
-"""`footlab sweep`: one scenario over a grid of parameter values, in every variant asked for, on all cores.
+"""`footlab sweep`: one scenario (LOLA or Hume) over a grid of parameter values, in every variant asked for, on all
+cores.
 
 A researcher's question is rarely "does this one run fall?" but "over which range of board heights (positions,
 gains) does the method keep the robot up, and the reference not?". Near the edge of that range single runs are
@@ -29,6 +30,7 @@ import json
 import math
 import multiprocessing as mp
 import os
+import sys
 import time
 from dataclasses import dataclass
 
@@ -36,7 +38,9 @@ from dataclasses import dataclass
 BASE_KEYS = ("status", "fall_time_s", "fall_reason", "sim_time_s", "steps", "distance_m", "lateral_drift_m",
              "max_abs_sagittal_incl_deg", "max_abs_frontal_incl_deg")
 METRIC_KEYS = ("max_forward_incl_deg", "max_left_incl_deg", "impact_velocity_mps", "ec_delta_sagittal_deg",
-               "ec_delta_frontal_deg", "force_peaks_after_impact", "plate_crossed", "board_touch_s", "board_missed")
+               "ec_delta_frontal_deg", "force_peaks_after_impact", "plate_crossed", "board_touch_s", "board_missed",
+               # Hume
+               "com_track_err_max_m", "push_deviation_max_m", "internal_force_err_ratio", "orientation_err_max_rad")
 
 
 class SweepError(ValueError):
@@ -85,14 +89,23 @@ def parse_axis(spec: str) -> tuple[str, list[float]]:
     return key, [round(v, 12) for v in values]
 
 
-def plan_points(scenario: str, variants: list[str], axes: list[str], sets: dict[str, str]) -> list[Point]:
+def _build_params(robot: str):
+    if robot == "lola":
+        from app.runner import build_params
+    else:
+        from app.hume_runner import build_params
+    return build_params
+
+
+def plan_points(scenario: str, variants: list[str], axes: list[str], sets: dict[str, str],
+                robot: str | None = None) -> list[Point]:
     """Every (variant, grid point), each validated against the registry before anything runs."""
     from app import scenarios
-    from app.runner import build_params
 
     sc = scenarios.get(scenario)
-    if sc.robot != "lola":
-        raise SweepError(f"sweep supports LOLA scenarios; {scenario} is for {sc.robot}")
+    if robot is not None and sc.robot != robot:
+        raise SweepError(f"scenario {scenario} is for robot {sc.robot}, not {robot}")
+    build_params = _build_params(sc.robot)
     if sc.custom_run is not None:
         raise SweepError(f"scenario {scenario} is itself a sweep of several runs; sweep its parameters with "
                          f"early_contact instead")
@@ -102,7 +115,8 @@ def plan_points(scenario: str, variants: list[str], axes: list[str], sets: dict[
         raise SweepError(f"--grid names a key twice: {', '.join(keys)}")
     if set(keys) & set(sets):
         raise SweepError(f"--grid and --set both name {', '.join(sorted(set(keys) & set(sets)))}")
-    variants = variants or [sc.default_variant]
+    if _defaulted(variants):  # ref and new where the scenario has them, else its own variant (Hume's "new")
+        variants = [v for v in DEFAULT_VARIANTS if v in sc.variants] or [sc.default_variant]
     for v in variants:
         if v not in sc.variants:
             raise SweepError(f"variant {v!r} not offered by scenario {scenario}; allowed: {', '.join(sc.variants)}")
@@ -113,15 +127,24 @@ def plan_points(scenario: str, variants: list[str], axes: list[str], sets: dict[
     return points
 
 
+DEFAULT_VARIANTS = ("ref", "new")  # the CLI's default: both variants where the scenario has them
+
+
+def _defaulted(variants: list[str]) -> bool:
+    return not variants or tuple(variants) == DEFAULT_VARIANTS
+
+
 def _run_point(args: tuple[str, Point, dict[str, str], int, float | None]) -> dict:
     """Worker: one run, reduced to scalars; never raises."""
     scenario, point, base, seed, duration = args
     row = {"variant": point.variant, **{k: v for k, v in point.values}}
     t0 = time.perf_counter()
     try:
-        from app.runner import LolaSession
+        from app import scenarios
+        from app.sessions import make_session
 
-        res = LolaSession(scenario, point.variant, point.sets(base), seed=seed, duration=duration).run()
+        robot = scenarios.get(scenario).robot
+        res = make_session(robot, scenario, point.variant, point.sets(base), seed=seed, duration=duration).run()
     except Exception as e:  # a run that breaks is a result of the sweep, not its end
         row.update(status="error", fall_reason=f"{type(e).__name__}: {e}")
         row["wall_s"] = time.perf_counter() - t0
@@ -189,23 +212,27 @@ def write_csv(path: str, rows: list[dict], keys: list[str]) -> None:
             w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in cols})
 
 
-def _cell(r: dict | None) -> str:
+def _cell(r: dict | None, metric: str | None = None) -> str:
     if r is None:
         return "-"
     missed = " (board missed)" if r.get("board_missed") else ""
+    value = r.get(metric) if metric else None
+    shown = "" if value is None or isinstance(value, (list, dict)) else (
+        f" {metric}={value:.4g}" if isinstance(value, float) else f" {metric}={value}")
     if r["status"] == "fell":
-        return f"fell {r['fall_time_s']:.2f}{missed}"
-    return r["status"] + missed
+        return f"fell {r['fall_time_s']:.2f}{shown}{missed}"
+    return r["status"] + shown + missed
 
 
-def summary_table(rows: list[dict], keys: list[str], variants: list[str]) -> str:
-    """Markdown: one line per grid point, one column per variant (ok / fell at t / error)."""
+def summary_table(rows: list[dict], keys: list[str], variants: list[str], metric: str | None = None) -> str:
+    """Markdown: one line per grid point, one column per variant (ok / fell at t / error, and `metric`)."""
     by = {(r["variant"], tuple(r[k] for k in keys)): r for r in rows}
     grid = sorted({tuple(r[k] for k in keys) for r in rows})
     head = "| " + " | ".join([*keys, *variants]) + " |"
     lines = [head, "|" + "---|" * (len(keys) + len(variants))]
     for g in grid:
-        lines.append("| " + " | ".join([*(f"{x:g}" for x in g), *(_cell(by.get((v, g))) for v in variants)]) + " |")
+        lines.append("| " + " | ".join([*(f"{x:g}" for x in g), *(_cell(by.get((v, g)), metric) for v in variants)])
+                     + " |")
     tally = []
     for v in variants:
         mine = [r for r in rows if r["variant"] == v]
@@ -273,11 +300,9 @@ def main(cmd) -> int:
     """`footlab sweep`."""
     from app import cli
 
-    if cmd.robot != "lola":
-        raise cli.CliError("sweep supports --robot lola")
     sets = cli.parse_sets(cmd.set)
     try:
-        points = plan_points(cmd.scenario, list(cmd.variant), list(cmd.grid), sets)
+        points = plan_points(cmd.scenario, list(cmd.variant), list(cmd.grid), sets, robot=cmd.robot)
     except SweepError as e:
         raise cli.CliError(str(e)) from None
     if len(points) > cmd.max_runs:
@@ -292,7 +317,10 @@ def main(cmd) -> int:
     png = plot_survival(rows, keys, variants, os.path.splitext(out)[0] + ".png")
     sim = sum(r.get("sim_time_s") or 0.0 for r in rows)
     done = f"{len(rows)}/{len(points)} runs" + ("" if len(rows) == len(points) else " (interrupted)")
-    text = (summary_table(rows, keys, variants)
+    if cmd.metric and rows and not any(cmd.metric in r for r in rows):
+        known = sorted({k for r in rows for k in r} - {"variant", *keys})
+        print(f"footlab: warning: no run reported {cmd.metric!r}; keys: {', '.join(known)}", file=sys.stderr)
+    text = (summary_table(rows, keys, variants, cmd.metric)
             + f"\n{done} in {wall:.1f} s wall ({sim:.0f} s simulated, {sim / wall if wall else 0:.1f}x real time "
               f"over all workers); table written to {out}"
               + (f", survival map {png}" if png else ""))

@@ -86,3 +86,19 @@ def test_cli_sweep_bad_grid_is_one_line_error(capsys):
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "start:stop:n" in err[0]
+
+
+def test_hume_sweep_with_a_metric_column(tmp_path, capsys):
+    """Hume scenarios sweep too (its session through app.sessions); --metric shows a result key per cell."""
+    out = tmp_path / "h.csv"
+    rc = cli.main(["sweep", "--robot", "hume", "--scenario", "wedges20", "--grid", "wbosc.hold.com_z.kp=200,270",
+                   "--duration", "0.5", "--set", "metrics.settle=0", "--metric", "internal_force_err_ratio", "--out",
+                   str(out), "--json"])
+    assert rc == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    res = json.loads(lines[-1])
+    assert res["variants"] == ["ref", "new"] and len(res["runs"]) == 4
+    assert all("internal_force_err_ratio=" in ln for ln in lines if ln.startswith("| 2"))
+    with pytest.raises(SweepError):
+        plan_points("wedges20", [], [], {}, robot="lola")
+    assert {p.variant for p in plan_points("balance", [], [], {}, robot="hume")} == {"new"}
