@@ -70,6 +70,9 @@ class Job:
     """for a sweep (custom_run): fewer sweep points."""
 
 
+STEP_OFF_CM = (1, 2)  # heights of the diagnostic step_off rows [cm]
+
+
 def plan_jobs(quick: bool = False, available: dict | None = None) -> list[Job]:
     """The runs of `footlab reproduce --robot lola`, longest first (for the 2-worker pool)."""
     if available is None:
@@ -87,6 +90,8 @@ def plan_jobs(quick: bool = False, available: dict | None = None) -> list[Job]:
         jobs.append(Job(f"step_down_6cm/{v}", "step_down", v, {**q, "board.height": "0.06"}))
         jobs.append(Job(f"step_down_4cm/{v}", "step_down", v, {**q, "board.height": "0.04"}))
         jobs.append(Job(f"toe_only/{v}", "toe_only", v, q))
+        for cm in STEP_OFF_CM:  # diagnostic, not a paper claim: the late contact alone
+            jobs.append(Job(f"step_off_{cm}cm/{v}", "step_off", v, {**q, "platform.height": f"{cm / 100:g}"}))
     return [j for j in jobs if j.scenario in available]
 
 
@@ -458,6 +463,13 @@ def build_rows(runs: dict) -> list[dict]:
                          f"{P['impact_v_max']:.2f} m/s (simulation)", "not run", "not run", None,
                          "report per variant", None, "scenario impact_sweep is not registered"))
 
+    for cm in STEP_OFF_CM:
+        r, n = _res(runs, f"step_off_{cm}cm/ref"), _res(runs, f"step_off_{cm}cm/new")
+        rows.append(_row(f"step_off_{cm}cm", f"step_off {cm} cm (diagnostic, not in the paper): an unplanned "
+                         "step-down alone, the late contact behind the step_down and heel_only rows", "—", "—",
+                         _outcome(r), _outcome(n), None, "info: both should walk on (the paper's ref walks 4 cm)",
+                         None, "", {"ref_fell": _fell(r), "new_fell": _fell(n)}))
+
     fl = _res(runs, "flat/ref")
     ok = None if fl is None else fl.get("status") != "fell"
     rows.append(_row("flat_ref", "flat: the reference (all methods off) walks flat ground", "walks", "—",
@@ -476,7 +488,7 @@ def _row_uses(rid: str, key: str) -> bool:
               "ec_impact_velocity": "early_contact/", "heel_only": "heel_only/", "step_down_6cm": "step_down_6cm/",
               "step_down_4cm_forward": "step_down_4cm/", "step_down_4cm_left": "step_down_4cm/",
               "toe_only_sagittal": "toe_only/", "uneven": "uneven/", "impact_sweep": "impact_sweep/",
-              "flat_ref": "flat/"}.get(rid, "#")
+              "flat_ref": "flat/", **{f"step_off_{cm}cm": f"step_off_{cm}cm/" for cm in STEP_OFF_CM}}.get(rid, "#")
     return key.startswith(prefix)
 
 

@@ -84,7 +84,8 @@ def paper_like_runs(with_sweep: bool = True) -> dict:
 
 
 IDS = ["ec_sagittal", "ec_frontal", "ec_force_peaks", "ec_impact_velocity", "heel_only", "step_down_6cm",
-       "step_down_4cm_forward", "step_down_4cm_left", "toe_only_sagittal", "uneven", "impact_sweep", "flat_ref"]
+       "step_down_4cm_forward", "step_down_4cm_left", "toe_only_sagittal", "uneven", "impact_sweep",
+       "step_off_1cm", "step_off_2cm", "flat_ref"]
 
 
 def test_rows_of_a_paper_like_result_all_pass():
@@ -180,6 +181,19 @@ def test_plan_jobs_and_the_optional_sweep():
     assert rp._sweep_kwargs(sweep, rp.Job("impact_sweep/new", "impact_sweep", "new")) == {}
     assert all(j.sets["pattern.n_steps"] == "10" for j in quick)
     assert qk["early_contact/new"].extras and not qk["heel_only/new"].extras
+    so = {j.key: j.sets for j in rp.plan_jobs(False, dict.fromkeys(names | {"step_off"})) if j.scenario == "step_off"}
+    assert so == {f"step_off_{cm}cm/{v}": {"platform.height": f"{cm / 100:g}"} for cm in (1, 2) for v in ("ref", "new")}
+
+
+def test_step_off_rows_are_information():
+    """The diagnostic step_off rows show both outcomes and never pass or miss (not a paper claim)."""
+    runs = paper_like_runs(with_sweep=False)
+    runs["step_off_1cm/ref"] = {"key": "step_off_1cm/ref", "result": {"status": "fell", "fall_time_s": 9.41}}
+    runs["step_off_1cm/new"] = {"key": "step_off_1cm/new", "result": {"status": "ok", "steps": 13}}
+    rows = {r["id"]: r for r in rp.build_rows(runs)}
+    r1, r2 = rows["step_off_1cm"], rows["step_off_2cm"]
+    assert r1["ours_ref"] == "falls at t = 9.410 s" and r1["ours_new"] == "walks on (13 steps)"
+    assert r1["result"] == "n/a" and r2["result"] == "n/a" and r2["ours_ref"] == "not run"
 
 
 def test_hume_without_its_module_exits_2(monkeypatch, capsys):
