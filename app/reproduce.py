@@ -306,12 +306,17 @@ def _fall_note(r: dict | None, name: str, metric_window: str = "") -> str:
     return f"{name} fell{at}" + (f" ({why})" if why else "") + metric_window
 
 
+def _add_note(note: str, more: str) -> str:
+    return "; ".join(x for x in (note, more) if x)
+
+
 def _board_missed(runs_by_variant: dict) -> str:
     """A note naming the runs whose board foot never touched the board ("" if every run met it).
 
     Such a run tested nothing: the robot walked past the board (lateral drift), so its row cannot pass."""
-    missed = [v for v, r in runs_by_variant.items()
-              if r is not None and r.get("board_foot") and r["board_foot"] not in (r.get("board_touched_by") or [])]
+    from app.scenarios_lola import board_missed
+
+    missed = [v for v, r in runs_by_variant.items() if board_missed(r)]
     return (" and ".join(missed) + " never touched the board with the "
             + next(r["board_foot"] for v, r in runs_by_variant.items() if v in missed)
             + " foot (walked past it): miss") if missed else ""
@@ -331,12 +336,10 @@ def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, ba
         ok = None if pct is None else pct <= -100.0 * bar_frac
         bar = bar_text or f">= {100 * bar_frac:.0f} % reduction"
     if ok is not None and any(r is not None and r.get("status") == "fell" for r in must_walk):
-        ok = False
-        note = "; ".join(x for x in (note, "a run fell that walks on in the paper: miss") if x)
+        ok, note = False, _add_note(note, "a run fell that walks on in the paper: miss")
     missed = _board_missed(board_runs or {})
     if missed:
-        ok = False
-        note = "; ".join(x for x in (note, missed) if x)
+        ok, note = False, _add_note(note, missed)
     ours_new = _fmt(new) + ("" if pct is None else f" ({pct:+.0f} %)")
     return _row(rid, claim, paper_ref, paper_new, _fmt(ref), ours_new, direction, bar, ok, note,
                 {"ref": ref, "new": new, "change_pct": pct})
@@ -389,7 +392,7 @@ def build_rows(runs: dict) -> list[dict]:
         direction = None if fr is None or fn is None else (fr and not fn)
         ok, missed = direction, _board_missed({"ref": r, "new": n})
         if missed:
-            ok, note = False, "; ".join(x for x in (note, missed) if x)
+            ok, note = False, _add_note(note, missed)
         return _row(rid, claim, paper_ref, "walks on", _outcome(r), _outcome(n), direction,
                     "ref falls and new walks on", ok, note,
                     {"ref_fell": fr, "new_fell": fn, "ref_fall_time_s": _num(r, "fall_time_s"),

@@ -54,6 +54,12 @@ def single_board(values: dict, pattern) -> Terrain:
     return t
 
 
+def board_missed(result: dict | None) -> bool:
+    """Did a board run's board foot never touch its board (`ImpactTracker` keys; False for runs without one)?"""
+    return bool(result and result.get("board_foot")
+                and result["board_foot"] not in (result.get("board_touched_by") or []))
+
+
 class ImpactTracker:
     """Per-tick time series and the paper's metrics around the impact of the foot that meets the board.
 
@@ -126,16 +132,16 @@ class ImpactTracker:
         every 10 ms).
 
         A board run only tests its method if the board foot met the board: a robot that drifts sideways can
-        walk past it and report a walk that proves nothing (see `board_result` and `app.reproduce`)."""
-        if self._geoms is None or self._geoms[0] is not m:
+        walk past it and report a walk that proves nothing (see `board_missed` and `app.reproduce`)."""
+        if self._geoms is None or self._geoms[0] is not m:  # the model is recompiled when a board is dropped
             pads = {m.geom(f"{side}_pad{j}").id: f for f, side in enumerate("lr") for j in range(4)}
-            boards = {m.geom(b.name).id for b in self.s.terrain.boards}
+            boards = np.array([m.geom(b.name).id for b in self.s.terrain.boards], dtype=int)
             self._geoms = (m, pads, boards)
         _, pads, boards = self._geoms
-        if not d.ncon or not boards:
+        if not d.ncon or not len(boards):
             return
         g = d.contact.geom[: d.ncon]  # (ncon, 2) geom ids, one numpy view
-        hit = np.isin(g, list(boards)).any(axis=1)
+        hit = np.isin(g, boards).any(axis=1)
         if hit.any():
             for g1, g2 in g[hit].tolist():
                 f = pads.get(g1, pads.get(g2))
@@ -160,6 +166,7 @@ class ImpactTracker:
             "impact_velocity_mps": self.v_impact,
             "ec_delta_sagittal_deg": None, "ec_delta_frontal_deg": None, "force_peaks_after_impact": None,
         }
+        out["board_missed"] = board_missed(out)
         if self.t_impact is not None:
             w = self.window(self.t_impact, 0.5)
             i0 = w.start

@@ -149,8 +149,6 @@ def _run_point(args: tuple[str, Point, dict[str, str], int, float | None]) -> di
         row.update(status="error", fall_reason=f"{type(e).__name__}: {e}")
         row["wall_s"] = time.perf_counter() - t0
         return row
-    if res.get("board_foot"):  # a board run whose board foot never met the board tested nothing
-        res["board_missed"] = res["board_foot"] not in (res.get("board_touched_by") or [])
     for k in BASE_KEYS + METRIC_KEYS:
         if k in res:
             row[k] = res[k]
@@ -255,9 +253,11 @@ def plot_survival(rows: list[dict], keys: list[str], variants: list[str], path: 
     Returns the path, or None for sweeps of more than two axes (the CSV holds those)."""
     if len(keys) > 2 or not rows:
         return None
+    from pathlib import Path
+
     from matplotlib.colors import ListedColormap
 
-    from app.reproduce_io import pyplot
+    from app.reproduce_io import pyplot, save_figure
 
     plt = pyplot()
     xs = sorted({r[keys[0]] for r in rows}) if keys else [0.0]
@@ -284,10 +284,6 @@ def plot_survival(rows: list[dict], keys: list[str], variants: list[str], path: 
             ax.set_ylabel(keys[1])
         n_ok = sum(1 for r in rows if r["variant"] == v and r["status"] == "ok")
         ax.set_title(f"{v}: {n_ok}/{sum(1 for r in rows if r['variant'] == v)} walk on", fontsize=9)
-    from pathlib import Path
-
-    from app.reproduce_io import save_figure
-
     return str(save_figure(plt, fig, Path(path)))
 
 
@@ -307,7 +303,7 @@ def main(cmd) -> int:
         raise cli.CliError(str(e)) from None
     if len(points) > cmd.max_runs:
         raise cli.CliError(f"{len(points)} runs planned, more than --max-runs {cmd.max_runs}; raise it to go on")
-    keys = [parse_axis(a)[0] for a in cmd.grid]
+    keys = [k for k, _ in points[0].values]  # the axes in --grid order (every point has them all)
     variants = list(dict.fromkeys(p.variant for p in points))
     t0 = time.perf_counter()
     rows = run_sweep(cmd.scenario, points, sets, cmd.seed, cmd.duration, cmd.workers, progress=not cmd.json)
