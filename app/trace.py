@@ -3,11 +3,20 @@ the fall (or any window), and a short diagnosis read off the same run.
 
 The table samples the controller's own signals (the named record of `LolaController.step`) every `every_ms`:
 planned phase, pad switches, measured and desired normal forces and foot torques, the hybrid controller's
-modifications Δw, the blending factors b_f, torso inclination and CoM height. The diagnosis lists, over the
-whole run, the late contacts (a planned touchdown whose foot carries < 100 N for longer than 30 ms), the early
-contacts the detector saw, and, for the last 0.5 s before a fall, how often the stance foot's torque demand
-sat at the sole limit (ankle saturation) and how few pads carried it. Nothing here changes the run: the same
-session as `footlab run`, observed after each tick.
+modifications Δw, the blending factors b_f, torso inclination and CoM height, and, from the simulator's ground
+truth, the CoM speed and the capture point relative to the stance foot. The diagnosis lists, over the whole run,
+the late contacts (a planned touchdown whose foot carries < 100 N for longer than 30 ms), the early contacts the
+detector saw, and, for the last 0.5 s before a fall, how often the stance foot's torque demand sat at the sole
+limit (ankle saturation) and how few pads carried it. For the last lift-offs before the end it compares the
+measured CoM speed and capture point with the plan's, and gives the push-off force of the lifting foot: a late
+contact shows there as a capture point centimetres ahead of the plan's, which the stance ankle cannot hold
+(its CoP reaches sole half-length − cop_margin). Nothing here changes the run: the same session as
+`footlab run`, observed after each tick.
+
+Capture point (Pratt et al. 2006; the divergent component of the LIPM): ξ = c + ċ/ω, ω = sqrt(g / h), with c and
+ċ the CoM position and velocity in the world and h the CoM height above the stance TCP. Offsets are expressed in
+the stance foot's frame (x forward, y left). The plan's value comes from the same formula on the planned CoM
+and the planned stance foot.
 """
 from __future__ import annotations
 
@@ -22,11 +31,76 @@ LATE_CONTACT_FORCE_N = 100.0  # a foot carries its load once F_z exceeds this
 LATE_CONTACT_MIN_S = 0.03  # shorter delays are ordinary timing noise
 SATURATION_FRAC = 0.95  # |T_d| at >= 95 % of the sole limit counts as saturated
 DIAG_WINDOW_S = 0.5  # the part of the run before a fall that the saturation figures cover
+PUSH_OFF_WINDOW_S = 0.06  # the lifting foot's largest F_z within this time after its planned lift-off
+LIFTOFFS_SHOWN = 3  # the diagnosis lists the last this many lift-offs
+GRAVITY = 9.81
+
+
+def _stance_foot(pattern, k: int) -> int:
+    """The foot that carries the robot after this phase: in single support the planned contact foot, in double
+    support the leading one (the most recent planned touchdown)."""
+    c, since = pattern.contact[k], pattern.since_touchdown[k]
+    if c[0] and c[1]:
+        return int(np.argmin(since))
+    return 0 if c[0] else 1
+
+
+def capture_offset(com: np.ndarray, vel: np.ndarray, tcp: np.ndarray, yaw: float) -> np.ndarray:
+    """Capture point ξ = c + ċ/ω (ω = sqrt(g / h), h = CoM height over `tcp`) minus the TCP, in the frame of a
+    foot with heading `yaw` [rad]: [forward, left] in [m]."""
+    h = max(float(com[2] - tcp[2]), 1e-3)
+    omega = math.sqrt(GRAVITY / h)
+    d = com[:2] + vel[:2] / omega - tcp[:2]
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array([cy * d[0] + sy * d[1], -sy * d[0] + cy * d[1]])
+
+
+class GroundTruth:
+    """World-frame CoM, CoM velocity and the feet's TCPs, read from the simulator (`LolaSim`), for the capture
+    point columns and the lift-off figures. Diagnostic only: the controller never sees these."""
+
+    def __init__(self, sim):
+        import mujoco
+
+        self._mj, self.sim = mujoco, sim
+        self._ids: tuple[object, int, list[int]] | None = None
+
+    def _lookup(self) -> tuple[int, list[int]]:
+        """Body and site ids, looked up again when the workbench swapped the model (boards added)."""
+        m = self.sim.model
+        if self._ids is None or self._ids[0] is not m:
+            self._ids = (m, m.body("torso").id, [m.site("l_tcp").id, m.site("r_tcp").id])
+        return self._ids[1], self._ids[2]
+
+    def com(self) -> tuple[np.ndarray, np.ndarray]:
+        torso, _ = self._lookup()
+        d = self.sim.data
+        self._mj.mj_subtreeVel(self.sim.model, d)
+        return d.subtree_com[torso].copy(), d.subtree_linvel[torso].copy()
+
+    def foot(self, f: int) -> tuple[np.ndarray, float]:
+        """TCP position and heading (yaw) of foot f."""
+        _, tcp = self._lookup()
+        d = self.sim.data
+        R = d.site_xmat[tcp[f]].reshape(3, 3)
+        return d.site_xpos[tcp[f]].copy(), math.atan2(R[1, 0], R[0, 0])
+
+    def capture(self, f: int) -> tuple[np.ndarray, float]:
+        """(capture point offset from foot f's TCP [forward, left] [m], forward CoM speed in that foot's frame)."""
+        com, vel = self.com()
+        tcp, yaw = self.foot(f)
+        return capture_offset(com, vel, tcp, yaw), math.cos(yaw) * vel[0] + math.sin(yaw) * vel[1]
+
+
+def planned_capture(pattern, k: int, f: int) -> tuple[np.ndarray, float]:
+    """The plan's capture point offset from its foot f at sample k, and its forward CoM speed (the plan walks
+    along +x, heading 0)."""
+    return capture_offset(pattern.com[k], pattern.com_vel[k], pattern.foot_pos[k, f], 0.0), float(pattern.com_vel[k, 0])
 
 
 @dataclass(frozen=True)
 class Column:
-    """One table column: header, printf format, and how to read it from (session, signals)."""
+    """One table column: header, printf format, and how to read it from (the FallDiagnosis, the signals)."""
 
     name: str
     fmt: str
@@ -58,9 +132,15 @@ COLUMNS: list[Column] = [
     Column("incy", "{:6.2f}", lambda s, g: math.degrees(g["incl"][1])),
     Column("zc", "{:6.3f}", lambda s, g: g["com_height"]),
     Column("ddzc", "{:6.2f}", lambda s, g: g["ddz_c"]),
+    Column("vx", "{:5.2f}", lambda o, g: o.cp_now[1]),
+    Column("cpx", "{:6.3f}", lambda o, g: o.cp_now[0][0]),
+    Column("cpxp", "{:6.3f}", lambda o, g: o.cp_now[2][0]),
+    Column("cpy", "{:6.3f}", lambda o, g: o.cp_now[0][1]),
 ]
 """Units: forces [N], torques [N m] about each TCP (torso axes), dw: [sin γx, sin γy] and z [m], incl [deg],
-zc: CoM height over the loaded feet [m], ddzc: Δz̈_c of (23) [m/s^2]."""
+zc: CoM height over the loaded feet [m], ddzc: Δz̈_c of (23) [m/s^2]. From the simulator's ground truth: vx, the
+CoM's forward speed [m/s]; cpx, cpy: the capture point ahead of / left of the stance foot's TCP [m] (the stance
+foot: the planned contact foot, in double support the leading one); cpxp: the plan's cpx."""
 
 
 @dataclass
@@ -73,13 +153,22 @@ class TraceResult:
     saturation: dict = field(default_factory=dict)
     stopped_early: bool = False
     """the run was stopped at the window end, before the scenario's end"""
+    liftoffs: list[dict] = field(default_factory=list)
 
     def diagnosis(self) -> list[str]:
         r = self.result
         head = (f"{r['scenario']} [{r['variant']}]: {r['status']}"
                 + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else "")
                 + (f" up to t={r['sim_time_s']:.3f} s (stopped at the window end)" if self.stopped_early else ""))
-        return [head, *_summary_lines(self.late_contacts, self.early_contacts, self.saturation)]
+        return [head, *_summary_lines(self.late_contacts, self.early_contacts, self.saturation),
+                *_liftoff_lines(self.liftoffs[-LIFTOFFS_SHOWN:])]
+
+
+def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
+    return [f"lift-off of the {c['foot']} foot at t={c['t']:.3f} s: CoM {c['v']:.2f} m/s (plan {c['v_plan']:.2f}), "
+            f"capture point {100 * c['cp'][0]:+.1f} cm forward, {100 * c['cp'][1]:+.1f} cm left of the {c['stance']} "
+            f"TCP (plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f}); the {c['foot']} foot pushed "
+            f"{c['push_off_n']:.0f} N in the {1000 * PUSH_OFF_WINDOW_S:.0f} ms after it" for c in liftoffs]
 
 
 def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
@@ -111,6 +200,10 @@ class FallDiagnosis:
         self.ec_prev = (False, False)
         self.early: list[dict] = []
         self._summary: tuple[tuple, list[str]] | None = None  # (arguments and history length, lines)
+        self.truth = GroundTruth(session.sim) if hasattr(session, "sim") and hasattr(session.sim, "model") else None
+        self.liftoffs: list[dict] = []
+        self.cp_now = (np.full(2, np.nan), math.nan, np.full(2, np.nan))  # (cp offset, speed, plan's offset)
+        self._pending: list[dict] = []  # lift-offs whose push-off window is still open
 
     def __call__(self, s) -> None:
         g = s.controller.signals
@@ -132,8 +225,40 @@ class FallDiagnosis:
                 sx = abs(float(lam_d[f][0])) >= SATURATION_FRAC * ly * fz
                 sy = abs(float(lam_d[f][1])) >= SATURATION_FRAC * lx * fz
                 self.sat.append((t, sx, sy, int(sum(bool(p) for p in g["pads_raw"][f]))))
+        if self.truth is not None:
+            self._liftoff_figures(s, t, lam)
         if self.every and s.ticks % self.every == 0:
-            self.rows.append([col.get(s, g) for col in COLUMNS])
+            if self.truth is not None:
+                k = self.pattern.index(t)
+                f = _stance_foot(self.pattern, k)
+                cp, v = self.truth.capture(f)
+                self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
+            self.rows.append([col.get(self, g) for col in COLUMNS])
+
+    def _liftoff_figures(self, s, t: float, lam) -> None:
+        """At each planned lift-off: measured and planned CoM speed and capture point relative to the stance
+        foot; then, over PUSH_OFF_WINDOW_S, the lifting foot's largest F_z."""
+        pat = self.pattern
+        k = pat.index(t)
+        for c in self._pending:
+            c["push_off_n"] = max(c["push_off_n"], float(lam[c["f"]][2]))
+        while self._pending and t >= self._pending[0]["t"] + PUSH_OFF_WINDOW_S:
+            self.liftoffs.append(self._pending.pop(0))
+        if k == 0:
+            return
+        for f in range(2):
+            if pat.contact[k - 1, f] and not pat.contact[k, f]:
+                stance = 1 - f
+                cp, v = self.truth.capture(stance)
+                cp_plan, v_plan = planned_capture(pat, k, stance)
+                self._pending.append({"t": t, "f": f, "foot": "left" if f == 0 else "right",
+                                      "stance": "left" if stance == 0 else "right", "v": float(v),
+                                      "v_plan": v_plan, "cp": cp.tolist(), "cp_plan": cp_plan.tolist(),
+                                      "push_off_n": float(lam[f][2])})
+
+    def all_liftoffs(self) -> list[dict]:
+        """The lift-offs so far, those whose push-off window is still open included."""
+        return [*self.liftoffs, *self._pending]
 
     def late_contacts(self) -> list[dict]:
         """Planned touchdowns whose foot carried LATE_CONTACT_FORCE_N only more than LATE_CONTACT_MIN_S later.
@@ -202,7 +327,7 @@ def trace(session, start: float | None = None, end: float | None = None, every_m
         raise ValueError(f"trace window is empty: start {lo:.3f} s > end {hi:.3f} s")
     rows = [r for r in obs.rows if lo - 1e-9 <= r[0] <= hi + 1e-9]
     sat = obs.saturation(t_end) if res["status"] == "fell" else {}
-    return TraceResult(res, rows, (lo, hi), obs.late_contacts(), obs.early, sat, stopped)
+    return TraceResult(res, rows, (lo, hi), obs.late_contacts(), obs.early, sat, stopped, obs.all_liftoffs())
 
 
 def format_table(rows: list[list]) -> str:
@@ -249,5 +374,6 @@ def main(cmd) -> int:
 
         print(json.dumps({"result": tr.result, "window_s": list(tr.window), "late_contacts": tr.late_contacts,
                           "early_contacts": tr.early_contacts, "saturation": tr.saturation,
+                          "liftoffs": tr.liftoffs,
                           "columns": [c.name for c in COLUMNS], "n_rows": len(tr.rows)}, default=float))
     return 0

@@ -86,3 +86,33 @@ def test_an_early_contact_is_not_reported_late():
     t_td = float(tds[tds > ec["t"]].min())  # the one the early contact came before
     assert ec["t"] < t_td
     assert not [c for c in tr.late_contacts if c["foot"] == "right" and abs(c["t_planned"] - t_td) < 0.01]
+
+
+def test_capture_offset_against_hand_computation():
+    """ξ = c + ċ/ω, ω = sqrt(g/h), expressed in the foot's frame: checked on numbers worked out by hand."""
+    tcp = np.array([1.0, 2.0, 0.05])
+    still = trace.capture_offset(np.array([1.1, 2.0, 0.97]), np.zeros(3), tcp, 0.0)
+    assert still == pytest.approx([0.1, 0.0])
+    omega = np.sqrt(9.81 / 0.92)
+    moving = trace.capture_offset(np.array([1.0, 2.0, 0.97]), np.array([0.5, 0.0, 0.0]), tcp, 0.0)
+    assert moving == pytest.approx([0.5 / omega, 0.0])
+    # a foot turned 90 deg to the left: world +x is the foot's right (-y), world +y its forward
+    turned = trace.capture_offset(np.array([1.0, 2.1, 0.97]), np.array([0.5, 0.0, 0.0]), tcp, np.pi / 2)
+    assert turned == pytest.approx([0.1, -0.5 / omega])
+
+
+def test_liftoff_capture_point_follows_the_plan_on_flat_and_not_after_a_late_contact():
+    """On flat ground the measured capture point at each lift-off stays within 3 cm of the plan's; after the
+    unplanned 1 cm step-down of step_off it is more than 4 cm ahead of it (the late contact's signature)."""
+    flat = trace.trace(LolaSession("flat", "ref", {}, duration=8.3), every_ms=100.0)
+    lifts = [c for c in flat.liftoffs if c["t"] > 2.0]
+    assert len(lifts) >= 6
+    for c in lifts:
+        assert abs(c["cp"][0] - c["cp_plan"][0]) < 0.03 and abs(c["v"] - c["v_plan"]) < 0.1
+    s = LolaSession("step_off", "ref", {"platform.height": 0.01}, duration=8.3)
+    off = trace.trace(s, every_ms=100.0)
+    late = off.late_contacts[0]
+    after = [c for c in off.liftoffs if c["t"] > late["t_planned"]][0]
+    assert after["stance"] == late["foot"]
+    assert after["cp"][0] - after["cp_plan"][0] > 0.04 and after["v"] > after["v_plan"] + 0.1
+    assert any(line.startswith("lift-off of the") for line in off.diagnosis())
