@@ -12,6 +12,8 @@ Runs (job key: scenario, variant, --set):
     heel_only/{ref,new}          Figs 11-14
     step_down_4cm/{ref,new}      Fig. 16, board.height=0.04
     step_down_6cm/{ref,new}      Fig. 16, board.height=0.06
+    step_down_{1,2,3}cm/{ref,new} the rest of the board-height ladder (with 4 and 6 cm: the largest board each
+                                 variant walks on and off; the paper's ref walks 4 cm and falls at 6, new walks 6)
     toe_only/{ref,new}           Fig. 17
     uneven/{ref,new}             Fig. 1
     impact_sweep/{ref,new}       "up to 1.08 m/s", only if the scenario is registered (its custom_run)
@@ -71,6 +73,7 @@ class Job:
 
 
 STEP_OFF_CM = (1, 2)  # heights of the diagnostic step_off rows [cm]
+STEP_DOWN_LADDER_CM = (1, 2, 3, 4, 6)  # board heights of the step_down ladder row [cm]; 4 and 6 are the Fig. 16 runs
 
 
 def plan_jobs(quick: bool = False, available: dict | None = None) -> list[Job]:
@@ -89,6 +92,9 @@ def plan_jobs(quick: bool = False, available: dict | None = None) -> list[Job]:
         jobs.append(Job(f"heel_only/{v}", "heel_only", v, q))
         jobs.append(Job(f"step_down_6cm/{v}", "step_down", v, {**q, "board.height": "0.06"}))
         jobs.append(Job(f"step_down_4cm/{v}", "step_down", v, {**q, "board.height": "0.04"}))
+        for cm in STEP_DOWN_LADDER_CM:
+            if cm not in (4, 6):  # those two run above, for their own rows
+                jobs.append(Job(f"step_down_{cm}cm/{v}", "step_down", v, {**q, "board.height": f"{cm / 100:g}"}))
         jobs.append(Job(f"toe_only/{v}", "toe_only", v, q))
         for cm in STEP_OFF_CM:  # diagnostic, not a paper claim: the late contact alone
             jobs.append(Job(f"step_off_{cm}cm/{v}", "step_off", v, {**q, "platform.height": f"{cm / 100:g}"}))
@@ -466,6 +472,8 @@ def build_rows(runs: dict) -> list[dict]:
                          f"{P['impact_v_max']:.2f} m/s (simulation)", "not run", "not run", None,
                          "report per variant", None, "scenario impact_sweep is not registered"))
 
+    rows.append(_ladder_row(runs))
+
     for cm in STEP_OFF_CM:
         r, n = _res(runs, f"step_off_{cm}cm/ref"), _res(runs, f"step_off_{cm}cm/new")
         rows.append(_row(f"step_off_{cm}cm", f"step_off {cm} cm (diagnostic, not in the paper): an unplanned "
@@ -486,7 +494,36 @@ def build_rows(runs: dict) -> list[dict]:
     return rows
 
 
+def _ladder_row(runs: dict) -> dict:
+    """The largest board of the step_down ladder each variant walked on and off (Fig. 16: the paper's ref walks
+    4 cm and falls at 6 cm, new walks 6 cm). A run that missed its board, or that did not run, walked nothing."""
+    from app.scenarios_lola import board_missed
+
+    best, parts = {}, []
+    for v in ("ref", "new"):
+        done = [(cm, _res(runs, f"step_down_{cm}cm/{v}")) for cm in STEP_DOWN_LADDER_CM]
+        done = [(cm, r) for cm, r in done if r is not None]
+        walked = [cm for cm, r in done if r.get("status") != "fell" and not board_missed(r)]
+        best[v] = None if not done else (max(walked) if walked else 0)
+        if done:
+            parts.append(f"{v}: " + ", ".join(
+                f"{cm} cm " + ("board missed" if board_missed(r) else "falls" if r.get("status") == "fell" else "walks on")
+                for cm, r in done))
+
+    def shown(v):
+        return "not run" if best[v] is None else ("none (every height fell)" if best[v] == 0 else f"{best[v]} cm")
+
+    b_r, b_n = best["ref"], best["new"]
+    direction = None if b_r is None or b_n is None or b_r == b_n else b_n > b_r
+    return _row("step_down_ladder", "step_down: largest undetected board walked on and off ("
+                + ", ".join(f"{cm}" for cm in STEP_DOWN_LADDER_CM) + " cm), CoM dynamics off (ref) vs on (new)",
+                "4 cm (falls at 6 cm)", "6 cm", shown("ref"), shown("new"), direction,
+                "report per variant (new > ref expected)", None, "; ".join(parts), {"ref_cm": b_r, "new_cm": b_n})
+
+
 def _row_uses(rid: str, key: str) -> bool:
+    if rid == "step_down_ladder":
+        return any(key.startswith(f"step_down_{cm}cm/") for cm in STEP_DOWN_LADDER_CM)
     prefix = {"ec_sagittal": "early_contact/", "ec_frontal": "early_contact/", "ec_force_peaks": "early_contact/",
               "ec_impact_velocity": "early_contact/", "heel_only": "heel_only/", "step_down_6cm": "step_down_6cm/",
               "step_down_4cm_forward": "step_down_4cm/", "step_down_4cm_left": "step_down_4cm/",

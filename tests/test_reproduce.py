@@ -74,6 +74,7 @@ def paper_like_runs(with_sweep: bool = True) -> dict:
         fake_run("toe_only/new", amp=3.6, max_abs_sagittal_incl_deg=3.6),
         fake_run("uneven/ref", fall=7.0, series=False, plate_crossed=False),
         fake_run("uneven/new", series=False, plate_crossed=True),
+        *(fake_run(f"step_down_{cm}cm/{v}", series=False) for cm in (1, 2, 3) for v in ("ref", "new")),
     ]
     if with_sweep:
         pts = [{"target_mps": 0.7, "impact_velocity_mps": 0.7, "status": "ok"},
@@ -85,7 +86,7 @@ def paper_like_runs(with_sweep: bool = True) -> dict:
 
 IDS = ["ec_sagittal", "ec_frontal", "ec_force_peaks", "ec_impact_velocity", "heel_only", "step_down_6cm",
        "step_down_4cm_forward", "step_down_4cm_left", "toe_only_sagittal", "uneven", "impact_sweep",
-       "step_off_1cm", "step_off_2cm", "flat_ref"]
+       "step_down_ladder", "step_off_1cm", "step_off_2cm", "flat_ref"]
 
 
 def test_rows_of_a_paper_like_result_all_pass():
@@ -171,12 +172,15 @@ def test_plan_jobs_and_the_optional_sweep():
     names = {"flat", "early_contact", "heel_only", "toe_only", "step_down", "uneven"}
     jobs = rp.plan_jobs(False, dict.fromkeys(names))
     keys = [j.key for j in jobs]
-    assert len(keys) == 13 and len(set(keys)) == 13 and "flat/ref" in keys and "flat/new" not in keys
+    assert len(keys) == 19 and len(set(keys)) == 19 and "flat/ref" in keys and "flat/new" not in keys
     sd = {j.key: j.sets for j in jobs if j.scenario == "step_down"}
     assert sd["step_down_6cm/ref"] == {"board.height": "0.06"} and sd["step_down_4cm/new"] == {"board.height": "0.04"}
+    assert {k: v["board.height"] for k, v in sd.items() if k.split("/")[0] in ("step_down_1cm", "step_down_3cm")} == {
+        "step_down_1cm/ref": "0.01", "step_down_1cm/new": "0.01", "step_down_3cm/ref": "0.03",
+        "step_down_3cm/new": "0.03"}
     quick = rp.plan_jobs(True, {**dict.fromkeys(names), "impact_sweep": sweep})
     qk = {j.key: j for j in quick}
-    assert len(quick) == 15 and qk["impact_sweep/new"].quick and quick[0].scenario == "impact_sweep"
+    assert len(quick) == 21 and qk["impact_sweep/new"].quick and quick[0].scenario == "impact_sweep"
     assert rp._sweep_kwargs(sweep, qk["impact_sweep/new"]) == {"speeds": (0.4, 0.9, 1.2)}
     assert rp._sweep_kwargs(sweep, rp.Job("impact_sweep/new", "impact_sweep", "new")) == {}
     assert all(j.sets["pattern.n_steps"] == "10" for j in quick)
@@ -246,3 +250,24 @@ def test_a_run_that_walked_past_its_board_is_a_miss():
     assert rows["heel_only"]["result"] == "miss" and "new never touched the board" in rows["heel_only"]["note"]
     assert rows["step_down_4cm_forward"]["result"] == "miss" and rows["step_down_4cm_left"]["result"] == "miss"
     assert "right foot" in rows["step_down_4cm_left"]["note"]
+
+
+def test_step_down_ladder_row_reports_the_largest_board_walked():
+    """Fig. 16 in one row: the paper's ref walks 4 cm and falls at 6 cm, new walks 6 cm. A run that missed its
+    board walked nothing; a variant none of whose runs ran is "not run"."""
+    rows = {r["id"]: r for r in rp.build_rows(paper_like_runs())}
+    lad = rows["step_down_ladder"]
+    assert (lad["ours_ref"], lad["ours_new"], lad["direction_match"]) == ("4 cm", "6 cm", True)
+    assert lad["result"] == "n/a" and lad["values"] == {"ref_cm": 4, "new_cm": 6}
+    assert lad["paper_ref"].startswith("4 cm") and lad["paper_new"] == "6 cm"
+    assert "ref: 1 cm walks on, 2 cm walks on, 3 cm walks on, 4 cm walks on, 6 cm falls" in lad["note"]
+    runs = paper_like_runs()
+    runs["step_down_6cm/new"]["result"].update(board_foot="right", board_touched_by=[])
+    runs["step_down_4cm/new"]["result"].update(status="fell", fall_time_s=9.1)
+    lad = {r["id"]: r for r in rp.build_rows(runs)}["step_down_ladder"]
+    assert lad["ours_new"] == "3 cm" and lad["direction_match"] is False and "6 cm board missed" in lad["note"]
+    for cm in (1, 2, 3, 4, 6):
+        runs[f"step_down_{cm}cm/ref"]["result"].update(status="fell", fall_time_s=9.0)
+        del runs[f"step_down_{cm}cm/new"]
+    lad = {r["id"]: r for r in rp.build_rows(runs)}["step_down_ladder"]
+    assert (lad["ours_ref"], lad["ours_new"], lad["direction_match"]) == ("none (every height fell)", "not run", None)
