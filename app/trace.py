@@ -295,8 +295,9 @@ class FallDiagnosis:
                 "min_pads": int(min(x[3] for x in recent))}
 
     def summary(self, t_end: float, fell: bool, last: int | None = None) -> list[str]:
-        """Diagnosis lines: late contacts, early contacts and (after a fall) the saturation figures; `last`
-        keeps only the latest `last` late contacts and the latest early contact.
+        """Diagnosis lines: late contacts, early contacts and (after a fall) the saturation figures and the last
+        lift-off's capture point against the plan's; `last` keeps only the latest `last` late contacts and the
+        latest early contact.
 
         Remembered until the run goes on: the workbench status line asks every 0.25 s once the robot fell."""
         key = (t_end, fell, last, len(self.fz_hist))
@@ -306,6 +307,8 @@ class FallDiagnosis:
         if last is not None:
             late, early = late[-last:], early[-1:]
         lines = _summary_lines(late, early, self.saturation(t_end) if fell else {})
+        if fell:  # the last lift-off before the fall: how far the capture point was from the plan's
+            lines += _liftoff_lines(self.all_liftoffs()[-1:])
         self._summary = (key, lines)
         return lines
 

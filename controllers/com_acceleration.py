@@ -47,7 +47,7 @@ PARAMS: list[Param] = [
           "Virtual damper of the CoM height tracking"),
     Param("com_accel.m", 62.0, 50.0, 75.0, "kg", "m", "(23), (25)", SECTION,
           "Total robot mass of the point-mass model"),
-    Param("com_accel.g_c", 0.26, 0.0, 0.5, "1", "g_c", "(26)", SECTION,
+    Param("com_accel.g_c", 0.26, 0.0, 1.0, "1", "g_c", "(26)", SECTION,
           "Gain limiting the bandwidth of the CoM dynamics feedback"),
     Param("com_accel.dt_ramp", 0.02, 0.01, 0.05, "s", "1/max|ȧ|", "(23) text", SECTION,
           "Rate limit of the contact activations a_l, a_r: full 0 -> 1 change takes dt_ramp"),

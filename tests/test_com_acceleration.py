@@ -20,7 +20,7 @@ M, K, D, G_C = 62.0, 4500.0, 300.0, 0.26
 def test_params_declared_with_paper_defaults():
     ps = ParamSet.from_decls(PARAMS)
     assert (ps["com_accel.K"], ps["com_accel.D"], ps["com_accel.m"], ps["com_accel.g_c"]) == (K, D, M, G_C)
-    assert ps.decl("com_accel.g_c").lo == 0.0 and ps.decl("com_accel.g_c").hi == 0.5
+    assert ps.decl("com_accel.g_c").lo == 0.0 and ps.decl("com_accel.g_c").hi == 1.0  # g_c ∈ [0, 1], text after (26)
     assert all(p.unit and p.section and p.equation for p in PARAMS)
     with pytest.raises(InvalidParam):
         ComAcceleration({"com_accel.g_c": 1.5})
