@@ -47,6 +47,7 @@ class LolaSession(SessionEdits):
         self.model_hash = model_hash(LOLA_SCENE)
         self.observers: list[Callable[[LolaSession], None]] = []
         self.tracker = self.scenario.metrics(self) if self.scenario.metrics is not None else None
+        self.disturbance = self.scenario.disturbance(self) if self.scenario.disturbance is not None else None
         self.events: list[tuple[float, str, str]] = []
         self.status = "walking"
         self.error = ""
@@ -72,6 +73,8 @@ class LolaSession(SessionEdits):
             self._stop(s.t)
         else:
             self.sim.apply(cmd.q_des)
+            if self.disturbance is not None:
+                self.disturbance.apply(self)
             self._step_physics(s.t)
         self.ticks += 1
         if self.tracker is not None:
@@ -89,4 +92,5 @@ class LolaSession(SessionEdits):
 
     def result(self) -> dict:
         return {**self._result_head(self.steps_completed()), **self._result_tail(),
-                **(self.tracker.result() if self.tracker is not None else {})}
+                **(self.tracker.result() if self.tracker is not None else {}),
+                **(self.disturbance.result() if self.disturbance is not None else {})}

@@ -46,6 +46,9 @@ class Scenario:
     """for scenarios made of several runs (a sweep): (variant, sets, seed, duration) -> result dict."""
     layout: str = "overview"
     """rerun blueprint name in layouts/."""
+    disturbance: Callable[[object], object] | None = None
+    """factory of an external disturbance (apply(session) before each physics step; result() -> dict of extra
+    JSON keys), e.g. a push; the controller does not know of it."""
 
     def build_terrain(self, values: dict, pattern: WalkingPattern) -> Terrain:
         return Terrain() if self.terrain is None else self.terrain(values, pattern)

@@ -340,3 +340,69 @@ SCENARIOS_BY_NAME["impact_sweep"] = register(Scenario(
     params=board_params(0.035, 0.85, 2.0, width=1.0, dy=0.09), overrides={"pattern.n_steps": 11},
     variants={"ref": ALL_METHODS_OFF, "new": EC_ON_ONLY}, terrain=single_board, metrics=ImpactTracker,
     custom_run=run_impact_sweep, layout="early_contact"))
+
+
+# ----- push: an external impulse on the torso while walking flat (not in the paper) -------------------------
+# The push is the reference disturbance for the late contact: step_off's 1 cm step-down leaves the CoM
+# 0.17 m/s faster than planned at lift-off; a push of the same size (or twice it) at the same phase shows
+# whether the speed itself is what topples the robot (`footlab trace` gives the capture point of both).
+def planned_touchdown_time(pattern, step: int) -> float:
+    """Planned touchdown time [s] of planned step `step` (0-based, as `board.step`)."""
+    c = np.asarray(pattern.contact, dtype=int)
+    k = np.sort(np.flatnonzero(np.any(np.diff(c, axis=0) > 0, axis=1))) + 1
+    if not 0 <= step < len(k):
+        raise ValueError(f"push.step {step} is not a planned step (0..{len(k) - 1})")
+    return float(k[step] * pattern.dt)
+
+
+class Push:
+    """Applies a force F = M Δv / duration at the torso's centre of mass (M: the robot's total mass), from
+    `push.dt` after the planned touchdown of step `push.step` for `push.duration`: an impulse of M Δv, i.e. a
+    change Δv = (push.dvx, push.dvy) of the CoM velocity (world x forward, y left). The controller is not told.
+    The parameters are read at every tick, so a live edit in the workbench moves the next push."""
+
+    def __init__(self, session):
+        self.s = session
+        self._model, self._body, self._mass = None, -1, 0.0
+        self.t0 = self._t0()  # validates push.step at construction: a clear error before the run
+        self.impulse = np.zeros(2)
+
+    def _t0(self) -> float:
+        p = self.s.params
+        return planned_touchdown_time(self.s.pattern, int(p["push.step"])) + float(p["push.dt"])
+
+    def apply(self, session) -> None:
+        sim = session.sim
+        if sim.model is not self._model:  # the workbench swaps the model when boards change
+            self._model = sim.model
+            self._body = sim.model.body("torso").id
+            self._mass = float(sim.model.body_subtreemass[self._body])
+        p = session.params
+        self.t0 = self._t0()
+        t, dur = session.t, float(p["push.duration"])
+        f = sim.data.xfrc_applied[self._body]
+        if self.t0 - 1e-9 <= t < self.t0 + dur - 1e-9:
+            F = self._mass / dur * np.array([float(p["push.dvx"]), float(p["push.dvy"])])
+            f[:2] = F
+            self.impulse += F * sim.dt
+        else:
+            f[:2] = 0.0
+
+    def result(self) -> dict:
+        return {"push_t_s": self.t0, "push_impulse_Ns": self.impulse.tolist(),
+                "push_dv_mps": [float(self.s.params["push.dvx"]), float(self.s.params["push.dvy"])]}
+
+
+register(Scenario(
+    "push", "lola", "flat walk with a push on the torso (an impulse M dv), the reference disturbance for the "
+    "late contact", "not in the paper",
+    params=(
+        Param("push.step", 8, 1, 30, "1", "", "", SEC, "planned step (0-based) whose touchdown the push follows",
+              kind="int"),
+        Param("push.dt", 0.0, -0.4, 0.8, "s", "", "", SEC, "push start after that planned touchdown"),
+        Param("push.dvx", 0.2, -1.0, 1.0, "m/s", "", "", SEC, "CoM velocity change forward (impulse / mass)"),
+        Param("push.dvy", 0.0, -1.0, 1.0, "m/s", "", "", SEC, "CoM velocity change to the left"),
+        Param("push.duration", 0.05, 0.01, 0.2, "s", "", "", SEC, "push duration (constant force)"),
+    ),
+    overrides={"pattern.n_steps": 12}, variants={"ref": ALL_METHODS_OFF, "new": ALL_METHODS_ON},
+    disturbance=Push, layout="overview"))

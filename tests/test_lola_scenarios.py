@@ -109,3 +109,39 @@ def test_board_contact_is_reported(early_contact_runs):
     assert abs(r["board_touch_s"] - r["impact_time_s"]) <= 0.011
     far = LolaSession("heel_only", "new", {"board.dy": 0.5}, duration=8.3).run()
     assert far["board_touched_by"] == [] and far["board_touch_s"] is None
+
+
+def test_push_is_an_impulse_of_mass_times_dv_and_nothing_else():
+    """The push scenario: a force M dv / duration on the torso for `push.duration` from `push.dt` after the
+    planned touchdown of `push.step`. Its impulse is M dv; at its end the CoM moves dv faster than in the same
+    run unpushed (within 15 %: the ground pushes back); with dv = 0 the run is the flat walk, bit for bit."""
+    from app.scenarios_lola import planned_touchdown_time
+
+    sets = {"push.step": 3, "push.dvx": 0.3, "push.dvy": -0.1, "push.duration": 0.04}
+    runs = {}
+    for name, s in (("pushed", sets), ("still", {**sets, "push.dvx": 0.0, "push.dvy": 0.0})):
+        sess = LolaSession("push", "ref", s, duration=4.3)
+        com = {}
+        sess.observers.append(lambda se, com=com: com.__setitem__(round(se.t, 3), se.sim.com_world()))
+        runs[name] = (sess.run(), com, sess)
+    r, com, sess = runs["pushed"]
+    t0 = planned_touchdown_time(sess.pattern, 3)
+    mass = float(sess.sim.model.body_subtreemass[sess.sim.model.body("torso").id])
+    assert r["push_t_s"] == pytest.approx(t0) and r["push_dv_mps"] == [0.3, -0.1]
+    assert r["push_impulse_Ns"] == pytest.approx([mass * 0.3, mass * -0.1], rel=1e-9)
+    still = runs["still"][1]
+
+    def dv(t):  # CoM velocity, pushed minus unpushed, by a 1 ms difference
+        a, b = round(t, 3), round(t + 0.001, 3)
+        return ((com[b] - com[a]) - (still[b] - still[a]))[:2] / 0.001
+
+    assert dv(t0 - 0.005) == pytest.approx([0.0, 0.0], abs=1e-9)
+    assert dv(t0 + 0.04) == pytest.approx([0.3, -0.1], rel=0.15)
+    flat = LolaSession("flat", "ref", {"pattern.n_steps": 12}, duration=4.3)
+    flat.run()
+    assert np.array_equal(runs["still"][2].sim.data.qpos, flat.sim.data.qpos)
+
+
+def test_push_step_must_be_planned():
+    with pytest.raises(ValueError, match="push.step 25 is not a planned step"):
+        LolaSession("push", "ref", {"push.step": 25})
