@@ -8,9 +8,11 @@ truth, the CoM speed and the capture point relative to the stance foot. The diag
 the late contacts (a planned touchdown whose foot carries < 100 N for longer than 30 ms), the early contacts the
 detector saw, and, for the last 0.5 s before a fall, how often the stance foot's torque demand sat at the sole
 limit (ankle saturation) and how few pads carried it. For the last lift-offs before the end it compares the
-measured CoM speed and capture point with the plan's, and gives the push-off force of the lifting foot: a late
-contact shows there as a capture point centimetres ahead of the plan's, which the stance ankle cannot hold
-(its CoP reaches sole half-length − cop_margin). Nothing here changes the run: the same session as
+measured CoM speed and capture point with the plan's, and gives the torso's pitch and roll rates (the IMU's, as
+the controller sees them) and the push-off force of the lifting foot. A late contact shows there as a capture
+point centimetres ahead of the plan's and a forward pitch rate: while the trailing foot carries the robot on its
+toe, behind the CoM, its ground force pitches the robot forward about the CoM (measured on step_off 1 cm:
++18 to +45 N m for about 120 ms). Nothing here changes the run: the same session as
 `footlab run`, observed after each tick.
 
 Capture point (Pratt et al. 2006; the divergent component of the LIPM): ξ = c + ċ/ω, ω = sqrt(g / h), with c and
@@ -167,8 +169,9 @@ class TraceResult:
 def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
     return [f"lift-off of the {c['foot']} foot at t={c['t']:.3f} s: CoM {c['v']:.2f} m/s (plan {c['v_plan']:.2f}), "
             f"capture point {100 * c['cp'][0]:+.1f} cm forward, {100 * c['cp'][1]:+.1f} cm left of the {c['stance']} "
-            f"TCP (plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f}); the {c['foot']} foot pushed "
-            f"{c['push_off_n']:.0f} N in the {1000 * PUSH_OFF_WINDOW_S:.0f} ms after it" for c in liftoffs]
+            f"TCP (plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f}); torso pitching "
+            f"{c['pitch_rate_dps']:+.0f} deg/s (+ forward), rolling {c['roll_rate_dps']:+.0f} deg/s; the {c['foot']} "
+            f"foot pushed {c['push_off_n']:.0f} N in the {1000 * PUSH_OFF_WINDOW_S:.0f} ms after it" for c in liftoffs]
 
 
 def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
@@ -226,7 +229,7 @@ class FallDiagnosis:
                 sy = abs(float(lam_d[f][1])) >= SATURATION_FRAC * lx * fz
                 self.sat.append((t, sx, sy, int(sum(bool(p) for p in g["pads_raw"][f]))))
         if self.truth is not None:
-            self._liftoff_figures(s, t, lam)
+            self._liftoff_figures(s, t, lam, g["incl_rate"])
         if self.every and s.ticks % self.every == 0:
             if self.truth is not None:
                 k = self.pattern.index(t)
@@ -235,7 +238,7 @@ class FallDiagnosis:
                 self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
             self.rows.append([col.get(self, g) for col in COLUMNS])
 
-    def _liftoff_figures(self, s, t: float, lam) -> None:
+    def _liftoff_figures(self, s, t: float, lam, incl_rate) -> None:
         """At each planned lift-off: measured and planned CoM speed and capture point relative to the stance
         foot; then, over PUSH_OFF_WINDOW_S, the lifting foot's largest F_z."""
         pat = self.pattern
@@ -254,6 +257,8 @@ class FallDiagnosis:
                 self._pending.append({"t": t, "f": f, "foot": "left" if f == 0 else "right",
                                       "stance": "left" if stance == 0 else "right", "v": float(v),
                                       "v_plan": v_plan, "cp": cp.tolist(), "cp_plan": cp_plan.tolist(),
+                                      "pitch_rate_dps": math.degrees(float(incl_rate[1])),
+                                      "roll_rate_dps": math.degrees(float(incl_rate[0])),
                                       "push_off_n": float(lam[f][2])})
 
     def all_liftoffs(self) -> list[dict]:

@@ -103,17 +103,20 @@ def test_capture_offset_against_hand_computation():
 
 
 def test_liftoff_capture_point_follows_the_plan_on_flat_and_not_after_a_late_contact():
-    """On flat ground the measured capture point at each lift-off stays within 3 cm of the plan's; after the
-    unplanned 1 cm step-down of step_off it is more than 4 cm ahead of it (the late contact's signature)."""
+    """On flat ground the measured capture point at each lift-off stays within 3 cm of the plan's and the torso
+    pitches at under 5 deg/s; after the unplanned 1 cm step-down of step_off the capture point is more than 4 cm
+    ahead of the plan's and the torso pitches forward at over 6 deg/s (the late contact's signature)."""
     flat = trace.trace(LolaSession("flat", "ref", {}, duration=8.3), every_ms=100.0)
     lifts = [c for c in flat.liftoffs if c["t"] > 2.0]
     assert len(lifts) >= 6
     for c in lifts:
         assert abs(c["cp"][0] - c["cp_plan"][0]) < 0.03 and abs(c["v"] - c["v_plan"]) < 0.1
+        assert abs(c["pitch_rate_dps"]) < 5.0
     s = LolaSession("step_off", "ref", {"platform.height": 0.01}, duration=8.3)
     off = trace.trace(s, every_ms=100.0)
     late = off.late_contacts[0]
     after = [c for c in off.liftoffs if c["t"] > late["t_planned"]][0]
     assert after["stance"] == late["foot"]
     assert after["cp"][0] - after["cp_plan"][0] > 0.04 and after["v"] > after["v_plan"] + 0.1
+    assert after["pitch_rate_dps"] > 6.0  # the trailing foot carried the robot on its toe: a forward pitch
     assert any(line.startswith("lift-off of the") for line in off.diagnosis())
