@@ -170,7 +170,7 @@ def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
     return [f"lift-off of the {c['foot']} foot at t={c['t']:.3f} s: CoM {c['v']:.2f} m/s (plan {c['v_plan']:.2f}), "
             f"capture point {100 * c['cp'][0]:+.1f} cm forward, {100 * c['cp'][1]:+.1f} cm left of the {c['stance']} "
             f"TCP (plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f}); torso pitching "
-            f"{c['pitch_rate_dps']:+.0f} deg/s (+ forward), rolling {c['roll_rate_dps']:+.0f} deg/s; the {c['foot']} "
+            f"{c['pitch_rate_dps']:+.0f} deg/s (+ forward), rolling {c['roll_rate_dps']:+.0f} deg/s (+ right); the {c['foot']} "
             f"foot pushed {c['push_off_n']:.0f} N in the {1000 * PUSH_OFF_WINDOW_S:.0f} ms after it" for c in liftoffs]
 
 
