@@ -114,8 +114,24 @@ def tab(page, name: str) -> None:
     click(page.get_by_role("tab", name=name))
 
 
-def folder(page, title: str) -> None:
-    click(page.get_by_text(title, exact=True))
+def folder(page, title: str, child=None) -> None:
+    """Open the GUI folder `title`; with `child` (a locator inside it), until that child is visible.
+
+    A folder's title toggles it, and a click that lands while the tab is still laying out can be lost (seen
+    once on a clean CI clone: the Presets folder stayed shut for 60 s), so the click is repeated, up to three
+    times, while the child stays hidden."""
+    for _ in range(3 if child is not None else 1):
+        if child is not None and child.is_visible():
+            return
+        click(page.get_by_text(title, exact=True))
+        if child is None:
+            return
+        try:
+            child.wait_for(timeout=10_000)
+            return
+        except Exception:  # noqa: BLE001 - playwright's TimeoutError: try the title again
+            continue
+    child.wait_for()
 
 
 def control_of(page, label: str, what: str = "*[@role='slider']"):
@@ -148,9 +164,8 @@ def test_page_connects_and_robot_walks(wb, page) -> None:
 def test_gain_slider_sets_registry_and_history(wb, page) -> None:
     name = "balance.kp_x"
     tab(page, "Gains")
-    folder(page, "Balance control and force distribution")
     sl = slider_of(page, name)
-    sl.wait_for()
+    folder(page, "Balance control and force distribution", sl)
     before = wb.session.params[name]
     t_click = sim_t(wb)
     sl.focus()
@@ -262,12 +277,11 @@ def test_drop_board_under_right_foot(wb, page) -> None:
 
 def test_bad_preset_refused_in_page(wb, page, tmp_path) -> None:
     tab(page, "Gains")
-    folder(page, "Presets")
+    folder(page, "Presets", page.get_by_role("button", name="Load preset"))
     before = dict(wb.session.params.values)
     n_hist = len(wb.session.params.history)
     path = tmp_path / "bad.toml"
     path.write_text("[balance]\nkp_x = 1600\n[bogus]\ngain = 1\n")
-    page.get_by_role("button", name="Load preset").wait_for()
     # The button's hidden file input: what the file chooser fills when a person picks the file.
     page.locator("input[type=file]").first.set_input_files(str(path))
     page.get_by_text("Preset refused").first.wait_for()
