@@ -103,6 +103,8 @@ class Reproduce:
     json: bool = False
     quick: bool = False
     """shorter runs (for a smoke test)."""
+    set: list[str] = field(default_factory=list)
+    """KEY=VALUE robot-parameter overrides for every run (e.g. pattern.hold_for_contact=1); the table says so."""
 
 
 @dataclass

@@ -76,13 +76,14 @@ STEP_OFF_CM = (1, 2)  # heights of the diagnostic step_off rows [cm]
 STEP_DOWN_LADDER_CM = (1, 2, 3, 4, 6)  # board heights of the step_down ladder row [cm]; 4 and 6 are the Fig. 16 runs
 
 
-def plan_jobs(quick: bool = False, available: dict | None = None) -> list[Job]:
-    """The runs of `footlab reproduce --robot lola`, longest first (for the 2-worker pool)."""
+def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | None = None) -> list[Job]:
+    """The runs of `footlab reproduce --robot lola`, longest first (for the 2-worker pool); `sets` (robot
+    parameters, `--set`) go into every run."""
     if available is None:
         from app import scenarios
 
         available = scenarios.SCENARIOS
-    q = dict(QUICK_SETS) if quick else {}
+    q = {**(QUICK_SETS if quick else {}), **(sets or {})}
     jobs = [Job("uneven/ref", "uneven", "ref", q), Job("uneven/new", "uneven", "new", q),
             Job("flat/ref", "flat", "ref", q)]
     if "impact_sweep" in available:
@@ -536,9 +537,11 @@ def _cell(s) -> str:
     return str(s).replace("|", "\\|").replace("\n", " ")
 
 
-def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False) -> str:
+def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False, sets: dict | None = None) -> str:
     """The markdown of DIR/table.md: the claims table, its notes and a list of the runs."""
-    lines = ["# footlab reproduce --robot lola" + (" --quick (shortened runs: not the paper's setup)" if quick else ""),
+    lines = ["# footlab reproduce --robot lola" + (" --quick (shortened runs: not the paper's setup)" if quick else "")
+             + "".join(f" --set {k}={v}" for k, v in (sets or {}).items())
+             + (" (changed parameters: not the defaults)" if sets else ""),
              "",
              "Sygulla & Rixen 2020, Validation sections; bars from issue 3. direction: does our new-vs-ref "
              "change go the paper's way.", "",
@@ -824,16 +827,37 @@ def write_figures(runs: dict, out: Path | str) -> list[Path]:
 
 # ----- files and the command -----------------------------------------------------------------------------------
 def write_outputs(runs: dict, rows: list[dict], out: Path | str, quick: bool = False,
-                  jobs: list[Job] | None = None) -> dict:
+                  jobs: list[Job] | None = None, sets: dict | None = None) -> dict:
     """table.md, results.json (raw results, no time series) and the figures. Returns the paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    table = format_table(rows, runs, quick)
+    table = format_table(rows, runs, quick, sets)
     (out / "table.md").write_text(table)
     write_results(out / "results.json", "lola", quick, rows, runs,
                   {"jobs": [asdict(j) for j in jobs] if jobs else None})
     figs = write_figures(runs, out)
     return {"table": str(out / "table.md"), "results": str(out / "results.json"), "figures": [str(f) for f in figs]}
+
+
+def robot_sets(items: list[str]) -> dict[str, str]:
+    """`--set KEY=VALUE` for every run: robot parameters only (the runs set their own scenario parameters),
+    each checked against the registry before anything runs. Raises ValueError with a one-line reason."""
+    from controllers.lola import lola_param_decls
+    from controllers.params import ParamSet
+
+    sets: dict[str, str] = {}
+    for it in items:
+        if "=" not in it:
+            raise ValueError(f"--set expects KEY=VALUE, got {it!r}")
+        k, v = (x.strip() for x in it.split("=", 1))
+        sets[k] = v
+    probe = ParamSet.from_decls(lola_param_decls())
+    for k, v in sets.items():
+        if k not in probe:
+            raise ValueError(f"--set {k}: not a LOLA robot parameter (see `footlab params`); scenario "
+                             f"parameters are set by the runs themselves")
+        probe.set(k, v)  # raises InvalidParam (a ValueError) when out of range or of the wrong kind
+    return sets
 
 
 def main(cmd) -> int:
@@ -848,12 +872,17 @@ def main(cmd) -> int:
     if cmd.robot != "lola":
         print(f"footlab: error: reproduce: unknown robot {cmd.robot!r}", file=sys.stderr)
         return 2
-    jobs = plan_jobs(cmd.quick)
+    try:
+        sets = robot_sets(getattr(cmd, "set", []) or [])
+    except ValueError as e:
+        print(f"footlab: error: reproduce: {e}", file=sys.stderr)
+        return 2
+    jobs = plan_jobs(cmd.quick, sets=sets)
     t0 = time.perf_counter()
     runs = run_all(jobs, WORKERS)
     rows = build_rows(runs)
-    paths = write_outputs(runs, rows, cmd.out, cmd.quick, jobs)
-    text = format_table(rows, None, cmd.quick).rstrip()
+    paths = write_outputs(runs, rows, cmd.out, cmd.quick, jobs, sets)
+    text = format_table(rows, None, cmd.quick, sets).rstrip()
     summary = (f"\n{sum(r['result'] == 'pass' for r in rows)} pass, {sum(r['result'] == 'miss' for r in rows)} miss, "
                f"{sum(r['result'] == 'n/a' for r in rows)} n/a; {len(jobs)} runs in "
                f"{time.perf_counter() - t0:.0f} s; wrote {paths['table']}, {paths['results']} and "

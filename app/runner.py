@@ -87,7 +87,8 @@ class LolaSession(SessionEdits):
     def steps_completed(self) -> int:
         """Planned touchdowns reached before the end (or the fall)."""
         pat = self.pattern
-        k_end = pat.index(self.controller.fall_time if self.controller.fall_time is not None else self.t)
+        c = self.controller
+        k_end = c.plan_index(c.fall_time if c.fall_time is not None else self.t)
         return int(np.sum(np.diff(pat.contact[: k_end + 1].astype(int), axis=0) > 0))
 
     def result(self) -> dict:

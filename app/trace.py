@@ -207,6 +207,7 @@ class FallDiagnosis:
         self.liftoffs: list[dict] = []
         self.cp_now = (np.full(2, np.nan), math.nan, np.full(2, np.nan))  # (cp offset, speed, plan's offset)
         self._pending: list[dict] = []  # lift-offs whose push-off window is still open
+        self._k_prev = -1
 
     def __call__(self, s) -> None:
         g = s.controller.signals
@@ -214,7 +215,7 @@ class FallDiagnosis:
             return
         t = float(g["t"])
         lam, lam_d = g["lambda"], g["lambda_d"]
-        self.fz_hist.append((t, float(lam[0][2]), float(lam[1][2])))
+        self.fz_hist.append((t, float(lam[0][2]), float(lam[1][2]), t - float(g.get("plan_hold", 0.0))))
         ec = tuple(bool(x) for x in g["ec_detected"])
         for f in range(2):
             if ec[f] and not self.ec_prev[f]:
@@ -229,20 +230,23 @@ class FallDiagnosis:
                 sy = abs(float(lam_d[f][1])) >= SATURATION_FRAC * lx * fz
                 self.sat.append((t, sx, sy, int(sum(bool(p) for p in g["pads_raw"][f]))))
         if self.truth is not None:
-            self._liftoff_figures(s, t, lam, g["incl_rate"])
+            self._liftoff_figures(s, t, int(g["k"]), lam, g["incl_rate"])
         if self.every and s.ticks % self.every == 0:
             if self.truth is not None:
-                k = self.pattern.index(t)
+                k = int(g["k"])
                 f = _stance_foot(self.pattern, k)
                 cp, v = self.truth.capture(f)
                 self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
             self.rows.append([col.get(self, g) for col in COLUMNS])
 
-    def _liftoff_figures(self, s, t: float, lam, incl_rate) -> None:
-        """At each planned lift-off: measured and planned CoM speed and capture point relative to the stance
-        foot; then, over PUSH_OFF_WINDOW_S, the lifting foot's largest F_z."""
+    def _liftoff_figures(self, s, t: float, k: int, lam, incl_rate) -> None:
+        """At each planned lift-off (k: the controller's plan sample): measured and planned CoM speed and capture
+        point relative to the stance foot; then, over PUSH_OFF_WINDOW_S, the lifting foot's largest F_z."""
         pat = self.pattern
-        k = pat.index(t)
+        if k == self._k_prev:  # the plan's clock stood still (pattern.hold_for_contact): no new lift-off
+            k = 0
+        else:
+            self._k_prev = k
         for c in self._pending:
             c["push_off_n"] = max(c["push_off_n"], float(lam[c["f"]][2]))
         while self._pending and t >= self._pending[0]["t"] + PUSH_OFF_WINDOW_S:
@@ -272,17 +276,23 @@ class FallDiagnosis:
         met the ground early and the method holds its load at F_z,ec = 30 N on purpose."""
         if not self.fz_hist:
             return []
-        h = np.array(self.fz_hist)  # (n, 3): t, Fz_l, Fz_r
+        h = np.array(self.fz_hist)  # (n, 4): t, Fz_l, Fz_r, the plan's clock (t − plan hold)
+
+        def real(t_plan: float) -> float:  # the sensor time at which the plan's clock reached t_plan
+            i = int(np.searchsorted(h[:, 3], t_plan - 1e-9))
+            return float(h[min(i, len(h) - 1), 0]) + max(0.0, t_plan - float(h[-1, 3]))
+
         pat, out = self.pattern, []
         contact = pat.contact.astype(int)
         for f in range(2):
             name = "left" if f == 0 else "right"
             lifts = (np.flatnonzero(np.diff(contact[:, f]) < 0) + 1) * pat.dt
             for k in np.flatnonzero(np.diff(contact[:, f]) > 0) + 1:
-                t_td = float(k * pat.dt)
-                if t_td > h[-1, 0]:
+                t_td_plan = float(k * pat.dt)
+                if t_td_plan > h[-1, 3]:
                     break
-                t_lo = float(lifts[lifts < t_td].max()) if np.any(lifts < t_td) else 0.0
+                t_td = real(t_td_plan)
+                t_lo = real(float(lifts[lifts < t_td_plan].max())) if np.any(lifts < t_td_plan) else 0.0
                 if any(e["foot"] == name and t_lo <= e["t"] <= t_td for e in self.early):
                     continue
                 after = h[h[:, 0] >= t_td]

@@ -112,6 +112,8 @@ class LolaController:
         self._lam_ff_plan = self._planned_feedforward()
         self._plan_rows = self._pack_plan()
         self.status, self.fall_time, self.fall_reason = "walking", None, ""
+        self.plan_hold = 0.0  # [s] the plan's clock lags the sensor clock by this (pattern.hold_for_contact)
+        self._held_this_ds = 0.0
         self._z_prev: float | None = None
         self._zd_filter = ScalarLowPass2(0.02, self.dt)
         self.com_height = float(self.pattern.com[0, 2])
@@ -244,7 +246,9 @@ class LolaController:
         self._sync_params()
         p = self.params.values
         pat = self.pattern
-        k = min(max(int(round(s.t / pat.dt)), 0), len(self._plan_rows) - 1)  # pat.index(s.t), inlined
+        k = self.plan_index(s.t)
+        if p["pattern.hold_for_contact"]:
+            k = self._hold_for_contact(p, s, k)
         row = self._plan_rows[k].tolist()
         tcp_T, ft_T, com_T = self.kin.measured_frames(s.q)
         tcp_p = [tcp_T[0].translation.tolist(), tcp_T[1].translation.tolist()]
@@ -338,6 +342,33 @@ class LolaController:
         self._record(s, k, row, lam_d, lam, rho_d, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing)
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
 
+    def plan_index(self, t: float) -> int:
+        """The plan sample at sensor time t: t − plan_hold on the plan's clock (pat.index, inlined)."""
+        return min(max(int(round((t - self.plan_hold) / self.dt)), 0), len(self._plan_rows) - 1)
+
+    def _hold_for_contact(self, p, s: SensorFrame, k: int) -> int:
+        """pattern.hold_for_contact (our choice, not in the paper): in planned double support, while the
+        leading foot (the later planned touchdown) has no pad switch closed, the plan's clock stops, for at most
+        pattern.hold_max per double support; the sample k is then held.
+
+        Why: on this model a purely time-based plan shifts the load and the ZMP onto a leading foot that is not
+        yet down after an unplanned step-down. The trailing foot then carries the robot on its toe, behind the
+        CoM, and its ground force pitches the robot forward (step_off 1 cm: +18 to +45 N m about the CoM for
+        ~120 ms, +11 deg/s at lift-off), which a push of the same CoM speed does not do. The paper keeps the
+        original step timing for early contacts ("Early contacts") and says nothing of late ones."""
+        pat = self.pattern
+        c = pat.contact[k]
+        if not (c[0] and c[1]):
+            self._held_this_ds = 0.0
+            return k
+        since = pat.since_touchdown[k]
+        lead = 0 if since[0] < since[1] else 1
+        if not math.isfinite(since[lead]) or any(s.pads[lead]) or self._held_this_ds >= p["pattern.hold_max"]:
+            return k
+        self.plan_hold += self.dt  # from the next tick on, plan_index lands on this k again
+        self._held_this_ds += self.dt
+        return k
+
     def _record(self, s, k, row, lam_d, lam, rho, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing) -> None:
         """Expose this tick's intermediate values as named signals (references, no copies of big data).
 
@@ -346,7 +377,7 @@ class LolaController:
         (p0, p1), (e0, e1), ca = self.partial, self.early, self.com_accel
         est = (p0.estimator.out, p1.estimator.out)
         self.signals = {
-            "t": s.t, "k": k, "incl": s.incl, "incl_rate": s.incl_rate, "incl_desired": self._zero2,
+            "t": s.t, "k": k, "plan_hold": self.plan_hold, "incl": s.incl, "incl_rate": s.incl_rate, "incl_desired": self._zero2,
             "lambda_d": lam_d, "lambda": lam, "force_error": self.hybrid.force_error, "rho": rho, "b": b,
             "dw": dw.copy(), "dw_dot": dw_dot, "dw_ec": dw_ec.copy(), "delta_T_com": dT,
             "cop_desired": cop_desired, "V": V,

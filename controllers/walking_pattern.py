@@ -45,6 +45,11 @@ PARAMS = [
           kind="int"),
     Param("pattern.t_start", 1.0, 0.6, 3.0, "s", "", "our choice", SECTION, "standing time before the first step"),
     Param("pattern.t_stop", 1.0, 0.5, 3.0, "s", "", "our choice", SECTION, "standing time after the last step"),
+    Param("pattern.hold_for_contact", 0.0, 0.0, 1.0, "1", "", "our choice (not in the paper)", SECTION,
+          "on: the plan's clock stops in double support while the leading foot has no pad closed (a late "
+          "contact), at most hold_max per double support; off: the paper's time-based plan", kind="bool"),
+    Param("pattern.hold_max", 0.4, 0.0, 1.0, "s", "", "our choice (not in the paper)", SECTION,
+          "longest stop of the plan's clock in one double support (with hold_for_contact)"),
 ]
 
 

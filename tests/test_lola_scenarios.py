@@ -145,3 +145,35 @@ def test_push_is_an_impulse_of_mass_times_dv_and_nothing_else():
 def test_push_step_must_be_planned():
     with pytest.raises(ValueError, match="push.step 25 is not a planned step"):
         LolaSession("push", "ref", {"push.step": 25})
+
+
+def test_hold_for_contact_stops_the_plan_clock_only_while_the_leading_foot_is_off_the_ground():
+    """pattern.hold_for_contact (our choice, not in the paper). Off: the plan sample is round(t / dt) at every
+    tick. On: the plan's clock stops in double support only while the leading foot has no pad closed, for at
+    most hold_max per double support; after the 1 cm step-off it holds for tens of ms and the foot then
+    carries the robot; on flat ground it holds for under 25 ms per step."""
+    def ticks(scenario, sets, until):
+        s = LolaSession(scenario, "ref", sets)
+        out = []
+
+        def obs(se):
+            g, pat = se.controller.signals, se.pattern
+            c = pat.contact[g["k"]]
+            since = pat.since_touchdown[g["k"]]
+            lead = 0 if since[0] < since[1] else 1
+            out.append((g["t"], g["k"], g["plan_hold"], bool(c[0] and c[1]), lead, any(g["pads_raw"][lead])))
+        s.observers.append(obs)
+        s.run(until=until)
+        return s, out
+
+    _, off = ticks("flat", {}, 3.0)
+    assert all(k == round(t / 0.001) and h == 0.0 for t, k, h, *_ in off)
+    s, on = ticks("step_off", {"platform.height": 0.01, "pattern.hold_for_contact": 1}, 8.6)
+    held = [(t, ds, pads) for (t, k, h, ds, lead, pads), prev in zip(on[1:], on) if h > prev[2]]
+    assert held and all(ds and not pads for _, ds, pads in held), "holds only in DS with the leading foot up"
+    at_step = [t for t, *_ in held if 8.0 < t < 8.5]
+    assert 0.02 < len(at_step) * 0.001 <= s.params["pattern.hold_max"] + 1e-9
+    _, flat = ticks("flat", {"pattern.hold_for_contact": 1}, 6.0)
+    # on flat ground ~16 ms per step: the pads close a few ms after touchdown, and reopen for a few ms while
+    # the light foot rebounds on MuJoCo's mass-scaled contact
+    assert 0.0 < flat[-1][2] < 0.025 * 6

@@ -271,3 +271,22 @@ def test_step_down_ladder_row_reports_the_largest_board_walked():
         del runs[f"step_down_{cm}cm/new"]
     lad = {r["id"]: r for r in rp.build_rows(runs)}["step_down_ladder"]
     assert (lad["ours_ref"], lad["ours_new"], lad["direction_match"]) == ("none (every height fell)", "not run", None)
+
+
+def test_set_reaches_every_run_and_the_table_says_so():
+    """`footlab reproduce --set`: robot parameters only, checked before anything runs; they go into every job
+    (next to the job's own scenario values) and the table's title names them."""
+    sets = rp.robot_sets(["pattern.hold_for_contact=1", "balance.kp_x = 1600"])
+    assert sets == {"pattern.hold_for_contact": "1", "balance.kp_x": "1600"}
+    names = {"flat", "early_contact", "heel_only", "toe_only", "step_down", "uneven"}
+    jobs = rp.plan_jobs(False, dict.fromkeys(names), sets)
+    assert all(j.sets.items() >= sets.items() for j in jobs)
+    assert {j.key: j.sets["board.height"] for j in jobs if j.key.startswith("step_down_6cm/")} == {
+        "step_down_6cm/ref": "0.06", "step_down_6cm/new": "0.06"}
+    for bad, why in ((["board.height=0.02"], "not a LOLA robot parameter"), (["balance.kp_x=1e9"], "range"),
+                     (["pattern.hold_for_contact"], "KEY=VALUE")):
+        with pytest.raises(ValueError, match=why):
+            rp.robot_sets(bad)
+    title = rp.format_table(rp.build_rows(paper_like_runs()), sets=sets).splitlines()[0]
+    assert "--set pattern.hold_for_contact=1 --set balance.kp_x=1600" in title and "not the defaults" in title
+    assert "--set" not in rp.format_table(rp.build_rows(paper_like_runs())).splitlines()[0]
