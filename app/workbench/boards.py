@@ -16,7 +16,7 @@ import viser
 
 from app import meshes
 from app.workbench.geometry import (FEET, LAYOUTS, board_aabb, foot_index, layout_boards, next_landing,
-                                    overlapping)
+                                    overlapping, plan_time)
 from models.terrain import Board
 
 BOARD_RGB = (194, 153, 107)
@@ -127,7 +127,7 @@ class BoardsPanel:
             s = self.session
             if getattr(s, "pattern", None) is None:
                 raise ValueError("board layouts are placed on a planned walk; this robot plans step by step")
-            return self.add_boards(layout_boards(kind, s.pattern, s.t, foot_index(s, side), h, L, W))
+            return self.add_boards(layout_boards(kind, s.pattern, plan_time(s), foot_index(s, side), h, L, W))
 
     def _find_board(self, s: Any, name: str) -> Board:
         for b in s.terrain.boards:

@@ -31,14 +31,20 @@ def next_touchdown(pattern: Any, t: float, foot: int) -> tuple[int, np.ndarray] 
     return k_td, np.asarray(pattern.foot_pos[k_td, foot], float).copy()
 
 
+def plan_time(session: Any) -> float:
+    """The session's time on its plan's clock: sensor time less the controller's plan hold (LOLA with
+    pattern.hold_for_contact; 0 otherwise)."""
+    return session.t - float(getattr(session.controller, "plan_hold", 0.0))
+
+
 def next_landing(session: Any, foot: int) -> tuple[float, np.ndarray] | None:
     """Time [s] (nan if unknown) and position (3,) [m] where `foot` lands next, robot-agnostic: from the
     planned pattern when the session has one (LOLA), else from the controller's "next_footstep" signal for
     the swinging foot (Hume's PIP planner: swing foot = 1 - "stance"). None when there is no landing to come."""
     pattern = getattr(session, "pattern", None)
     if pattern is not None:
-        nxt = next_touchdown(pattern, session.t, foot)
-        return None if nxt is None else (nxt[0] * pattern.dt, nxt[1])
+        nxt = next_touchdown(pattern, plan_time(session), foot)
+        return None if nxt is None else (nxt[0] * pattern.dt + session.t - plan_time(session), nxt[1])
     sig = session.controller.signals
     nf, stance = sig.get("next_footstep"), sig.get("stance")
     if nf is None or stance is None or int(stance) == foot:
@@ -51,7 +57,7 @@ def foot_index(session: Any, side: int) -> int:
     LOLA numbers its feet left 0, right 1; Hume right 0, left 1 (the papers' conventions)."""
     pattern = getattr(session, "pattern", None)
     if pattern is not None:
-        y = np.asarray(pattern.foot_pos[pattern.index(session.t), :, 1])
+        y = np.asarray(pattern.foot_pos[pattern.index(plan_time(session)), :, 1])
     else:
         feet = session.controller.signals.get("feet")
         if feet is None:
