@@ -290,3 +290,15 @@ def test_set_reaches_every_run_and_the_table_says_so():
     title = rp.format_table(rp.build_rows(paper_like_runs()), sets=sets).splitlines()[0]
     assert "--set pattern.hold_for_contact=1 --set balance.kp_x=1600" in title and "not the defaults" in title
     assert "--set" not in rp.format_table(rp.build_rows(paper_like_runs())).splitlines()[0]
+
+
+def test_cli_refuses_a_bad_set_before_running(capsys):
+    """`footlab reproduce --set` with a scenario key, a bad value or no '=': one line on stderr, exit 2, and no
+    run started (this returns at once)."""
+    from app.cli import main
+
+    for bad, why in (("board.height=0.02", "not a LOLA robot parameter"), ("pattern.hold_for_contact=3",
+                                                                           "not a boolean"), ("bogus", "KEY=VALUE")):
+        assert main(["reproduce", "--set", bad, "--out", "/nonexistent/never-written"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("footlab: error: reproduce:") and why in err[0]
