@@ -508,7 +508,8 @@ def _ladder_row(runs: dict) -> dict:
         best[v] = None if not done else (max(walked) if walked else 0)
         if done:
             parts.append(f"{v}: " + ", ".join(
-                f"{cm} cm " + ("board missed" if board_missed(r) else "falls" if r.get("status") == "fell" else "walks on")
+                f"{cm} cm " + ("board missed" if board_missed(r)
+                               else "falls" if r.get("status") == "fell" else "walks on")
                 for cm, r in done))
 
     def shown(v):

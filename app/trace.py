@@ -134,13 +134,15 @@ COLUMNS: list[Column] = [
     Column("incy", "{:6.2f}", lambda s, g: math.degrees(g["incl"][1])),
     Column("zc", "{:6.3f}", lambda s, g: g["com_height"]),
     Column("ddzc", "{:6.2f}", lambda s, g: g["ddz_c"]),
+    Column("vca", "{:6.3f}", lambda s, g: g["com_accel_integral"]),
     Column("vx", "{:5.2f}", lambda o, g: o.cp_now[1]),
     Column("cpx", "{:6.3f}", lambda o, g: o.cp_now[0][0]),
     Column("cpxp", "{:6.3f}", lambda o, g: o.cp_now[2][0]),
     Column("cpy", "{:6.3f}", lambda o, g: o.cp_now[0][1]),
 ]
 """Units: forces [N], torques [N m] about each TCP (torso axes), dw: [sin γx, sin γy] and z [m], incl [deg],
-zc: CoM height over the loaded feet [m], ddzc: Δz̈_c of (23) [m/s^2]. From the simulator's ground truth: vx, the
+zc: CoM height over the loaded feet [m], ddzc: Δz̈_c of (23) [m/s^2], vca: the integral of (26) [m/s] (every foot in
+contact moves at −a_f · vca relative to the CoM, + up). From the simulator's ground truth: vx, the
 CoM's forward speed [m/s]; cpx, cpy: the capture point ahead of / left of the stance foot's TCP [m] (the stance
 foot: the planned contact foot, in double support the leading one); cpxp: the plan's cpx."""
 
@@ -170,8 +172,9 @@ def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
     return [f"lift-off of the {c['foot']} foot at t={c['t']:.3f} s: CoM {c['v']:.2f} m/s (plan {c['v_plan']:.2f}), "
             f"capture point {100 * c['cp'][0]:+.1f} cm forward, {100 * c['cp'][1]:+.1f} cm left of the {c['stance']} "
             f"TCP (plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f}); torso pitching "
-            f"{c['pitch_rate_dps']:+.0f} deg/s (+ forward), rolling {c['roll_rate_dps']:+.0f} deg/s (+ right); the {c['foot']} "
-            f"foot pushed {c['push_off_n']:.0f} N in the {1000 * PUSH_OFF_WINDOW_S:.0f} ms after it" for c in liftoffs]
+            f"{c['pitch_rate_dps']:+.0f} deg/s (+ forward), rolling {c['roll_rate_dps']:+.0f} deg/s (+ right); "
+            f"the {c['foot']} foot pushed {c['push_off_n']:.0f} N in the {1000 * PUSH_OFF_WINDOW_S:.0f} ms after it"
+            for c in liftoffs]
 
 
 def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:

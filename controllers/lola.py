@@ -377,7 +377,8 @@ class LolaController:
         (p0, p1), (e0, e1), ca = self.partial, self.early, self.com_accel
         est = (p0.estimator.out, p1.estimator.out)
         self.signals = {
-            "t": s.t, "k": k, "plan_hold": self.plan_hold, "incl": s.incl, "incl_rate": s.incl_rate, "incl_desired": self._zero2,
+            "t": s.t, "k": k, "plan_hold": self.plan_hold, "incl": s.incl, "incl_rate": s.incl_rate,
+            "incl_desired": self._zero2,
             "lambda_d": lam_d, "lambda": lam, "force_error": self.hybrid.force_error, "rho": rho, "b": b,
             "dw": dw.copy(), "dw_dot": dw_dot, "dw_ec": dw_ec.copy(), "delta_T_com": dT,
             "cop_desired": cop_desired, "V": V,
@@ -387,7 +388,7 @@ class LolaController:
             "cop_foot": (p0.cop.out.cop_foot_xy, p1.cop.out.cop_foot_xy),
             "boundaries": (est[0].boundary_segments, est[1].boundary_segments),
             "a_ec": (e0.a_ec, e1.a_ec), "ec_detected": (e0.detected, e1.detected), "a_contact": (ca.a_l, ca.a_r),
-            "ddz_c": ca.ddz_c, "ddz_c_h": ca.ddz_c_h,
+            "ddz_c": ca.ddz_c, "ddz_c_h": ca.ddz_c_h, "com_accel_integral": ca.integral,
             "com_height": self.com_height, "com_height_ref": row[self._ROW_COM + 2],
             "step": int(row[self._ROW_STEP]), "swing": swing, "ds": row[self._ROW_DS] != 0.0, "status": self.status,
         }

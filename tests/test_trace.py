@@ -15,14 +15,16 @@ def test_rows_are_the_controllers_signals():
     s = LolaSession("flat", "new", {}, duration=1.0)
     seen = {}
     s.observers.append(lambda sess: seen.__setitem__(round(sess.controller.signals["t"], 6),
-                                                     np.array(sess.controller.signals["lambda"])))
+                                                     (np.array(sess.controller.signals["lambda"]),
+                                                      sess.controller.com_accel.integral)))
     tr = trace.trace(s, every_ms=50.0)
     names = [c.name for c in trace.COLUMNS]
     assert tr.result["status"] == "ok" and tr.window == pytest.approx((0.0, 1.0), abs=1e-3)
     assert len(tr.rows) == 20
     for row in tr.rows:
-        lam = seen[round(row[0], 6)]
+        lam, integral = seen[round(row[0], 6)]
         assert row[names.index("FzL")] == lam[0, 2] and row[names.index("TyR")] == lam[1, 1]
+        assert row[names.index("vca")] == integral
     assert not tr.late_contacts and not tr.early_contacts and tr.saturation == {}
 
 
