@@ -130,14 +130,6 @@ class _EcRecorder:
                 "rho_planned": b[:, 5], "rho_mod": b[:, 6], "foot": self.f}
 
 
-def planned_touchdowns(pattern) -> np.ndarray:
-    """(m, 2) [t, foot] of the planned touchdowns (a foot's planned contact switching on)."""
-    c = np.asarray(pattern.contact, dtype=int)
-    k, f = np.nonzero(np.diff(c, axis=0) > 0)
-    order = np.argsort(k, kind="stable")
-    return np.column_stack([(k[order] + 1) * pattern.dt, f[order]]).astype(float)
-
-
 def _sweep_kwargs(sc, job: Job) -> dict:
     """--quick: a few of the sweep's points (first, middle, last), if its custom_run takes `speeds`."""
     import inspect
@@ -181,7 +173,7 @@ def run_job(job: Job, queue=None) -> dict:
             out["result"] = session.run(progress=progress)
             if session.tracker is not None:
                 out["series"] = session.tracker.series()
-                out["series"]["touchdowns"] = planned_touchdowns(session.pattern)
+                out["series"]["touchdowns"] = session.pattern.touchdowns().copy()
                 if rec is not None:
                     out["series"]["ec"] = rec.series()
     except Exception as e:  # noqa: BLE001 - one failed run must not lose the others

@@ -348,11 +348,10 @@ SCENARIOS_BY_NAME["impact_sweep"] = register(Scenario(
 # whether the speed itself is what topples the robot (`footlab trace` gives the capture point of both).
 def planned_touchdown_time(pattern, step: int) -> float:
     """Planned touchdown time [s] of planned step `step` (0-based, as `board.step`)."""
-    c = np.asarray(pattern.contact, dtype=int)
-    k = np.sort(np.flatnonzero(np.any(np.diff(c, axis=0) > 0, axis=1))) + 1
-    if not 0 <= step < len(k):
-        raise ValueError(f"push.step {step} is not a planned step (0..{len(k) - 1})")
-    return float(k[step] * pattern.dt)
+    td = pattern.touchdowns()
+    if not 0 <= step < len(td):
+        raise ValueError(f"push.step {step} is not a planned step (0..{len(td) - 1})")
+    return float(td[step, 0])
 
 
 class Push:

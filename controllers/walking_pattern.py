@@ -134,6 +134,18 @@ class WalkingPattern:
     def index(self, t: float) -> int:
         return min(max(int(round(t / self.dt)), 0), self.n - 1)
 
+    def touchdowns(self) -> np.ndarray:
+        """(m, 2) [t, foot] of the planned touchdowns (a foot's planned contact switching on), in time order;
+        row j is planned step j (`footsteps[j]`). Computed on the first call; read-only."""
+        cache = self.__dict__.get("_touchdown_cache")
+        if cache is None:
+            c = np.asarray(self.contact, dtype=int)
+            k, f = np.nonzero(np.diff(c, axis=0) > 0)
+            order = np.argsort(k, kind="stable")
+            cache = self._touchdown_cache = np.column_stack([(k[order] + 1) * self.dt, f[order]]).astype(float)
+            cache.flags.writeable = False
+        return cache
+
     def ideal_wrench(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Λ_id = [F_id, T_id]: total ground reaction force [N] and its torque about the CoM [N m], world frame.
 

@@ -70,3 +70,17 @@ def test_contact_clocks_around_lift_off(pattern):
         assert np.all(np.isinf(w.since_liftoff[c, f]))
         assert np.all(np.isinf(w.since_liftoff[: lifts[0], f]))
         assert np.all(np.isinf(w.since_touchdown[~c, f])) and np.all(np.isinf(w.to_liftoff[~c, f]))
+
+
+def test_touchdowns_are_the_planned_steps_in_order(pattern):
+    """Row j of `touchdowns()` is planned step j: its foot is `footstep_foot[j]`, the foot's planned contact
+    switches on at that sample, and the steps follow each other at T_step."""
+    p, pattern = pattern
+    td = pattern.touchdowns()
+    assert len(td) == len(pattern.footsteps)
+    np.testing.assert_array_equal(td[:, 1], pattern.footstep_foot)
+    for t, f in td.tolist():
+        k = round(t / pattern.dt)
+        assert pattern.contact[k, int(f)] and not pattern.contact[k - 1, int(f)]
+    np.testing.assert_allclose(np.diff(td[:-1, 0]), p["pattern.T_step"], atol=1e-9)
+    assert not td.flags.writeable and pattern.touchdowns() is td
