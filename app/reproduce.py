@@ -91,11 +91,8 @@ def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | N
     for v in ("ref", "new"):
         jobs.append(Job(f"early_contact/{v}", "early_contact", v, q, extras=True))
         jobs.append(Job(f"heel_only/{v}", "heel_only", v, q))
-        jobs.append(Job(f"step_down_6cm/{v}", "step_down", v, {**q, "board.height": "0.06"}))
-        jobs.append(Job(f"step_down_4cm/{v}", "step_down", v, {**q, "board.height": "0.04"}))
-        for cm in STEP_DOWN_LADDER_CM:
-            if cm not in (4, 6):  # those two run above, for their own rows
-                jobs.append(Job(f"step_down_{cm}cm/{v}", "step_down", v, {**q, "board.height": f"{cm / 100:g}"}))
+        for cm in sorted(STEP_DOWN_LADDER_CM, reverse=True):  # 6 and 4 cm are also Fig. 16's own rows
+            jobs.append(Job(f"step_down_{cm}cm/{v}", "step_down", v, {**q, "board.height": f"{cm / 100:g}"}))
         jobs.append(Job(f"toe_only/{v}", "toe_only", v, q))
         for cm in STEP_OFF_CM:  # diagnostic, not a paper claim: the late contact alone
             jobs.append(Job(f"step_off_{cm}cm/{v}", "step_off", v, {**q, "platform.height": f"{cm / 100:g}"}))

@@ -246,15 +246,12 @@ class FallDiagnosis:
         """At each planned lift-off (k: the controller's plan sample): measured and planned CoM speed and capture
         point relative to the stance foot; then, over PUSH_OFF_WINDOW_S, the lifting foot's largest F_z."""
         pat = self.pattern
-        if k == self._k_prev:  # the plan's clock stood still (pattern.hold_for_contact): no new lift-off
-            k = 0
-        else:
-            self._k_prev = k
+        new_sample, self._k_prev = k != self._k_prev, k  # a held plan clock (hold_for_contact) repeats k
         for c in self._pending:
             c["push_off_n"] = max(c["push_off_n"], float(lam[c["f"]][2]))
         while self._pending and t >= self._pending[0]["t"] + PUSH_OFF_WINDOW_S:
             self.liftoffs.append(self._pending.pop(0))
-        if k == 0:
+        if k == 0 or not new_sample:
             return
         for f in range(2):
             if pat.contact[k - 1, f] and not pat.contact[k, f]:

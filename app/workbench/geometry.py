@@ -43,8 +43,9 @@ def next_landing(session: Any, foot: int) -> tuple[float, np.ndarray] | None:
     the swinging foot (Hume's PIP planner: swing foot = 1 - "stance"). None when there is no landing to come."""
     pattern = getattr(session, "pattern", None)
     if pattern is not None:
-        nxt = next_touchdown(pattern, plan_time(session), foot)
-        return None if nxt is None else (nxt[0] * pattern.dt + session.t - plan_time(session), nxt[1])
+        t_plan = plan_time(session)
+        nxt = next_touchdown(pattern, t_plan, foot)
+        return None if nxt is None else (nxt[0] * pattern.dt + session.t - t_plan, nxt[1])
     sig = session.controller.signals
     nf, stance = sig.get("next_footstep"), sig.get("stance")
     if nf is None or stance is None or int(stance) == foot:
