@@ -41,7 +41,7 @@ class LolaSession(SessionEdits):
         self.spec = build_spec(str(LOLA_SCENE), self.terrain)
         self.sim = LolaSim(self.spec.compile())
         bp, bq, j = self.controller.initial_configuration()
-        bp[2] += self.terrain.start_height  # a walk that starts on a platform (step_off)
+        bp[2] += self.terrain.start_height - self.sim.static_sink()  # start_height: on a platform (step_off)
         self.sim.set_configuration(bp, bq, j)
         self.duration = duration if duration is not None else (self.scenario.duration or self.pattern.duration)
         self.model_hash = model_hash(LOLA_SCENE)

@@ -23,6 +23,11 @@ def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
     return idx
 
 
+# Measured ground stiffness per foot with all four pads closed (`python -m app.calibration`: 326.9 kN/m, the paper's
+# 652 kN/m total; tests/test_lola_model.py checks the measurement). It sets the start pose's static sink.
+FOOT_STIFFNESS_N_PER_M = 326.9e3
+
+
 class SimDiverged(RuntimeError):
     """The physics state became non-finite (NaN/Inf)."""
 
@@ -104,6 +109,15 @@ class LolaSim:
         d.qvel[:] = 0.0
         d.ctrl[self.act] = joints
         mujoco.mj_forward(self.model, d)
+
+    def static_sink(self) -> float:
+        """How far [m] the pads sink under the robot's weight on both feet: M g / (2 k_foot).
+
+        The start pose is lowered by it so that every pad begins in contact (0.9 mm deep), not at the surface: with
+        the pads at distance ±1e-13 m each pad's contact was left to rounding, and a 1e-13 m change of the start
+        pose (a different Riccati solver in the plan) turned the first FT reading by 37 N and every later tick
+        with it. The robot then settles as before (~1 mm further in the first 50 ms)."""
+        return float(mujoco.mj_getTotalmass(self.model)) * 9.81 / (2.0 * FOOT_STIFFNESS_N_PER_M)
 
     def pad_forces(self) -> np.ndarray:
         """(2, 4) summed normal force per pad [N] (touch sensors): ground truth, not for the controller."""

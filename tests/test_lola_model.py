@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from app.calibration import measure_foot_stiffness
+from app.sim import FOOT_STIFFNESS_N_PER_M
 from controllers.hybrid_control import PARAMS as HYBRID_PARAMS
 from models import LOLA_ROBOT, LOLA_SCENE
 
@@ -63,3 +64,4 @@ def test_ground_stiffness_matches_paper_and_cz_default():
     assert r["k_foot_n_per_m"] == pytest.approx(326e3, rel=0.1)
     cz_default = next(p.default for p in HYBRID_PARAMS if p.name == "hybrid.c_z")
     assert cz_default == pytest.approx(r["c_z"], rel=0.05)
+    assert FOOT_STIFFNESS_N_PER_M == pytest.approx(r["k_foot_n_per_m"], rel=0.02)  # the start pose's sink uses it

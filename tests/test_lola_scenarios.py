@@ -1,6 +1,7 @@
 """The paper's early-contact experiment at short duration: the impact is detected the same way for both
 variants, and the method reduces the inclination change (paper Fig. 7: 3.1 -> 1.2 deg sagittal). Ref and new
 differ only in the method switch. The full experiments run in `footlab reproduce`."""
+import mujoco
 import numpy as np
 import pytest
 
@@ -177,3 +178,35 @@ def test_hold_for_contact_stops_the_plan_clock_only_while_the_leading_foot_is_of
     # on flat ground ~16 ms per step: the pads close a few ms after touchdown, and reopen for a few ms while
     # the light foot rebounds on MuJoCo's mass-scaled contact
     assert 0.0 < flat[-1][2] < 0.025 * 6
+
+
+def _pad_contacts(session: LolaSession) -> set[str]:
+    """Names of the pad geoms in contact (penetrating) in the simulator's current state."""
+    m, d = session.sim.model, session.sim.data
+    names = set()
+    for c in d.contact[: d.ncon]:
+        for g in (c.geom1, c.geom2):
+            name = m.geom(g).name
+            if "_pad" in name and c.dist < 0.0:
+                names.add(name)
+    return names
+
+
+def test_the_start_pose_has_every_pad_in_contact_and_is_not_left_to_rounding():
+    """The start pose sinks every pad by the static sink; a 1e-10 m change of it stays a 1e-10-sized change.
+
+    With the pads exactly at the surface (as before), each pad's first contact was decided by rounding: a 1e-13 m
+    change of the start pose moved the first FT reading by 37 N and the joint targets by 2e-5 rad at once."""
+    a, b = LolaSession("flat", "ref", duration=0.06), LolaSession("flat", "ref", duration=0.06)
+    assert _pad_contacts(a) == {f"{f}_pad{i}" for f in "lr" for i in range(4)}
+    assert a.sim.static_sink() == pytest.approx(60.0 * 9.81 / (2 * 326.9e3), rel=0.05)  # ~0.9 mm
+    b.sim.data.qpos[2] += 1e-10
+    mujoco.mj_forward(b.sim.model, b.sim.data)
+    worst_ft, worst_q = 0.0, 0.0
+    for _ in range(60):
+        a.tick(), b.tick()
+        worst_ft = max(worst_ft, float(np.abs(a.sensors.ft_force_foot - b.sensors.ft_force_foot).max()))
+        worst_q = max(worst_q, float(np.abs(a.command.q_des - b.command.q_des).max()))
+    assert a.ticks == b.ticks == 60
+    assert worst_ft < 1e-3  # N
+    assert worst_q < 1e-7  # rad
