@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lapack
 
 from controllers.types import LOLA_JOINTS
 
@@ -98,9 +97,10 @@ class LolaKinematics:
         pos_d = _rows(com_d) + _NEG_ZERO3 + pl + e_l + pr + e_r
         pos = d.com[0].tolist() + e_torso + tcp0.translation.tolist() + _ZERO3 + tcp1.translation.tolist() + _ZERO3
         self._v[:] = [vd + gain * (wd - w) for vd, wd, w in zip(vel_d, pos_d, pos)]
-        lu, piv, qd, info = lapack.dgesv(J, self._v)  # 2.7 us against 7 us for np.linalg.solve on 18x18
-        if info != 0:
-            raise np.linalg.LinAlgError(f"IK Jacobian singular (LAPACK dgesv info={info})")
+        try:  # LAPACK gesv through numpy: ~6.5 us on 18x18 (scipy's bare dgesv ~3.4 us; the core stays numpy-only)
+            qd = np.linalg.solve(J, self._v)
+        except np.linalg.LinAlgError as exc:
+            raise np.linalg.LinAlgError(f"IK Jacobian singular: {exc}") from None
         return pin.integrate(m, q, qd * dt), qd
 
     def solve_pose(self, q0: np.ndarray, com_d: np.ndarray, foot_pos_d: np.ndarray, iters: int = 200) -> np.ndarray:

@@ -24,7 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from controllers.params import Param
 
@@ -59,6 +58,39 @@ def _quintic(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return 10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4
 
 
+def solve_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, rtol: float = 1e-13,
+               max_iter: int = 100) -> np.ndarray:
+    """Stabilising solution P of the discrete algebraic Riccati equation, by the structured doubling algorithm.
+
+    P = AᵀPA − AᵀPB (R + BᵀPB)⁻¹ BᵀPA + Q, shapes A (n, n), B (n, m), Q (n, n), R (m, m). The doubling
+    iteration (Chu, Fan, Lin & Wang 2004) is A ← A W⁻¹ A, G ← G + A W⁻¹ G Aᵀ, H ← H + Aᵀ H W⁻¹ A with
+    W = I + G H, from A, G = B R⁻¹ Bᵀ, H = Q; H converges quadratically to P. numpy only (the control core does
+    not depend on scipy); tests/test_walking_pattern.py checks it against scipy.linalg.solve_discrete_are.
+
+    Raises:
+        np.linalg.LinAlgError: no convergence in max_iter doublings, or divergence (not stabilisable).
+    """
+    n = A.shape[0]
+    Ak, Gk, Hk, eye = A.copy(), B @ np.linalg.solve(R, B.T), Q.copy(), np.eye(n)
+    with np.errstate(over="ignore", invalid="ignore"):  # divergence is detected below, not warned about
+        for _ in range(max_iter):
+            W = eye + Gk @ Hk
+            WiA, WiG = np.linalg.solve(W, Ak), np.linalg.solve(W, Gk)
+            H_next = Hk + Ak.T @ Hk @ WiA
+            if not np.isfinite(H_next).all():  # an unstable mode the input cannot reach grows without bound
+                break
+            Gk = Gk + Ak @ WiG @ Ak.T
+            Ak = Ak @ WiA
+            if np.linalg.norm(H_next - Hk) <= rtol * np.linalg.norm(H_next):
+                P = (H_next + H_next.T) / 2
+                K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+                if np.abs(np.linalg.eigvals(A - B @ K)).max() < 1.0:  # the stabilising solution
+                    return P
+                break
+            Hk = H_next
+    raise np.linalg.LinAlgError("DARE: the doubling iteration did not converge (is (A, B) stabilisable?)")
+
+
 def preview_gains(z_c: float, dt: float, horizon_s: float, q_e: float = 1.0, r: float = 1e-6):
     """Katayama/Kajita preview-control gains for the cart-table model.
 
@@ -70,7 +102,7 @@ def preview_gains(z_c: float, dt: float, horizon_s: float, q_e: float = 1.0, r: 
     Aa = np.block([[np.eye(1), C @ A], [np.zeros((3, 1)), A]])
     Ba = np.vstack([C @ B, B])
     Q = np.diag([q_e, 0.0, 0.0, 0.0])
-    P = scipy.linalg.solve_discrete_are(Aa, Ba, Q, np.array([[r]]))
+    P = solve_dare(Aa, Ba, Q, np.array([[r]]))
     S = r + (Ba.T @ P @ Ba).item()
     K = (Ba.T @ P @ Aa) / S
     Ac = Aa - Ba @ K

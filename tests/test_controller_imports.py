@@ -1,8 +1,9 @@
-"""The control core imports neither mujoco, viser nor rerun: it could run on the real robot."""
+"""The control core imports neither mujoco, viser nor rerun (nor scipy: numpy and pinocchio only, STYLE.md): it
+could run on the real robot."""
 import ast
 from pathlib import Path
 
-FORBIDDEN = {"mujoco", "viser", "rerun", "app"}
+FORBIDDEN = {"mujoco", "viser", "rerun", "app", "scipy"}
 
 
 def test_controllers_import_no_sim_gui_or_logging():

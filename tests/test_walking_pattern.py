@@ -3,7 +3,7 @@ parameters, and Λ_id is consistent. Does not test tracking on the robot."""
 import numpy as np
 import pytest
 
-from controllers.walking_pattern import GRAVITY, PARAMS, plan_walk
+from controllers.walking_pattern import GRAVITY, PARAMS, plan_walk, preview_gains, solve_dare
 
 
 @pytest.fixture(scope="module")
@@ -84,3 +84,53 @@ def test_touchdowns_are_the_planned_steps_in_order(pattern):
         assert pattern.contact[k, int(f)] and not pattern.contact[k - 1, int(f)]
     np.testing.assert_allclose(np.diff(td[:-1, 0]), p["pattern.T_step"], atol=1e-9)
     assert not td.flags.writeable and pattern.touchdowns() is td
+
+
+def _cart_table_augmented(z_c: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The preview controller's augmented system [Σe, c, ċ, c̈], built independently of preview_gains."""
+    A = np.array([[1.0, dt, dt**2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    B = np.array([[dt**3 / 6], [dt**2 / 2], [dt]])
+    C = np.array([[1.0, 0.0, -z_c / GRAVITY]])
+    return np.block([[np.eye(1), C @ A], [np.zeros((3, 1)), A]]), np.vstack([C @ B, B])
+
+
+@pytest.mark.parametrize("dt", [0.001, 0.005])
+@pytest.mark.parametrize("z_c", [0.88, 0.95])
+def test_dare_matches_scipy_on_the_preview_system(dt: float, z_c: float) -> None:
+    scipy_linalg = pytest.importorskip("scipy.linalg")
+    A, B = _cart_table_augmented(z_c, dt)
+    Q, R = np.diag([1.0, 0.0, 0.0, 0.0]), np.array([[1e-6]])
+    P = solve_dare(A, B, Q, R)
+    P_ref = scipy_linalg.solve_discrete_are(A, B, Q, R)
+    np.testing.assert_allclose(P, P_ref, rtol=1e-8, atol=1e-9 * np.abs(P_ref).max())
+    # the gain it gives makes the closed loop stable
+    K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    assert np.abs(np.linalg.eigvals(A - B @ K)).max() < 1.0
+
+
+def test_dare_on_a_random_system_and_an_unstabilisable_one() -> None:
+    scipy_linalg = pytest.importorskip("scipy.linalg")
+    rng = np.random.default_rng(3)
+    A, B = rng.normal(size=(5, 5)), rng.normal(size=(5, 2))
+    M = rng.normal(size=(5, 5))
+    Q, R = M @ M.T + np.eye(5), np.diag([0.5, 2.0])
+    P = solve_dare(A, B, Q, R)
+    np.testing.assert_allclose(P, scipy_linalg.solve_discrete_are(A, B, Q, R), rtol=1e-8)
+    residual = A.T @ P @ A - P - A.T @ P @ B @ np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A) + Q
+    assert np.abs(residual).max() < 1e-8 * np.abs(P).max()
+    # an unstable mode the input cannot reach: no stabilising solution, a clear error
+    A_bad = np.diag([2.0, 0.5])
+    B_bad = np.array([[0.0], [1.0]])
+    with pytest.raises(np.linalg.LinAlgError, match="did not converge"):
+        solve_dare(A_bad, B_bad, np.eye(2), np.eye(1))
+
+
+def test_preview_gains_unchanged_by_the_riccati_solver() -> None:
+    """The gains from the numpy solver equal those from scipy's (the plan the tests and figures rely on)."""
+    scipy_linalg = pytest.importorskip("scipy.linalg")
+    z_c, dt, r = 0.92, 0.001, 1e-6
+    _, _, _, Ki, Kx, G = preview_gains(z_c, dt, 1.6)
+    A, B = _cart_table_augmented(z_c, dt)
+    P = scipy_linalg.solve_discrete_are(A, B, np.diag([1.0, 0.0, 0.0, 0.0]), np.array([[r]]))
+    K = (B.T @ P @ A) / (r + (B.T @ P @ B).item())
+    np.testing.assert_allclose([Ki, *Kx], K[0], rtol=1e-7)
