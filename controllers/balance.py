@@ -27,7 +27,8 @@ SECTION = "Balance control and force distribution"
 PARAMS = [
     Param("balance.kp_x", 1500.0, 500.0, 3000.0, "N m/rad", "K (φx)", "(1)", SECTION, "frontal inclination gain"),
     Param("balance.kd_x", 150.0, 50.0, 300.0, "N m s/rad", "K (φ̇x)", "(1)", SECTION, "frontal rate gain"),
-    Param("balance.kp_y", 1500.0, 500.0, 2000.0, "N m/rad", "K (φy)", "(1)", SECTION, "sagittal inclination gain"),
+    Param("balance.kp_y", 1500.0, 800.0, 2000.0, "N m/rad", "K (φy)", "(1)", SECTION,
+          "sagittal inclination gain (below ~700 a 20-step flat walk falls: 500 and 600 fell after 5-11 steps)"),
     Param("balance.kd_y", 150.0, 50.0, 300.0, "N m s/rad", "K (φ̇y)", "(1)", SECTION, "sagittal rate gain"),
     Param("balance.k_height", 3000.0, 1000.0, 6000.0, "N/m", "", "Balance control (original design)", SECTION,
           "CoM height feedback on the desired normal force; used only while the CoM-acceleration method is off"),

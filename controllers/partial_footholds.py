@@ -41,7 +41,8 @@ PARAMS: list[Param] = [
     Param("partial.cop_load_frac", 0.3, 0.0, 1.0, "1", "", "Fig. 9 (1)", _SEC,
           "CoP calculator active when F_z exceeds this fraction of the body weight."),
     Param("partial.T_V", 0.005, 0.001, 0.05, "s", "T", "(20)", _SEC, "Low-pass time constant for V_f."),
-    Param("partial.g_p", 0.1, 0.0, 1.0, "1", "g_p", "(21)", _SEC, "Gain on V_f - V_full in the control law."),
+    Param("partial.g_p", 0.1, 0.0, 0.5, "1", "g_p", "(21)", _SEC,
+          "Gain on V_f - V_full in the control law (a 20-step flat walk: 0.7 wobbles to 2.3 deg, 1.0 falls)."),
 ]
 _D = {p.name: p.default for p in PARAMS}
 
