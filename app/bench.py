@@ -1,8 +1,10 @@
 """`footlab bench`: where the time of one servo tick goes, in one process.
 
-Reports the bare `mj_step` time per control tick, the full loop per tick (sensors + controller + physics, no
-GUI, no logging), their ratio, the real-time factor, and the controller step's median and p99. A benchmark
-prints figures; nothing here asserts a time.
+Reports the `mj_step` time per control tick, timed inside the walking loop (the contacts and constraint work of
+real walking), the full loop per tick (sensors + controller + physics, no GUI, no logging), their ratio, the
+real-time factor, and the controller step's median and p99. A benchmark prints figures; nothing here asserts a
+time. (Until Dec 2026 mj_step was timed after the walk with the last command held, ~14 us: the robot then stood
+or lay still and the figure understated walking physics.)
 """
 from __future__ import annotations
 
@@ -36,19 +38,36 @@ def time_calls(fn: Callable[[], None], n: int) -> np.ndarray:
     return out
 
 
+class _TimedStep:
+    """mj_step(model, data), timed per call [s]; stands in for LolaSim.physics_step during the bench."""
+
+    def __init__(self, n: int):
+        self.buf, self.n = np.empty(n), 0
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        t0 = time.perf_counter()
+        mujoco.mj_step(model, data)
+        if self.n < len(self.buf):
+            self.buf[self.n] = time.perf_counter() - t0
+            self.n += 1
+
+    def times(self) -> np.ndarray:
+        return self.buf[: self.n]
+
+
 def bench_lola(seconds: float) -> dict:
     from app.runner import LolaSession
 
-    # Full loop: a fresh walk, timed tick by tick.
+    # Full loop: a fresh walk, timed tick by tick; its mj_step calls are timed in place.
     sess = LolaSession("flat", "new", {"pattern.n_steps": max(2, int(seconds / 0.8) + 1)},
                        duration=seconds + 1.0)
     n = int(round(seconds / sess.sim.dt))
+    physics = _TimedStep(n)
+    sess.sim.physics_step = physics
     loop = time_ticks(sess, n)
+    del sess.sim.physics_step
     ctrl_med, ctrl_p99 = sess.times.stats()
-    # Bare physics from the state reached (walking, contacts as in the loop): hold the last command.
-    m, d = sess.sim.model, sess.sim.data
-    bare = time_calls(lambda: mujoco.mj_step(m, d), min(n, 5000))
-    loop_us, bare_us = float(np.mean(loop) * 1e6), float(np.mean(bare) * 1e6)
+    loop_us, bare_us = float(np.mean(loop) * 1e6), float(np.mean(physics.times()) * 1e6)
     return {
         "robot": "lola", "sim_seconds": float(len(loop) * sess.sim.dt), "status": sess.status,
         "servo_period_us": sess.sim.dt * 1e6,

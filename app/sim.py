@@ -141,8 +141,10 @@ class LolaSim:
     def apply(self, q_des: np.ndarray) -> None:
         self._ctrl[self._act_slice] = q_des
 
+    physics_step = staticmethod(mujoco.mj_step)  # the bench times it in place (app/bench.py)
+
     def step(self) -> None:
-        mujoco.mj_step(self.model, self.data)
+        self.physics_step(self.model, self.data)
         qa, qp = self._qacc, self._qpos
         # NaN or Inf anywhere; np.vdot is the same BLAS ddot as qa @ qa at under half the call cost.
         if not (math.isfinite(np.vdot(qa, qa)) and math.isfinite(np.vdot(qp, qp))):

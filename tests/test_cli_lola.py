@@ -67,3 +67,14 @@ def test_scenarios_listing():
             "impact_sweep"} <= names
     step_down = next(s for s in r["scenarios"] if s["name"] == "step_down")
     assert any(p["name"] == "board.height" for p in step_down["params"])
+
+
+def test_bench_times_mj_step_inside_the_walking_loop():
+    """The bench's figures are consistent (no time is asserted: speed is the bench's own output)."""
+    from app.bench import bench_lola
+
+    r = bench_lola(0.3)
+    assert r["status"] == "walking" and r["sim_seconds"] == pytest.approx(0.3)
+    assert 0 < r["mj_step_us_per_tick"] < r["loop_us_per_tick"]  # physics is a part of the loop
+    assert r["loop_over_mj_step"] == pytest.approx(r["loop_us_per_tick"] / r["mj_step_us_per_tick"])
+    assert r["rtf"] == pytest.approx(1000.0 / r["loop_us_per_tick"])
