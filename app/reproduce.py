@@ -170,7 +170,6 @@ def run_job(job: Job, queue=None) -> dict:
             out["result"] = session.run(progress=progress)
             if session.tracker is not None:
                 out["series"] = session.tracker.series()
-                out["series"]["touchdowns"] = session.pattern.touchdowns().copy()
                 if rec is not None:
                     out["series"]["ec"] = rec.series()
     except Exception as e:  # noqa: BLE001 - one failed run must not lose the others

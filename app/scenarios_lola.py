@@ -88,6 +88,7 @@ class ImpactTracker:
         self.rho = np.zeros((n, 2))
         self.ddz = np.zeros(n)
         self.foot_z = np.zeros((n, 2))
+        self.k = np.zeros(n, dtype=np.int64)  # the controller's plan sample (behind t when the plan's clock held)
         self.n = 0
         self.t_impact: float | None = None
         self.v_impact: float | None = None
@@ -116,7 +117,7 @@ class ImpactTracker:
         self.ddz[i] = sig["ddz_c"]
         self.foot_z[i] = z
         f = self.foot
-        k = sig["k"]
+        k = self.k[i] = sig["k"]
         pat = s.pattern
         if (self.t_impact is None and pat.swing[k] == f and pat.swing_s[k] > 0.1 and bool(np.any(sig["pads_raw"][f]))
                 and (self.step is None or pat.step[k] == self.step)):
@@ -179,11 +180,32 @@ class ImpactTracker:
         return out
 
     def series(self) -> dict[str, np.ndarray]:
-        """The recorded time series, for figures."""
+        """The recorded time series, for figures; `touchdowns` (m, 2) [t, foot] are the planned touchdowns on
+        the sensor clock (see `planned_on_sensor_clock`)."""
         n = self.n
         return {"t": self.t[:n], "incl": self.incl[:n], "fz": self.fz[:n], "fz_d": self.fz_d[:n],
                 "code": self.code[:n], "dw": self.dw[:n], "a_ec": self.a_ec[:n], "b": self.b[:n],
-                "rho": self.rho[:n], "ddz": self.ddz[:n], "foot_z": self.foot_z[:n], "foot": self.foot}
+                "rho": self.rho[:n], "ddz": self.ddz[:n], "foot_z": self.foot_z[:n], "foot": self.foot,
+                "touchdowns": planned_on_sensor_clock(self.s.pattern.touchdowns(), self.t[:n], self.k[:n],
+                                                      self.s.sim.dt)}
+
+
+def planned_on_sensor_clock(events: np.ndarray, t: np.ndarray, k: np.ndarray, dt: float) -> np.ndarray:
+    """Planned events (m, 2) [t_plan, foot] moved to the sensor time at which the controller's plan reached them.
+
+    With `pattern.hold_for_contact` the plan's clock stops in double support, so plan time t_plan = k dt runs
+    behind sensor time. An event is placed at the first recorded tick whose plan sample k reaches it; one the
+    run never reached keeps its plan time plus the hold accumulated by the last tick. Without a hold the events
+    are unchanged. t, k: (n,) sensor times [s] and plan samples, in tick order (k non-decreasing)."""
+    out = np.array(events, dtype=float).reshape(-1, 2)
+    if len(t) == 0:
+        return out
+    k_ev = np.rint(out[:, 0] / dt).astype(np.int64)
+    i = np.searchsorted(k, k_ev, side="left")
+    reached = i < len(k)
+    out[reached, 0] = t[i[reached]] - (k[i[reached]] - k_ev[reached]) * dt
+    out[~reached, 0] += t[-1] - k[-1] * dt
+    return out
 
 
 EC_ON_ONLY = {**ALL_METHODS_OFF, "early_contact.enabled": 1.0}

@@ -210,3 +210,32 @@ def test_the_start_pose_has_every_pad_in_contact_and_is_not_left_to_rounding():
     assert a.ticks == b.ticks == 60
     assert worst_ft < 1e-3  # N
     assert worst_q < 1e-7  # rad
+
+
+def test_planned_events_move_to_the_sensor_clock_by_the_plan_hold():
+    """With the plan's clock held for 50 ms at t = 0.3 s, a touchdown planned at 0.5 s happens at 0.55 s."""
+    from app.scenarios_lola import planned_on_sensor_clock
+
+    dt = 0.001
+    t = np.arange(1000) * dt
+    k = np.arange(1000)
+    k[300:] -= np.minimum(np.arange(700), 50)  # k stays at 300 for 50 ticks
+    events = np.array([[0.2, 0], [0.5, 1], [2.0, 0]])
+    out = planned_on_sensor_clock(events, t, k, dt)
+    np.testing.assert_allclose(out, [[0.2, 0], [0.55, 1], [2.05, 0]], atol=1e-12)  # the last: never reached
+    np.testing.assert_allclose(planned_on_sensor_clock(events, t, np.arange(1000), dt), events, atol=1e-12)
+    assert events[1, 0] == 0.5  # the input is not modified
+
+
+def test_tracker_touchdowns_include_the_hold_of_a_held_plan():
+    """step_down with pattern.hold_for_contact: the tracker's touchdowns are the plan's, later by the hold."""
+    s = LolaSession("step_down", "ref", {"pattern.hold_for_contact": 1.0}, duration=10.0)
+    s.run()
+    hold = s.controller.plan_hold
+    assert hold > 0.02  # the late contact held the clock
+    td = s.tracker.series()["touchdowns"]
+    plan = s.pattern.touchdowns()
+    assert td.shape == plan.shape
+    shift = td[:, 0] - plan[:, 0]
+    assert shift.min() >= -1e-9 and shift.max() == pytest.approx(hold, abs=1e-9)
+    assert np.all(np.diff(shift) >= -1e-9)  # the hold only accumulates
