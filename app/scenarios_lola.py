@@ -27,6 +27,7 @@ from scipy.signal import find_peaks
 
 from app.scenarios import ALL_METHODS_OFF, ALL_METHODS_ON, Scenario, board_under_step, register
 from controllers.params import Param
+from app.sim import PerModel
 from models.terrain import Board, Terrain
 
 SEC = "Scenario"
@@ -95,7 +96,7 @@ class ImpactTracker:
         self._site = [session.sim.model.site("l_tcp").id, session.sim.model.site("r_tcp").id]
         self._z_prev = None
         self.board_touch: dict[int, float] = {}  # foot -> first time one of its pads touched a board
-        self._geoms: tuple | None = None  # (model, {geom id: foot} of the pads, board geom ids)
+        self._geoms = PerModel(self._board_geoms)  # ({geom id: foot} of the pads, board geom ids)
 
     def update(self, s) -> None:
         sig = s.controller.signals
@@ -128,17 +129,17 @@ class ImpactTracker:
             self._board_contacts(s.sim.model, d, float(sig["t"]))
         self.n += 1
 
+    def _board_geoms(self, m) -> tuple[dict[int, int], np.ndarray]:
+        pads = {m.geom(f"{side}_pad{j}").id: f for f, side in enumerate("lr") for j in range(4)}
+        return pads, np.array([m.geom(b.name).id for b in self.s.terrain.boards], dtype=int)
+
     def _board_contacts(self, m, d, t: float) -> None:
         """Record the first time each foot's pads touch one of the scenario's boards (MuJoCo contacts, sampled
         every 10 ms).
 
         A board run only tests its method if the board foot met the board: a robot that drifts sideways can
         walk past it and report a walk that proves nothing (see `board_missed` and `app.reproduce`)."""
-        if self._geoms is None or self._geoms[0] is not m:  # the model is recompiled when a board is dropped
-            pads = {m.geom(f"{side}_pad{j}").id: f for f, side in enumerate("lr") for j in range(4)}
-            boards = np.array([m.geom(b.name).id for b in self.s.terrain.boards], dtype=int)
-            self._geoms = (m, pads, boards)
-        _, pads, boards = self._geoms
+        pads, boards = self._geoms.get(m)
         if not d.ncon or not len(boards):
             return
         g = d.contact.geom[: d.ncon]  # (ncon, 2) geom ids, one numpy view
@@ -384,7 +385,7 @@ class Push:
 
     def __init__(self, session):
         self.s = session
-        self._model, self._body, self._mass = None, -1, 0.0
+        self._torso = PerModel(lambda m: (m.body("torso").id, float(m.body_subtreemass[m.body("torso").id])))
         self.t0 = self._t0()  # validates push.step at construction: a clear error before the run
         self.impulse = np.zeros(2)
 
@@ -394,16 +395,13 @@ class Push:
 
     def apply(self, session) -> None:
         sim = session.sim
-        if sim.model is not self._model:  # the workbench swaps the model when boards change
-            self._model = sim.model
-            self._body = sim.model.body("torso").id
-            self._mass = float(sim.model.body_subtreemass[self._body])
+        body, mass = self._torso.get(sim.model)
         p = session.params
         self.t0 = self._t0()
         t, dur = session.t, float(p["push.duration"])
-        f = sim.data.xfrc_applied[self._body]
+        f = sim.data.xfrc_applied[body]
         if self.t0 - 1e-9 <= t < self.t0 + dur - 1e-9:
-            F = self._mass / dur * np.array([float(p["push.dvx"]), float(p["push.dvy"])])
+            F = mass / dur * np.array([float(p["push.dvx"]), float(p["push.dvy"])])
             f[:2] = F
             self.impulse += F * sim.dt
         else:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable, Generic, TypeVar
 
 import mujoco
 import numpy as np
@@ -26,6 +27,26 @@ def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
 # Measured ground stiffness per foot with all four pads closed (`python -m app.calibration`: 326.9 kN/m, the paper's
 # 652 kN/m total; tests/test_lola_model.py checks the measurement). It sets the start pose's static sink.
 FOOT_STIFFNESS_N_PER_M = 326.9e3
+
+
+T = TypeVar("T")
+
+
+class PerModel(Generic[T]):
+    """A value derived from a MuJoCo model (ids, masses), built again when the model object changes: the
+    workbench recompiles the model when a board is dropped, and ids may move with it.
+
+    Usage: `ids = PerModel(lambda m: m.body("torso").id)`, then `ids.get(sim.model)` each tick."""
+
+    def __init__(self, build: Callable[[mujoco.MjModel], T]):
+        self._build = build
+        self._model: mujoco.MjModel | None = None
+        self._value: T | None = None
+
+    def get(self, model: mujoco.MjModel) -> T:
+        if model is not self._model:
+            self._value, self._model = self._build(model), model
+        return self._value
 
 
 class SimDiverged(RuntimeError):

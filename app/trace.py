@@ -64,15 +64,14 @@ class GroundTruth:
     def __init__(self, sim):
         import mujoco
 
+        from app.sim import PerModel
+
         self._mj, self.sim = mujoco, sim
-        self._ids: tuple[object, int, list[int]] | None = None
+        self._ids = PerModel(lambda m: (m.body("torso").id, [m.site("l_tcp").id, m.site("r_tcp").id]))
 
     def _lookup(self) -> tuple[int, list[int]]:
-        """Body and site ids, looked up again when the workbench swapped the model (boards added)."""
-        m = self.sim.model
-        if self._ids is None or self._ids[0] is not m:
-            self._ids = (m, m.body("torso").id, [m.site("l_tcp").id, m.site("r_tcp").id])
-        return self._ids[1], self._ids[2]
+        """Torso body and TCP site ids of the current model (the workbench swaps it when boards are added)."""
+        return self._ids.get(self.sim.model)
 
     def com(self) -> tuple[np.ndarray, np.ndarray]:
         torso, _ = self._lookup()

@@ -239,3 +239,16 @@ def test_tracker_touchdowns_include_the_hold_of_a_held_plan():
     shift = td[:, 0] - plan[:, 0]
     assert shift.min() >= -1e-9 and shift.max() == pytest.approx(hold, abs=1e-9)
     assert np.all(np.diff(shift) >= -1e-9)  # the hold only accumulates
+
+
+def test_per_model_values_are_rebuilt_for_a_new_model_only():
+    """app.sim.PerModel: ids cached per model object; a recompiled model (a dropped board) gets fresh ones."""
+    from app.sim import PerModel
+
+    s = LolaSession("flat", "ref", duration=0.01)
+    calls = []
+    ids = PerModel(lambda m: calls.append(m) or m.body("torso").id)
+    first = ids.get(s.sim.model)
+    assert ids.get(s.sim.model) == first and len(calls) == 1
+    other = s.spec.compile()
+    assert ids.get(other) == other.body("torso").id and len(calls) == 2
