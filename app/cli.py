@@ -14,7 +14,7 @@ from controllers.params import InvalidParam
 Robot = Literal["lola", "hume"]
 
 
-class CliError(Exception):
+class CliError(ValueError):
     """A user error: printed as one line, exit code 2."""
 
 
@@ -176,25 +176,30 @@ Command = Union[
 ]
 
 
-REPEATABLE = ("--set", "--grid", "--variant")  # list options that may also be given once per value
+# List options that may also be given once per value, and the subcommands in which they are lists (None: every
+# subcommand that has the option). `--variant` is a list in `sweep` only; `run --variant` takes one value.
+REPEATABLE: dict[str, frozenset[str] | None] = {"--set": None, "--grid": None, "--variant": frozenset({"sweep"})}
 
 
 def _merge_repeated_sets(argv: list[str]) -> list[str]:
-    """Accept both `--set a=1 b=2` and `--set a=1 --set b=2` (likewise --grid, and --variant of sweep)."""
-    out, vals, i = [], {f: [] for f in REPEATABLE}, 0
+    """Accept both `--set a=1 b=2` and `--set a=1 --set b=2` (likewise the other REPEATABLE options)."""
+    command = argv[0] if argv and not argv[0].startswith("-") else None
+    repeatable = {f for f, cmds in REPEATABLE.items() if cmds is None or command in cmds}
+    out: list[str] = []
+    vals: dict[str, list[str]] = {f: [] for f in repeatable}
     seen: list[str] = []
+    i = 0
     while i < len(argv):
         flag = argv[i]
-        if flag in REPEATABLE and (flag != "--variant" or "sweep" in argv[:i]):
-            i += 1
-            if flag not in seen:
-                seen.append(flag)
-            while i < len(argv) and not argv[i].startswith("--"):
-                vals[flag].append(argv[i])
-                i += 1
-            continue
-        out.append(flag)
         i += 1
+        if flag not in repeatable:
+            out.append(flag)
+            continue
+        if flag not in seen:
+            seen.append(flag)
+        while i < len(argv) and not argv[i].startswith("--"):
+            vals[flag].append(argv[i])
+            i += 1
     for flag in seen:
         out += [flag, *vals[flag]]
     return out

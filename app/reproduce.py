@@ -831,15 +831,11 @@ def write_outputs(runs: dict, rows: list[dict], out: Path | str, quick: bool = F
 def robot_sets(items: list[str]) -> dict[str, str]:
     """`--set KEY=VALUE` for every run: robot parameters only (the runs set their own scenario parameters),
     each checked against the registry before anything runs. Raises ValueError with a one-line reason."""
+    from app.cli import parse_sets
     from controllers.lola import lola_param_decls
     from controllers.params import ParamSet
 
-    sets: dict[str, str] = {}
-    for it in items:
-        if "=" not in it:
-            raise ValueError(f"--set expects KEY=VALUE, got {it!r}")
-        k, v = (x.strip() for x in it.split("=", 1))
-        sets[k] = v
+    sets = parse_sets(items)  # CliError (a ValueError) on an item without '='
     probe = ParamSet.from_decls(lola_param_decls())
     for k, v in sets.items():
         if k not in probe:

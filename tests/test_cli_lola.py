@@ -78,3 +78,15 @@ def test_bench_times_mj_step_inside_the_walking_loop():
     assert 0 < r["mj_step_us_per_tick"] < r["loop_us_per_tick"]  # physics is a part of the loop
     assert r["loop_over_mj_step"] == pytest.approx(r["loop_us_per_tick"] / r["mj_step_us_per_tick"])
     assert r["rtf"] == pytest.approx(1000.0 / r["loop_us_per_tick"])
+
+
+def test_repeated_list_options_are_merged_per_subcommand():
+    from app.cli import _merge_repeated_sets as merge
+
+    assert merge(["run", "--set", "a=1", "--json", "--set", "b=2", "c=3"]) == [
+        "run", "--json", "--set", "a=1", "b=2", "c=3"]
+    assert merge(["sweep", "--variant", "ref", "--grid", "x=1,2", "--variant", "new"]) == [
+        "sweep", "--variant", "ref", "new", "--grid", "x=1,2"]
+    # run takes one variant: left as written (tyro then rejects a second value with its own message)
+    assert merge(["run", "--variant", "ref", "--set", "a=1"]) == ["run", "--variant", "ref", "--set", "a=1"]
+    assert merge([]) == [] and merge(["--help"]) == ["--help"]
