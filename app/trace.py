@@ -86,6 +86,18 @@ class GroundTruth:
         R = d.site_xmat[tcp[f]].reshape(3, 3)
         return d.site_xpos[tcp[f]].copy(), math.atan2(R[1, 0], R[0, 0])
 
+    def angular_momentum(self, f: int) -> tuple[float, float]:
+        """The robot's angular momentum about its CoM [N m s] in foot f's heading frame: (pitch, + forward; roll,
+        + right), the signs of the IMU rates. A push through the CoM leaves it unchanged; a ground force whose line
+        misses the CoM (the trailing toe carrying the robot behind it) changes it."""
+        torso, _ = self._lookup()
+        d = self.sim.data
+        self._mj.mj_subtreeVel(self.sim.model, d)
+        L = d.subtree_angmom[torso]  # world frame, about the subtree's CoM (the torso's subtree: the whole robot)
+        _, yaw = self.foot(f)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        return -sy * float(L[0]) + cy * float(L[1]), cy * float(L[0]) + sy * float(L[1])
+
     def capture(self, f: int) -> tuple[np.ndarray, float]:
         """(capture point offset from foot f's TCP [forward, left] [m], forward CoM speed in that foot's frame)."""
         com, vel = self.com()
@@ -172,6 +184,8 @@ def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
             f"capture point {100 * c['cp'][0]:+.1f} cm forward, {100 * c['cp'][1]:+.1f} cm left of the {c['stance']} "
             f"TCP (plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f}); torso pitching "
             f"{c['pitch_rate_dps']:+.0f} deg/s (+ forward), rolling {c['roll_rate_dps']:+.0f} deg/s (+ right); "
+            f"angular momentum about the CoM {c['L_pitch']:+.1f} N m s pitch ({c['dL_pitch_ds']:+.1f} in the double "
+            f"support), {c['L_roll']:+.1f} roll; "
             f"the {c['foot']} foot pushed {c['push_off_n']:.0f} N in the {1000 * PUSH_OFF_WINDOW_S:.0f} ms after it"
             for c in liftoffs]
 
@@ -210,6 +224,7 @@ class FallDiagnosis:
         self.cp_now = (np.full(2, np.nan), math.nan, np.full(2, np.nan))  # (cp offset, speed, plan's offset)
         self._pending: list[dict] = []  # lift-offs whose push-off window is still open
         self._k_prev = -1
+        self._L_touchdown = math.nan  # pitch angular momentum at the latest planned touchdown [N m s]
 
     def __call__(self, s) -> None:
         g = s.controller.signals
@@ -253,15 +268,19 @@ class FallDiagnosis:
         if k == 0 or not new_sample:
             return
         for f in range(2):
+            if not pat.contact[k - 1, f] and pat.contact[k, f]:  # a planned touchdown: double support begins
+                self._L_touchdown = self.truth.angular_momentum(f)[0]
             if pat.contact[k - 1, f] and not pat.contact[k, f]:
                 stance = 1 - f
                 cp, v = self.truth.capture(stance)
                 cp_plan, v_plan = planned_capture(pat, k, stance)
+                L_pitch, L_roll = self.truth.angular_momentum(stance)
                 self._pending.append({"t": t, "f": f, "foot": "left" if f == 0 else "right",
                                       "stance": "left" if stance == 0 else "right", "v": float(v),
                                       "v_plan": v_plan, "cp": cp.tolist(), "cp_plan": cp_plan.tolist(),
                                       "pitch_rate_dps": math.degrees(float(incl_rate[1])),
                                       "roll_rate_dps": math.degrees(float(incl_rate[0])),
+                                      "L_pitch": L_pitch, "L_roll": L_roll, "dL_pitch_ds": L_pitch - self._L_touchdown,
                                       "push_off_n": float(lam[f][2])})
 
     def all_liftoffs(self) -> list[dict]:

@@ -107,13 +107,16 @@ def test_capture_offset_against_hand_computation():
 def test_liftoff_capture_point_follows_the_plan_on_flat_and_not_after_a_late_contact():
     """On flat ground the measured capture point at each lift-off stays within 3 cm of the plan's and the torso
     pitches at under 5 deg/s; after the unplanned 1 cm step-down of step_off the capture point is more than 4 cm
-    ahead of the plan's and the torso pitches forward at over 6 deg/s (the late contact's signature)."""
+    ahead of the plan's and the torso pitches forward at over 6 deg/s (the late contact's signature). The robot's
+    forward angular momentum about its CoM grows by under 1.5 N m s in a flat double support and by over 2 in the
+    late one (measured: +0.6 and +3.0)."""
     flat = trace.trace(LolaSession("flat", "ref", {}, duration=8.3), every_ms=100.0)
     lifts = [c for c in flat.liftoffs if c["t"] > 2.0]
     assert len(lifts) >= 6
     for c in lifts:
         assert abs(c["cp"][0] - c["cp_plan"][0]) < 0.03 and abs(c["v"] - c["v_plan"]) < 0.1
         assert abs(c["pitch_rate_dps"]) < 5.0
+        assert abs(c["dL_pitch_ds"]) < 1.5
     s = LolaSession("step_off", "ref", {"platform.height": 0.01}, duration=8.3)
     off = trace.trace(s, every_ms=100.0)
     late = off.late_contacts[0]
@@ -121,4 +124,28 @@ def test_liftoff_capture_point_follows_the_plan_on_flat_and_not_after_a_late_con
     assert after["stance"] == late["foot"]
     assert after["cp"][0] - after["cp_plan"][0] > 0.04 and after["v"] > after["v_plan"] + 0.1
     assert after["pitch_rate_dps"] > 6.0  # the trailing foot carried the robot on its toe: a forward pitch
+    assert after["dL_pitch_ds"] > 2.0  # ... its ground force passed behind the CoM: angular momentum, forward
     assert any(line.startswith("lift-off of the") for line in off.diagnosis())
+
+
+def test_angular_momentum_against_a_spinning_body():
+    """GroundTruth.angular_momentum on a free rigid body spun about the world y axis (pitch) and x (roll): L = I ω,
+    turned into a foot frame of heading 90 deg (its forward axis is world +y)."""
+    import mujoco
+
+    xml = """<mujoco><worldbody><body name="torso"><freejoint/>
+      <inertial pos="0 0 0" mass="2" diaginertia="0.3 0.5 0.7"/>
+      <site name="l_tcp" euler="0 0 90"/><site name="r_tcp"/></body></worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    d.qvel[3:6] = [0.2, -1.5, 0.0]  # body angular velocity (world-aligned at identity orientation)
+    mujoco.mj_forward(m, d)
+
+    class _Sim:
+        model, data = m, d
+
+    gt = trace.GroundTruth(_Sim())
+    pitch, roll = gt.angular_momentum(1)  # heading 0: pitch about +y, roll about +x
+    assert pitch == pytest.approx(0.5 * -1.5) and roll == pytest.approx(0.3 * 0.2)
+    pitch, roll = gt.angular_momentum(0)  # heading 90 deg: forward is +y, lateral (pitch axis) is -x
+    assert pitch == pytest.approx(-0.3 * 0.2) and roll == pytest.approx(0.5 * -1.5)
