@@ -28,28 +28,20 @@ def time_ticks(sess, n: int) -> np.ndarray:
     return loop
 
 
-def time_calls(fn: Callable[[], None], n: int) -> np.ndarray:
-    """Wall time [s] of each of `n` calls of `fn`. (n,)"""
-    out = np.empty(n)
-    for i in range(n):
+class Timed:
+    """`fn`, timed per call [s] (the first `n` calls kept): stands in for a simulator method during a bench, e.g.
+    `sim.physics_step = Timed(mujoco.mj_step, n)`, so that the figure comes from the real loop."""
+
+    def __init__(self, fn: Callable, n: int):
+        self.fn, self.buf, self.n = fn, np.empty(n), 0
+
+    def __call__(self, *args):
         t0 = time.perf_counter()
-        fn()
-        out[i] = time.perf_counter() - t0
-    return out
-
-
-class _TimedStep:
-    """mj_step(model, data), timed per call [s]; stands in for LolaSim.physics_step during the bench."""
-
-    def __init__(self, n: int):
-        self.buf, self.n = np.empty(n), 0
-
-    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        t0 = time.perf_counter()
-        mujoco.mj_step(model, data)
+        out = self.fn(*args)
         if self.n < len(self.buf):
             self.buf[self.n] = time.perf_counter() - t0
             self.n += 1
+        return out
 
     def times(self) -> np.ndarray:
         return self.buf[: self.n]
@@ -62,7 +54,7 @@ def bench_lola(seconds: float) -> dict:
     sess = LolaSession("flat", "new", {"pattern.n_steps": max(2, int(seconds / 0.8) + 1)},
                        duration=seconds + 1.0)
     n = int(round(seconds / sess.sim.dt))
-    physics = _TimedStep(n)
+    physics = Timed(mujoco.mj_step, n)
     sess.sim.physics_step = physics
     loop = time_ticks(sess, n)
     del sess.sim.physics_step

@@ -1,8 +1,8 @@
 """`footlab bench --robot hume`: where the time of one 0.667 ms Hume servo tick goes, in one process.
 
 Runs the `balance` scenario (continuous stepping, estimator in the loop) for `cmd.seconds` of simulated time after
-the supported start and reports: the bare physics time per tick (the `sim.substeps` mj_step calls), the SEA
-integration + sensors + physics (`HumeSim.step` + `read`), the full loop per tick (sensors + controller + SEAs +
+the supported start and reports, all timed inside that loop: the physics time per tick (the `sim.substeps` mj_step
+calls), the SEA integration + sensors + physics (`HumeSim.step` + `read`), the full loop per tick (sensors + controller + SEAs +
 physics, no GUI, no logging), the real-time factor at the 0.667 ms servo period and the controller step's median
 and p99. Prints figures; asserts nothing (speed lives here, not in the tests). Targets of issue 6: RTF >= 3,
 controller p99 < 667 us.
@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from app import cli
-from app.bench import time_calls, time_ticks
+from app.bench import Timed, time_ticks
 
 
 def bench_hume(seconds: float, scenario: str = "balance") -> dict:
@@ -24,21 +24,22 @@ def bench_hume(seconds: float, scenario: str = "balance") -> dict:
     while sess.t < 0.9 and sess.tick():  # past the supported start, so the timing covers stepping
         pass
     sess.times.n = 0
-    loop = time_ticks(sess, int(round(seconds / dt)))
-    ctrl_med, ctrl_p99 = sess.times.stats()
-    m, d = sess.sim.model, sess.sim.data
+    n = int(round(seconds / dt))
     k = int(sess.sim.substeps)
-
-    def physics() -> None:
-        for _ in range(k):
-            mujoco.mj_step(m, d)
-
-    def adapter() -> None:
-        sess.sim.read()
-        sess.sim.step()
-
-    bare = time_calls(physics, min(len(loop), 3000))
-    simstep = time_calls(adapter, min(len(loop), 3000))
+    # Physics and the sim adapter timed inside the loop (their cost while stepping, not after it).
+    physics = sess.sim.physics_step = Timed(mujoco.mj_step, n * k)
+    read, step = sess.sim.read, sess.sim.step
+    t_read, t_step = Timed(read, n), Timed(step, n)
+    sess.sim.read, sess.sim.step = t_read, t_step
+    try:
+        loop = time_ticks(sess, n)
+    finally:
+        del sess.sim.physics_step, sess.sim.read, sess.sim.step
+    ctrl_med, ctrl_p99 = sess.times.stats()
+    whole = physics.times()[: physics.n // k * k]
+    bare = whole.reshape(-1, k).sum(axis=1) if len(whole) else np.full(1, np.nan)
+    m_ticks = min(t_read.n, t_step.n)
+    simstep = t_read.times()[:m_ticks] + t_step.times()[:m_ticks]
     loop_us, bare_us, sim_us = (float(np.mean(x) * 1e6) for x in (loop, bare, simstep))
     return {
         "robot": "hume", "scenario": scenario, "sim_seconds": float(len(loop) * dt), "status": sess.status,

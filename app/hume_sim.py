@@ -262,6 +262,8 @@ class HumeSim:
         self.omega_m = w_new
         self.theta_m = self.theta_m + h * w_new
 
+    physics_step = staticmethod(mujoco.mj_step)  # the bench times it in place (app/hume_bench.py)
+
     def step(self) -> None:
         """One servo tick: `substeps` physics steps with the SEA integrated at each."""
         d = self.data
@@ -276,7 +278,7 @@ class HumeSim:
             else:
                 self._sea_substep(kp, ki)
             d.ctrl[self.act] = self.tau_spring
-            mujoco.mj_step(self.model, d)
+            self.physics_step(self.model, d)
         self.ticks += 1
         if not np.isfinite(d.qacc).all() or not np.isfinite(d.qpos).all():
             raise SimDiverged(f"simulation state became non-finite at t={d.time:.3f} s")

@@ -90,3 +90,4 @@ def test_repeated_list_options_are_merged_per_subcommand():
     # run takes one variant: left as written (tyro then rejects a second value with its own message)
     assert merge(["run", "--variant", "ref", "--set", "a=1"]) == ["run", "--variant", "ref", "--set", "a=1"]
     assert merge([]) == [] and merge(["--help"]) == ["--help"]
+

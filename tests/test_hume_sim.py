@@ -100,3 +100,13 @@ def test_gyro_bias_and_contact_switches():
     np.testing.assert_allclose(s.gyro_body, sim.gyro_bias, atol=1e-12)  # at rest the gyro reads its bias
     assert np.all(np.abs(np.degrees(sim.gyro_bias)) < 5 * v["imu.gyro_bias_deg_s"])
     assert not s.contact.any()
+
+
+def test_hume_bench_times_physics_and_the_adapter_inside_the_loop():
+    """Hume's bench: physics (x substeps) < sensors + SEAs + physics < the loop, all timed in the same ticks (no
+    time is asserted: speed is the bench's own output)."""
+    from app.hume_bench import bench_hume
+
+    r = bench_hume(0.1)
+    assert r["physics_substeps"] >= 1
+    assert 0 < r["mj_step_us_per_tick"] < r["sim_adapter_us_per_tick"] < r["loop_us_per_tick"]
