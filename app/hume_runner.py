@@ -7,6 +7,8 @@ both robots alike. Metrics use the simulator's ground truth; the controller neve
 """
 from __future__ import annotations
 
+import math
+
 from typing import Callable
 
 import mujoco
@@ -34,8 +36,11 @@ def build_params(scenario: scenarios.Scenario, variant: str, sets: dict[str, obj
     return build_param_set(hume_param_decls() + SIM_PARAMS + list(scenario.params), scenario, variant, sets)
 
 
-def rotation_angle(R: np.ndarray) -> float:
-    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+def rotation_angle_between(A: np.ndarray, B: np.ndarray) -> float:
+    """Angle [rad] of the rotation Aᵀ B, both (3, 3): acos((trace(Aᵀ B) − 1) / 2), with trace(Aᵀ B) the sum of
+    A ∘ B (no product formed)."""
+    c = (float(np.vdot(A, B)) - 1.0) / 2.0
+    return math.acos(min(max(c, -1.0), 1.0))
 
 
 class HumeSession(SessionEdits):
@@ -139,18 +144,23 @@ class HumeSession(SessionEdits):
         self.f_int_true = float("nan")
 
     def _metrics(self) -> None:
+        """Ground-truth metrics of this tick (they never feed back into the run). Scalars in Python floats:
+        numpy's per-call overhead dominates below ~10 elements."""
         sim, ctl, v = self.sim, self.controller, self.params.values
         t = self.t
         R = sim.torso_rotation()
-        incl = np.array([np.arctan2(R[2, 1], R[2, 2]), np.arctan2(-R[2, 0], np.hypot(R[2, 1], R[2, 2]))])
-        np.maximum(self.max_abs_incl, np.abs(incl), out=self.max_abs_incl)
+        r20, r21, r22 = R[2].tolist()
+        ix, iy = abs(math.atan2(r21, r22)), abs(math.atan2(-r20, math.hypot(r21, r22)))
+        mx, my = self.max_abs_incl.tolist()
+        if not (ix <= mx and iy <= my):  # a new maximum (or NaN): as np.maximum
+            np.maximum(self.max_abs_incl, [ix, iy], out=self.max_abs_incl)
         settled = t >= v.get("metrics.settle", 0.0)
         phase = ctl.sm.phase
         if phase != Phase.INIT and settled:
-            self.orient_err_max = max(self.orient_err_max, float(np.arccos(np.clip(R[2, 2], -1, 1))))
+            self.orient_err_max = max(self.orient_err_max, math.acos(min(max(r22, -1.0), 1.0)))
             if ctl.estimator.initialized:
-                self.est_err_max = max(self.est_err_max, rotation_angle(ctl.R_est.T @ R))
-            com = sim.com_world()
+                self.est_err_max = max(self.est_err_max, rotation_angle_between(ctl.R_est, R))
+            com = sim.data.subtree_com[sim.torso_id].tolist()
             if self.hold:
                 ref = ctl.hold_com_ref(t)[0]
                 err = float(np.hypot(com[0] - ref[0], com[2] - ref[2]))

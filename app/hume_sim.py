@@ -139,7 +139,9 @@ class HumeSim:
         self.foot_geoms = {m.geom("r_foot").id, m.geom("l_foot").id}
         self.body_geoms = {m.geom(n).id for n in ("torso_collision", "r_thigh_collision", "l_thigh_collision",
                                                   "r_knee_collision", "l_knee_collision")}
-        self._body_geom_arr = np.array(sorted(self.body_geoms))
+        self._is_body_geom = np.zeros(m.ngeom, dtype=bool)  # geom id -> a non-foot collision geom (fall check)
+        self._is_body_geom[sorted(self.body_geoms)] = True
+        self._touch_idx = np.array(self.s_touch)
         self.dt_phys = float(m.opt.timestep)
         self.substeps = int(self.values["sim.substeps"])
         self.model.opt.timestep = SERVO_DT / self.substeps
@@ -201,8 +203,7 @@ class HumeSim:
         d = self.data
         if d.ncon == 0:
             return False
-        g = np.concatenate([d.contact.geom1[: d.ncon], d.contact.geom2[: d.ncon]])
-        return bool(np.isin(g, self._body_geom_arr).any())
+        return bool(self._is_body_geom[d.contact.geom[: d.ncon]].any())  # (ncon, 2) geom ids, one lookup
 
     def _mocap(self, t: float) -> MocapFrame | None:
         """Sample the LEDs at 480 Hz; deliver each frame `delay` later (FIFO)."""
@@ -227,7 +228,7 @@ class HumeSim:
         sd = d.sensordata
         t = float(d.time)
         gyro = sd[self.s_gyro] + self.gyro_bias + np.radians(p["imu.gyro_noise_deg_s"]) * self.rng.normal(size=3)
-        contact = np.array([sd[a] > p["sensors.contact_threshold"] for a in self.s_touch])
+        contact = sd[self._touch_idx] > p["sensors.contact_threshold"]
         tau_meas = self.tau_spring + p["sensors.tau_noise"] * self.rng.normal(size=6)
         return HumeSensorFrame(
             t=t, q=d.qpos[self.qadr].copy(), qd=d.qvel[self.vadr].copy(), tau_spring=tau_meas,
@@ -247,20 +248,30 @@ class HumeSim:
         h = self.dt_phys
         self.tau_spring = self.k_s * (self.theta_m - d.qpos[self.qadr])
         tau_m = self.torque_ctrl.motor_torque(self.tau_des, self.tau_spring, self.omega_m, d.qvel[self.vadr], kp, ki, h)
-        lim = p["sea.torque_limit"]
-        tau_m = np.minimum(np.maximum(tau_m, -lim), lim) * p["sea.efficiency"]
-        self.tau_motor = tau_m
-        w = self.omega_m
-        net = tau_m - self.tau_spring - p["sea.viscous"] * w
-        st = p["sea.stiction"]
-        moving = np.abs(w) > 1e-4
-        # Coulomb friction opposes the motion (or, at rest, the net torque); at rest the motor sticks while
-        # |net| <= stiction, and a moving motor whose speed would cross zero stops there.
-        w_new = w + h / p["sea.rotor_inertia"] * (net - p["sea.coulomb"] * np.sign(np.where(moving, w, net)))
-        hold = (np.abs(net) <= st) & (~moving | (w_new * w < 0.0))
-        w_new[hold] = 0.0
-        self.omega_m = w_new
-        self.theta_m = self.theta_m + h * w_new
+        lim, eff = p["sea.torque_limit"], p["sea.efficiency"]
+        visc, coulomb, stiction = p["sea.viscous"], p["sea.coulomb"], p["sea.stiction"]
+        h_inertia = h / p["sea.rotor_inertia"]
+        # The six motors in Python floats (numpy's per-call overhead dominates for 6-vectors; the same IEEE
+        # operations in the same order as the former array code, so the trajectories are bit-identical).
+        tau_out, w_out, th_out = [], [], []
+        for tm, ts, w, th in zip(tau_m.tolist(), self.tau_spring.tolist(), self.omega_m.tolist(),
+                                 self.theta_m.tolist()):
+            tm = min(max(tm, -lim), lim) * eff
+            net = tm - ts - visc * w
+            moving = abs(w) > 1e-4
+            # Coulomb friction opposes the motion (or, at rest, the net torque); at rest the motor sticks while
+            # |net| <= stiction, and a moving motor whose speed would cross zero stops there.
+            ref = w if moving else net
+            sign = 1.0 if ref > 0.0 else (-1.0 if ref < 0.0 else 0.0)
+            w_new = w + h_inertia * (net - coulomb * sign)
+            if abs(net) <= stiction and (not moving or w_new * w < 0.0):
+                w_new = 0.0
+            tau_out.append(tm)
+            w_out.append(w_new)
+            th_out.append(th + h * w_new)
+        self.tau_motor = np.array(tau_out)
+        self.omega_m = np.array(w_out)
+        self.theta_m = np.array(th_out)
 
     physics_step = staticmethod(mujoco.mj_step)  # the bench times it in place (app/hume_bench.py)
 
