@@ -93,6 +93,7 @@ class HumeController:
         self.base_pos = BasePosition(self.p, dt)
         self.f_int_filter = hif.FirstOrderLowPass(self.p["internal.filter_hz"], dt)
         self.pid: dict[str, wb.TaskPid] = {}
+        self._pid_specs: dict[tuple[str, tuple[str, ...]], tuple[str, list[str], list[str], list[str]]] = {}
         self.signals: dict[str, object] = {}
         self.tau_last = np.zeros(6)
         self.tau_dual_last = np.zeros(6)
@@ -200,12 +201,16 @@ class HumeController:
 
     # ----- tasks --------------------------------------------------------------------------------------
     def _pid(self, group: str, names: tuple[str, ...]) -> wb.TaskPid:
-        key = group + ":" + ",".join(names)
+        spec = self._pid_specs.get((group, names))
+        if spec is None:  # the PID's key and its gains' registry names, formatted once per task rather than per tick
+            pref = {"init": "dual", "dual": "dual", "single": "single", "hold": "hold"}[group]
+            spec = (group + ":" + ",".join(names), *([f"wbosc.{pref}.{n}.{g}" for n in names] for g in ("kp", "ki", "kd")))
+            self._pid_specs[(group, names)] = spec
+        key, k_names, i_names, d_names = spec
         p = self.p
-        pref = {"init": "dual", "dual": "dual", "single": "single", "hold": "hold"}[group]
-        K = [p[f"wbosc.{pref}.{n}.kp"] for n in names]
-        I = [p[f"wbosc.{pref}.{n}.ki"] for n in names]
-        D = [p[f"wbosc.{pref}.{n}.kd"] for n in names]
+        K = [p[k] for k in k_names]
+        I = [p[k] for k in i_names]
+        D = [p[k] for k in d_names]
         if group == "hold" and self._t_now >= p["hold.track_end"]:
             K[0] = p["hold.impedance_kx"]
             I[0] = 0.0
@@ -418,11 +423,13 @@ class HumeController:
                  R: np.ndarray) -> None:
         """Named signals of this tick for telemetry (app/telemetry/signals.py HUME_SIGNALS) and the workbench overlays."""
         hm, sm, plan = self.hm, self.sm, self.plan
-        incl = np.array([math.atan2(R[2, 1], R[2, 2]), math.atan2(-R[2, 0], math.hypot(R[2, 1], R[2, 2]))])
+        r20, r21, r22 = R[2].tolist()  # floats: numpy's per-element indexing dominates here
+        incl = np.array([math.atan2(r21, r22), math.atan2(-r20, math.hypot(r21, r22))])
         px, py = self._pip_prediction(t)
         sig = {
             "t": t, "phase": int(sm.phase), "phase_name": sm.phase.name, "stance": sm.stance, "steps": sm.steps,
-            "com": hm.com.copy(), "com_xy": hm.com[:2].copy(), "com_vel_xy": hm.com_vel[:2].copy(),
+            # hm.com and hm.com_vel are new arrays at every update and never written to: no copies needed
+            "com": hm.com, "com_xy": hm.com[:2], "com_vel_xy": hm.com_vel[:2],
             "com_z_des": self._com_ref[0], "task_names": ts.names, "task_err": ts.e,
             "tau_cmd": tau, "tau_meas": s.tau_spring, "incl": incl, "R_est": self.R_est, "R_used": R,
             "f_int_ref": f_ref, "f_int_act": f_act, "contact": s.contact, "feet": hm.p_foot.copy(),

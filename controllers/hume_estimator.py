@@ -17,6 +17,7 @@ translation x^k), bridged to the present with the odometry velocity (`BasePositi
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -45,15 +46,16 @@ def skew(w: np.ndarray) -> np.ndarray:
 def closest_rotation_bar_itzhack(D: np.ndarray) -> np.ndarray:
     """Rotation matrix closest to a 3x3 matrix D (Bar-Itzhack 2000, [44]): the quaternion is the eigenvector of the
     largest eigenvalue of the symmetric 4x4 matrix K(D); returns the rotation of that quaternion."""
-    d = D
+    # floats: numpy's per-element indexing dominates for a 3x3 (the arithmetic is the same IEEE operations)
+    (d00, d01, d02), (d10, d11, d12), (d20, d21, d22) = D.tolist()
     K = np.array([
-        [d[0, 0] - d[1, 1] - d[2, 2], d[1, 0] + d[0, 1], d[2, 0] + d[0, 2], d[2, 1] - d[1, 2]],
-        [d[1, 0] + d[0, 1], d[1, 1] - d[0, 0] - d[2, 2], d[2, 1] + d[1, 2], d[0, 2] - d[2, 0]],
-        [d[2, 0] + d[0, 2], d[2, 1] + d[1, 2], d[2, 2] - d[0, 0] - d[1, 1], d[1, 0] - d[0, 1]],
-        [d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1], d[0, 0] + d[1, 1] + d[2, 2]],
+        [d00 - d11 - d22, d10 + d01, d20 + d02, d21 - d12],
+        [d10 + d01, d11 - d00 - d22, d21 + d12, d02 - d20],
+        [d20 + d02, d21 + d12, d22 - d00 - d11, d10 - d01],
+        [d21 - d12, d02 - d20, d10 - d01, d00 + d11 + d22],
     ]) / 3.0
     w, V = np.linalg.eigh(K)
-    x, y, z, s = V[:, -1]  # vector part first, scalar last (for R = world <- body, D the same)
+    x, y, z, s = V[:, -1].tolist()  # vector part first, scalar last (for R = world <- body, D the same)
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * s), 2 * (x * z + y * s)],
         [2 * (x * y + z * s), 1 - 2 * (x * x + z * z), 2 * (y * z - x * s)],
@@ -73,21 +75,35 @@ def regressor(pattern: np.ndarray) -> np.ndarray:
 
 
 def affine_fit(pattern: np.ndarray, leds: np.ndarray, visible: np.ndarray, A_prior: np.ndarray,
-               lam: float, Rg: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+               lam: float, Rg: np.ndarray | None = None,
+               cache: dict[tuple[bytes, float], tuple[np.ndarray, np.ndarray]] | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
     """(57): regularised least-squares affine transform (x (3,), A (3, 3)) from the visible LEDs.
 
     pattern: (7, 3) z_i, centred; leds: (7, 3) measured ŷ_i (world); visible: (7,) bool (the knock-out (54));
-    A_prior: Ã(k|k-p) of (58); lam: λ of (55); Rg: the regressor (53) of `pattern`, if precomputed.
+    A_prior: Ã(k|k-p) of (58); lam: λ of (55); Rg: the regressor (53) of `pattern`, if precomputed;
+    cache: a dict kept by the caller (for one `pattern`) in which the visible rows of R and the regularised normal
+    matrix are memoised per (visibility mask, λ): they depend on nothing else.
     Solved through the normal equations R_r^T W R_r θ = R_r^T W (ŷ; θ̃) of (56)-(57).
     """
-    Rg = regressor(pattern) if Rg is None else Rg
-    rows = np.repeat(visible, 3)  # (K_o ⊗ I3) R
-    Rv = Rg[rows]
-    N = Rv.T @ Rv
-    N[3:, 3:] += lam * np.eye(9)  # the λ I_9 block of (55)-(56)
+    key = (visible.tobytes(), lam)
+    hit = cache.get(key) if cache is not None else None
+    if hit is None:
+        Rg = regressor(pattern) if Rg is None else Rg
+        rows = np.repeat(visible, 3)  # (K_o ⊗ I3) R
+        Rv = Rg[rows]
+        N = Rv.T @ Rv
+        N[3:, 3:] += lam * np.eye(9)  # the λ I_9 block of (55)-(56)
+        N += 1e-12 * np.eye(12)  # a 1e-12 ridge keeps N regular when λ = 0 and few LEDs are visible
+        hit = (Rv, N)
+        if cache is not None:
+            if len(cache) > 512:  # 128 masks; λ changes only by live edits
+                cache.clear()
+            cache[key] = hit
+    Rv, N = hit
     rhs = Rv.T @ leds[visible].reshape(-1)
     rhs[3:] += lam * A_prior.reshape(-1)
-    theta = np.linalg.solve(N + 1e-12 * np.eye(12), rhs)  # (57)
+    theta = np.linalg.solve(N, rhs)  # (57)
     return theta[:3], theta[3:].reshape(3, 3)
 
 
@@ -114,12 +130,12 @@ def propagate(R: np.ndarray, gyro_samples, t0: float, t1: float, dt: float) -> n
 
 def _exp3(phi: np.ndarray) -> np.ndarray:
     """Rodrigues' formula (pin.exp3 without the call overhead)."""
-    x, y, z = phi
+    x, y, z = phi.tolist()  # floats: numpy's per-call overhead dominates for 3-vectors
     th2 = x * x + y * y + z * z
     if th2 < 1e-16:
         return np.array([[1.0, -z, y], [z, 1.0, -x], [-y, x, 1.0]])
-    th = np.sqrt(th2)
-    a, b = np.sin(th) / th, (1.0 - np.cos(th)) / th2
+    th = math.sqrt(th2)
+    a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
     return np.array([[1.0 - b * (y * y + z * z), -a * z + b * x * y, a * y + b * x * z],
                      [a * z + b * x * y, 1.0 - b * (x * x + z * z), -a * x + b * y * z],
                      [-a * y + b * x * z, a * x + b * y * z, 1.0 - b * (x * x + y * y)]])
@@ -132,6 +148,7 @@ class MocapImuEstimator:
         self.centroid_body = pattern_body.mean(axis=0)
         self.pattern = pattern_body - self.centroid_body  # Σ z_i = 0 (App. C)
         self.Rg = regressor(self.pattern)
+        self._fit_cache: dict[tuple[bytes, float], tuple[np.ndarray, np.ndarray]] = {}  # affine_fit's normal matrices
         self.values = values
         self.dt = dt
         self.gyro: deque[tuple[float, np.ndarray]] = deque()
@@ -151,7 +168,7 @@ class MocapImuEstimator:
         while self.gyro and self.gyro[0][0] < t - self.values["estimator.history_s"]:
             self.gyro.popleft()
         self.fresh = False
-        if mocap is not None and int(mocap.visible.sum()) >= 3:
+        if mocap is not None and np.count_nonzero(mocap.visible) >= 3:
             self._correct(mocap, t)
             self.fresh = True
         elif self.initialized:
@@ -162,12 +179,12 @@ class MocapImuEstimator:
         lam = self.values["estimator.lambda"]
         samples = self.gyro
         if not self.initialized:
-            x, A = affine_fit(self.pattern, f.led_world, f.visible, np.eye(3), 0.0, self.Rg)
+            x, A = affine_fit(self.pattern, f.led_world, f.visible, np.eye(3), 0.0, self.Rg, self._fit_cache)
             A_hat = closest_rotation_bar_itzhack(A)
             self.initialized = True
         else:
             A_prior = propagate(self.R_past, samples, self.t_past, f.t_measured, self.dt)  # (58), corrected
-            x, A = affine_fit(self.pattern, f.led_world, f.visible, A_prior, lam, self.Rg)  # (57)
+            x, A = affine_fit(self.pattern, f.led_world, f.visible, A_prior, lam, self.Rg, self._fit_cache)  # (57)
             A_hat = closest_rotation_bar_itzhack(A)
         self.R_past, self.t_past, self.x_centroid = A_hat, f.t_measured, x
         self.p_base_measured = x - A_hat @ self.centroid_body  # torso origin at t_measured
@@ -187,26 +204,27 @@ class LegOdometry:
 
     def relative_feet(self, q_act: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(r (2, 3), J (2, 3, 6)): feet relative to the torso and their joint Jacobians, torso frame."""
+        m, d = self.model, self.data
         q = self._q
         q[7:] = q_act
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
+        pin.computeJointJacobians(m, d, q)
         r = np.empty((2, 3))
         J = np.empty((2, 3, 6))
         for i, fid in enumerate(self.feet):
-            r[i] = self.data.oMf[fid].translation
-            J[i] = pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)[:3, 6:]
+            # only the two foot frames: updateFramePlacements would place every frame (LEDs, IMU) too
+            r[i] = pin.updateFramePlacement(m, d, fid).translation
+            J[i] = pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED)[:3, 6:]
         return r, J
 
     @staticmethod
     def velocity(R: np.ndarray, omega_body: np.ndarray, qd_act: np.ndarray, r: np.ndarray, J: np.ndarray,
                  stance: tuple[int, ...]) -> np.ndarray:
         """v_base_world (3,) averaged over the stance feet (each assumed at rest)."""
-        w = omega_body
+        w = omega_body.tolist()  # floats: numpy's per-element indexing dominates for 3-vectors
         acc = np.zeros(3)
         for f in stance:
-            rf = r[f]
-            acc += np.array([w[1] * rf[2] - w[2] * rf[1], w[2] * rf[0] - w[0] * rf[2], w[0] * rf[1] - w[1] * rf[0]])
+            rf = r[f].tolist()
+            acc += np.array([w[1] * rf[2] - w[2] * rf[1], w[2] * rf[0] - w[0] * rf[2], w[0] * rf[1] - w[1] * rf[0]])  # ω × r
             acc += J[f] @ qd_act
         return -(R @ acc) / len(stance)
 
@@ -231,12 +249,14 @@ class BasePosition:
         while self.history and self.history[0][0] < t - self.values["estimator.history_s"]:
             self.history.popleft()
         if p_mocap is not None:
-            p = p_mocap.copy()
+            px, py, pz = p_mocap.tolist()  # floats: numpy's per-call overhead dominates for 3-vectors
             for ti, vi in reversed(self.history):
                 if ti + self.dt <= t_mocap:
                     break
-                p += vi * (min(ti + self.dt, t + self.dt) - max(ti, t_mocap))
-            self.p, self.initialized = p, True
+                h = min(ti + self.dt, t + self.dt) - max(ti, t_mocap)
+                vx, vy, vz = vi.tolist()
+                px, py, pz = px + vx * h, py + vy * h, pz + vz * h
+            self.p, self.initialized = np.array([px, py, pz]), True
         elif self.initialized:
             self.p = self.p + v_world * self.dt
         return self.p

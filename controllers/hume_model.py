@@ -9,6 +9,8 @@ See also: controllers/hume_wbosc.py (uses these terms), tests/test_hume_model.py
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -25,21 +27,23 @@ def quat_wxyz_to_xyzw(qw: np.ndarray) -> np.ndarray:
 
 def rotation_to_quat_xyzw(R: np.ndarray) -> np.ndarray:
     """Unit quaternion (x, y, z, w) of a rotation matrix (Shepperd's method, largest pivot)."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    # floats: numpy's per-element indexing dominates for a 3x3 (math.sqrt rounds exactly like np.sqrt)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    tr = r00 + r11 + r22
     if tr > 0.0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s]
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q = [0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        q = [(R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = [(r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, 0.25 * s]
+    elif r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        q = [0.25 * s, (r01 + r10) / s, (r02 + r20) / s, (r21 - r12) / s]
+    elif r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        q = [(r01 + r10) / s, 0.25 * s, (r12 + r21) / s, (r02 - r20) / s]
     else:
-        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s]
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        q = [(r02 + r20) / s, (r12 + r21) / s, 0.25 * s, (r10 - r01) / s]
     q = np.array(q)
-    return q / np.linalg.norm(q)
+    return q / math.sqrt(q.dot(q))  # = np.linalg.norm(q), which is sqrt(q.dot(q)) for a real vector
 
 
 def full_configuration(pos_world: np.ndarray, R_world_body: np.ndarray, q_act: np.ndarray) -> np.ndarray:
@@ -88,11 +92,13 @@ class HumeModel:
         self.v = np.zeros(NV)
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Evaluate all terms at configuration q (13,) and velocity v (12,)."""
+        """Evaluate all terms at configuration q (13,) and velocity v (12,).
+
+        Only the foot and torso frames are placed (data.oMf of the other frames is not updated here).
+        """
         m, d = self.model, self.data
         self.q, self.v = q, v
         pin.computeAllTerms(m, d, q, v)
-        pin.updateFramePlacements(m, d)
         self.A = d.M.copy()
         self.Ainv = pin.computeMinverse(m, d, q).copy()  # pinocchio 3+ fills both triangles
         self.nle = d.nle.copy()
@@ -101,13 +107,13 @@ class HumeModel:
         self.com_vel = d.vcom[0].copy()
         J_foot, Jdqd, p_foot = self.J_foot, self.Jdqd_foot, self.p_foot
         for i, fid in enumerate(self.foot_frames):
+            p_foot[i] = pin.updateFramePlacement(m, d, fid).translation  # this frame only (see the docstring)
             J_foot[i] = pin.getFrameJacobian(m, d, fid, LWA)[:3]
             Jdqd[i] = pin.getFrameJacobianTimeVariation(m, d, fid, LWA)[:3] @ v
-            p_foot[i] = d.oMf[fid].translation
-        Jt = pin.getFrameJacobian(m, d, self.torso_frame, LWA)
-        self.J_ang = Jt[3:]
-        self.Jdqd_ang = pin.getFrameJacobianTimeVariation(m, d, self.torso_frame, LWA)[3:] @ v
-        self.R_body = d.oMf[self.torso_frame].rotation.copy()
+        tf = self.torso_frame
+        self.R_body = pin.updateFramePlacement(m, d, tf).rotation.copy()
+        self.J_ang = pin.getFrameJacobian(m, d, tf, LWA)[3:]
+        self.Jdqd_ang = pin.getFrameJacobianTimeVariation(m, d, tf, LWA)[3:] @ v
         # CoM drift J̇_com q̇: the CoM acceleration at zero joint acceleration (classical, world frame).
         pin.centerOfMass(m, d, q, v, self.zero_v)
         self.Jdqd_com = d.acom[0].copy()

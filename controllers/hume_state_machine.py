@@ -43,6 +43,11 @@ class Phase(IntEnum):
     HOLD = 6  # dual support without stepping (wedges, Sec. VI-B)
 
 
+# The registry parameter holding each fixed-length phase's duration (LAND and HOLD: see `duration`).
+_DURATION_PARAM = {Phase.INIT: "sm.init", Phase.DUAL: "sm.dual", Phase.LIFT_TRANS: "sm.transition",
+                   Phase.LIFT: "sm.lift", Phase.LAND_TRANS: "sm.transition"}
+
+
 @dataclass
 class StepStateMachine:
     """Phase, stance foot and phase timing. Call `update(t, swing_contact)` once per tick."""
@@ -73,10 +78,11 @@ class StepStateMachine:
         return t - self.t_start
 
     def duration(self, phase: Phase) -> float:
-        p = self.values
-        return {Phase.INIT: p["sm.init"], Phase.DUAL: p["sm.dual"], Phase.LIFT_TRANS: p["sm.transition"],
-                Phase.LIFT: p["sm.lift"], Phase.LAND: self.land_duration or p["sm.land"],
-                Phase.LAND_TRANS: p["sm.transition"], Phase.HOLD: float("inf")}[phase]
+        if phase == Phase.LAND:
+            return self.land_duration or self.values["sm.land"]
+        if phase == Phase.HOLD:
+            return float("inf")
+        return self.values[_DURATION_PARAM[phase]]  # a lookup, not a dict of every phase built per call
 
     def progress(self, t: float) -> float:
         d = self.duration(self.phase)

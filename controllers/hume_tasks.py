@@ -12,6 +12,7 @@ that speed until the contact switch closes.
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -43,11 +44,11 @@ class TaskStack(NamedTuple):
 
 
 def yaw_of(R: np.ndarray) -> float:
-    return float(np.arctan2(R[1, 0], R[0, 0]))
+    return float(np.arctan2(R[1, 0], R[0, 0]))  # np.arctan2, not math.atan2: they differ in the last bit
 
 
 def rot_z(psi: float) -> np.ndarray:
-    c, s = np.cos(psi), np.sin(psi)
+    c, s = math.cos(psi), math.sin(psi)  # floats: the same values as np.cos/np.sin, without the ufunc overhead
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
@@ -59,46 +60,66 @@ def orientation_rows(hm: HumeModel, yaw_des: float | None) -> tuple[np.ndarray, 
     R = hm.R_body
     psi = yaw_of(R)
     Rz = rot_z(psi)
-    R_des = rot_z(psi if yaw_des is None else yaw_des)
+    R_des = Rz if yaw_des is None else rot_z(yaw_des)
     e_world = pin.log3(R_des @ R.T)
-    Jw = Rz.T @ hm.J_ang
-    return Jw, Rz.T @ hm.Jdqd_ang, Rz.T @ e_world, -(Jw @ hm.v)
+    RzT = Rz.T
+    Jw = RzT @ hm.J_ang
+    return Jw, RzT @ hm.Jdqd_ang, RzT @ e_world, -(Jw @ hm.v)
 
+
+# The stacks below are filled row by row into fresh arrays: np.vstack/np.concatenate of many small pieces cost
+# more than the arithmetic. Fresh (not reused) arrays, because the telemetry keeps each tick's task error.
 
 def dual_task(hm: HumeModel, com_z_des: tuple[float, float, float], yaw_des: float,
               com_y_des: tuple[float, float, float] | None = None) -> TaskStack:
     """[CoM_z, yaw, pitch, roll] (+ CoM_y first when given: the supported start)."""
     Jo, Jdo, eo, edo = orientation_rows(hm, yaw_des)
-    idx = [2, 1, 0]  # yaw, pitch, roll
-    J = [hm.J_com[2:3], Jo[idx]]
-    Jd = [hm.Jdqd_com[2:3], Jdo[idx]]
-    e = [[com_z_des[0] - hm.com[2]], eo[idx]]
-    ed = [[com_z_des[1] - hm.com_vel[2]], edo[idx]]
-    a = [[com_z_des[2]], np.zeros(3)]
-    names = ("com_z", "yaw", "pitch", "roll")
+    k = 0 if com_y_des is None else 1  # first row of CoM_z
+    m = 4 + k
+    J, Jd, e, ed, a = np.empty((m, hm.J_com.shape[1])), np.empty(m), np.empty(m), np.empty(m), np.zeros(m)
     if com_y_des is not None:
-        J.insert(0, hm.J_com[1:2])
-        Jd.insert(0, hm.Jdqd_com[1:2])
-        e.insert(0, [com_y_des[0] - hm.com[1]])
-        ed.insert(0, [com_y_des[1] - hm.com_vel[1]])
-        a.insert(0, [com_y_des[2]])
-        names = ("com_y",) + names
-    return TaskStack(names, np.vstack(J), np.concatenate(Jd), np.concatenate(e), np.concatenate(ed),
-                     np.concatenate(a))
+        J[0] = hm.J_com[1]
+        Jd[0] = hm.Jdqd_com[1]
+        e[0] = com_y_des[0] - hm.com[1]
+        ed[0] = com_y_des[1] - hm.com_vel[1]
+        a[0] = com_y_des[2]
+    J[k] = hm.J_com[2]
+    Jd[k] = hm.Jdqd_com[2]
+    e[k] = com_z_des[0] - hm.com[2]
+    ed[k] = com_z_des[1] - hm.com_vel[2]
+    a[k] = com_z_des[2]
+    # yaw, pitch, roll: rows 2, 1, 0 of the orientation rows
+    J[k + 1:] = Jo[::-1]
+    Jd[k + 1:] = Jdo[::-1]
+    e[k + 1:] = eo[::-1]
+    ed[k + 1:] = edo[::-1]
+    names = ("com_z", "yaw", "pitch", "roll") if com_y_des is None else ("com_y", "com_z", "yaw", "pitch", "roll")
+    return TaskStack(names, J, Jd, e, ed, a)
 
 
 def single_task(hm: HumeModel, swing: int, com_z_des: tuple[float, float, float],
                 foot_des: tuple[np.ndarray, np.ndarray, np.ndarray]) -> TaskStack:
     """[CoM_z, pitch, roll, foot_x, foot_y, foot_z] with the swing foot's desired (p, v, a) in the world frame."""
     Jo, Jdo, eo, edo = orientation_rows(hm, None)
-    idx = [1, 0]  # pitch, roll
     Jf = hm.J_foot[swing]
-    J = np.vstack([hm.J_com[2:3], Jo[idx], Jf])
-    Jd = np.concatenate([hm.Jdqd_com[2:3], Jdo[idx], hm.Jdqd_foot[swing]])
     p, v, a = foot_des
-    e = np.concatenate([[com_z_des[0] - hm.com[2]], eo[idx], p - hm.p_foot[swing]])
-    ed = np.concatenate([[com_z_des[1] - hm.com_vel[2]], edo[idx], v - Jf @ hm.v])
-    acc = np.concatenate([[com_z_des[2]], np.zeros(2), a])
+    J, Jd, e, ed, acc = np.empty((6, Jf.shape[1])), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    J[0] = hm.J_com[2]
+    Jd[0] = hm.Jdqd_com[2]
+    e[0] = com_z_des[0] - hm.com[2]
+    ed[0] = com_z_des[1] - hm.com_vel[2]
+    acc[0] = com_z_des[2]
+    # pitch, roll: rows 1, 0 of the orientation rows
+    J[1:3] = Jo[1::-1]
+    Jd[1:3] = Jdo[1::-1]
+    e[1:3] = eo[1::-1]
+    ed[1:3] = edo[1::-1]
+    acc[1:3] = 0.0
+    J[3:] = Jf
+    Jd[3:] = hm.Jdqd_foot[swing]
+    e[3:] = p - hm.p_foot[swing]
+    ed[3:] = v - Jf @ hm.v
+    acc[3:] = a
     return TaskStack(("com_z", "pitch", "roll", "foot_x", "foot_y", "foot_z"), J, Jd, e, ed, acc)
 
 
@@ -108,14 +129,20 @@ def hold_task(hm: HumeModel, com_des: tuple[np.ndarray, np.ndarray, np.ndarray],
     yaw_des given: append a yaw row (an option, off by default as in the paper: `hold.control_yaw`).
     """
     Jo, Jdo, eo, edo = orientation_rows(hm, yaw_des)
-    idx = [1, 0] if yaw_des is None else [1, 0, 2]
-    rows = [0, 2]
     p, v, a = com_des
-    J = np.vstack([hm.J_com[rows], Jo[idx]])
-    Jd = np.concatenate([hm.Jdqd_com[rows], Jdo[idx]])
-    e = np.concatenate([p[rows] - hm.com[rows], eo[idx]])
-    ed = np.concatenate([v[rows] - hm.com_vel[rows], edo[idx]])
-    acc = np.concatenate([a[rows], np.zeros(len(idx))])
+    m = 4 if yaw_des is None else 5
+    J, Jd, e, ed, acc = np.empty((m, hm.J_com.shape[1])), np.empty(m), np.empty(m), np.empty(m), np.zeros(m)
+    for i, r in enumerate((0, 2)):  # CoM x, z
+        J[i] = hm.J_com[r]
+        Jd[i] = hm.Jdqd_com[r]
+        e[i] = p[r] - hm.com[r]
+        ed[i] = v[r] - hm.com_vel[r]
+        acc[i] = a[r]
+    for i, r in enumerate((1, 0) if yaw_des is None else (1, 0, 2), start=2):  # pitch, roll (, yaw)
+        J[i] = Jo[r]
+        Jd[i] = Jdo[r]
+        e[i] = eo[r]
+        ed[i] = edo[r]
     names = ("com_x", "com_z", "pitch", "roll") + (() if yaw_des is None else ("yaw",))
     return TaskStack(names, J, Jd, e, ed, acc)
 
@@ -135,7 +162,7 @@ def cubic(p0: np.ndarray, v0: np.ndarray, p1: np.ndarray, v1: np.ndarray, T: flo
         [(6 * s2 - 6 * s) / T, 3 * s2 - 4 * s + 1, (-6 * s2 + 6 * s) / T, 3 * s2 - 2 * s],  # velocity
         [(12 * s - 6) / T**2, (6 * s - 4) / T, (-12 * s + 6) / T**2, (6 * s - 2) / T],  # acceleration
     ])
-    out = basis @ np.vstack([p0, v0, p1, v1])
+    out = basis @ np.array([p0, v0, p1, v1])
     return out[0], out[1], out[2]
 
 

@@ -23,6 +23,7 @@ See also: controllers/hume_internal_force.py (feedback (4)-(5), transitions (1)-
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple, Sequence
 
 import numpy as np
@@ -68,17 +69,19 @@ def internal_null_vector(hm: HumeModel, feet: tuple[int, ...]) -> np.ndarray | N
     if len(feet) != 2:
         return None
     d = hm.p_foot[feet[0]] - hm.p_foot[feet[1]]
-    x_hat = d / np.linalg.norm(d)
+    x_hat = d / math.sqrt(d.dot(d))  # = np.linalg.norm, which is sqrt(x.dot(x)) for a real vector
     n = hm.J_foot[feet[0]][:, 6:].T @ x_hat - hm.J_foot[feet[1]][:, 6:].T @ x_hat
-    return n / np.linalg.norm(n)
+    return n / math.sqrt(n.dot(n))
 
 
 def constrained_dynamics(hm: HumeModel, feet: Sequence[int]) -> ConstrainedDynamics:
     """(29)-(33) and L* (38) for the feet in contact (indices 0 = right, 1 = left)."""
     feet = tuple(feet)
     Ainv = hm.Ainv
-    Js = hm.J_foot[feet[0]] if len(feet) == 1 else np.vstack([hm.J_foot[f] for f in feet])
-    Jdqd = hm.Jdqd_foot[feet[0]] if len(feet) == 1 else np.concatenate([hm.Jdqd_foot[f] for f in feet])
+    if len(feet) == 1:
+        Js, Jdqd = hm.J_foot[feet[0]], hm.Jdqd_foot[feet[0]]
+    else:  # fancy indexing copies the rows in `feet` order (cheaper than np.vstack of the pieces)
+        Js, Jdqd = hm.J_foot[list(feet)].reshape(-1, hm.J_foot.shape[2]), hm.Jdqd_foot[list(feet)].reshape(-1)
     AiJt = Ainv @ Js.T  # (n, k)
     Lambda = np.linalg.inv(Js @ AiJt)  # (30)
     Jbar = AiJt @ Lambda  # (30)
@@ -89,7 +92,7 @@ def constrained_dynamics(hm: HumeModel, feet: Sequence[int]) -> ConstrainedDynam
         Phi_pinv = np.linalg.inv(Phi)
         L_star = np.zeros((NA, NA))
     else:  # Φ*^+ = (Φ* + n n^T)^-1 - n n^T for the unit null vector n
-        nn = np.outer(n, n)
+        nn = n[:, None] * n[None, :]  # np.outer(n, n), without its wrapper
         Phi_pinv = np.linalg.inv(Phi + nn) - nn
         L_star = nn  # (38): I - Φ* Φ*^+
     return ConstrainedDynamics(feet, Js, Jdqd, Lambda, Jbar, P, Phi, Phi_pinv, L_star)
@@ -136,7 +139,7 @@ def task_force(terms: TaskTerms, u_task: np.ndarray, f_trans: np.ndarray | None 
 def w_int(p_right: np.ndarray, p_left: np.ndarray) -> np.ndarray:
     """W_int = S_t R_t Δ_t (6)-(9) for F_r = (f_R, f_L) (6,): (1, 6). Δ_t halved, see the module note."""
     d = p_right - p_left
-    x_hat = d / np.linalg.norm(d)  # (8)
+    x_hat = d / math.sqrt(d.dot(d))  # (8); = np.linalg.norm(d), without its wrapper
     return 0.5 * np.concatenate([x_hat, -x_hat])[None, :]  # S_t R_t = x̂^T (7)-(8); ½ Δ_t (9)
 
 
@@ -189,7 +192,8 @@ class TaskPid:
         self.integral[:] = 0.0
 
     def __call__(self, e: np.ndarray, e_dot: np.ndarray, acc_des: np.ndarray, dt: float) -> np.ndarray:
-        self.integral = np.clip(self.integral + e * dt, -self.i_limit, self.i_limit)
+        # np.minimum/np.maximum: what np.clip computes, without its Python-side dispatch
+        self.integral = np.minimum(np.maximum(self.integral + e * dt, -self.i_limit), self.i_limit)
         return acc_des + self.K * e + self.I * self.integral + self.D * e_dot
 
 
