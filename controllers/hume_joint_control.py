@@ -107,9 +107,21 @@ class SeaTorqueController:
         Anti-windup: the integral is bounded so that |K_I ∫e| <= joint.integral_limit, and it is cleared on joints
         whose K_I is off (stance hip and knee).
         """
-        e = tau_des - tau_spring
-        bound = self.values["joint.integral_limit"] / np.maximum(ki, 1e-9)
-        self.integral = np.minimum(np.maximum(self.integral + e * dt, -bound), bound) * (ki > 0.0)
         p = self.values
-        rate = motor_vel - p["joint.damping_joint_comp"] * joint_vel
-        return p["joint.feedforward"] * tau_des + kp * e + ki * self.integral - p["joint.motor_damping"] * rate
+        lim, comp = p["joint.integral_limit"], p["joint.damping_joint_comp"]
+        ff, damping = p["joint.feedforward"], p["joint.motor_damping"]
+        # Python floats per joint: numpy's per-call overhead dominates for 6-vectors, and this runs at every
+        # physics substep. The same IEEE operations in the same order as the array form
+        #   e = τ_des − τ_s;  I ← clip(I + e dt, ±lim / max(K_I, 1e-9)) · [K_I > 0];
+        #   τ_m = ff τ_des + K_P e + K_I I − d (ω_m − comp q̇).
+        tau, integral = [], []
+        for td, ts, wm, wq, kpj, kij, ij in zip(tau_des.tolist(), tau_spring.tolist(), motor_vel.tolist(),
+                                                joint_vel.tolist(), kp.tolist(), ki.tolist(),
+                                                self.integral.tolist()):
+            e = td - ts
+            bound = lim / max(kij, 1e-9)
+            ij = min(max(ij + e * dt, -bound), bound) * (1.0 if kij > 0.0 else 0.0)
+            integral.append(ij)
+            tau.append(ff * td + kpj * e + kij * ij - damping * (wm - comp * wq))
+        self.integral = np.array(integral)
+        return np.array(tau)
