@@ -150,12 +150,14 @@ COLUMNS: list[Column] = [
     Column("cpx", "{:6.3f}", lambda o, g: o.cp_now[0][0]),
     Column("cpxp", "{:6.3f}", lambda o, g: o.cp_now[2][0]),
     Column("cpy", "{:6.3f}", lambda o, g: o.cp_now[0][1]),
+    Column("Lpit", "{:5.1f}", lambda o, g: o.L_now),
 ]
 """Units: forces [N], torques [N m] about each TCP (torso axes), dw: [sin γx, sin γy] and z [m], incl [deg],
 zc: CoM height over the loaded feet [m], ddzc: Δz̈_c of (23) [m/s^2], vca: the integral of (26) [m/s] (every foot in
 contact moves at −a_f · vca relative to the CoM, + up). From the simulator's ground truth: vx, the
 CoM's forward speed [m/s]; cpx, cpy: the capture point ahead of / left of the stance foot's TCP [m] (the stance
-foot: the planned contact foot, in double support the leading one); cpxp: the plan's cpx."""
+foot: the planned contact foot, in double support the leading one); cpxp: the plan's cpx; Lpit: the robot's
+angular momentum about its CoM, pitch (+ forward) in the stance foot's heading frame [N m s]."""
 
 
 @dataclass
@@ -222,6 +224,7 @@ class FallDiagnosis:
         self.truth = GroundTruth(session.sim) if hasattr(session, "sim") and hasattr(session.sim, "model") else None
         self.liftoffs: list[dict] = []
         self.cp_now = (np.full(2, np.nan), math.nan, np.full(2, np.nan))  # (cp offset, speed, plan's offset)
+        self.L_now = math.nan  # pitch angular momentum about the CoM at the latest table row [N m s]
         self._pending: list[dict] = []  # lift-offs whose push-off window is still open
         self._k_prev = -1
         self._L_touchdown = math.nan  # pitch angular momentum at the latest planned touchdown [N m s]
@@ -254,6 +257,7 @@ class FallDiagnosis:
                 f = _stance_foot(self.pattern, k)
                 cp, v = self.truth.capture(f)
                 self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
+                self.L_now = self.truth.angular_momentum(f)[0]
             self.rows.append([col.get(self, g) for col in COLUMNS])
 
     def _liftoff_figures(self, s, t: float, k: int, lam, incl_rate) -> None:
