@@ -216,7 +216,7 @@ class FallDiagnosis:
         c = session.controller
         self.sole = c.sole_half
         self.pattern = c.pattern
-        self.fz_hist: list[tuple[float, float, float]] = []
+        self.fz_hist: list[tuple[float, float, float, float]] = []  # t, F_z left, F_z right, plan sample k
         self.sat: list[tuple[float, bool, bool, int]] = []
         self.ec_prev = (False, False)
         self.early: list[dict] = []
@@ -235,7 +235,7 @@ class FallDiagnosis:
             return
         t = float(g["t"])
         lam, lam_d = g["lambda"], g["lambda_d"]
-        self.fz_hist.append((t, float(lam[0][2]), float(lam[1][2]), t - float(g.get("plan_hold", 0.0))))
+        self.fz_hist.append((t, float(lam[0][2]), float(lam[1][2]), float(g["k"])))
         ec = tuple(bool(x) for x in g["ec_detected"])
         for f in range(2):
             if ec[f] and not self.ec_prev[f]:
@@ -298,31 +298,34 @@ class FallDiagnosis:
         met the ground early and the method holds its load at F_z,ec = 30 N on purpose."""
         if not self.fz_hist:
             return []
-        h = np.array(self.fz_hist)  # (n, 4): t, Fz_l, Fz_r, the plan's clock (t − plan hold)
+        from app.scenarios_lola import planned_on_sensor_clock
 
-        def real(t_plan: float) -> float:  # the sensor time at which the plan's clock reached t_plan
-            i = int(np.searchsorted(h[:, 3], t_plan - 1e-9))
-            return float(h[min(i, len(h) - 1), 0]) + max(0.0, t_plan - float(h[-1, 3]))
-
+        h = np.array(self.fz_hist)  # (n, 4): t, Fz_l, Fz_r, the controller's plan sample k
+        t_rec, k_rec = h[:, 0], h[:, 3]
         pat, out = self.pattern, []
+        td_plan = pat.touchdowns()  # (m, 2) [t, foot], in time order
+        td_plan = td_plan[np.rint(td_plan[:, 0] / pat.dt) <= k_rec[-1]]  # those the plan's clock has reached
+        td = planned_on_sensor_clock(td_plan, t_rec, k_rec, pat.dt)[:, 0]
         contact = pat.contact.astype(int)
+        lifts = []  # per foot: planned lift-offs, on the plan's clock and on the sensor clock
         for f in range(2):
+            lp = (np.flatnonzero(np.diff(contact[:, f]) < 0) + 1) * pat.dt
+            lifts.append((lp, planned_on_sensor_clock(np.column_stack([lp, np.full(len(lp), f)]), t_rec, k_rec,
+                                                      pat.dt)[:, 0]))
+        for (t_td_plan, foot), t_td in zip(td_plan.tolist(), td.tolist()):
+            f = int(foot)
             name = "left" if f == 0 else "right"
-            lifts = (np.flatnonzero(np.diff(contact[:, f]) < 0) + 1) * pat.dt
-            for k in np.flatnonzero(np.diff(contact[:, f]) > 0) + 1:
-                t_td_plan = float(k * pat.dt)
-                if t_td_plan > h[-1, 3]:
-                    break
-                t_td = real(t_td_plan)
-                t_lo = real(float(lifts[lifts < t_td_plan].max())) if np.any(lifts < t_td_plan) else 0.0
-                if any(e["foot"] == name and t_lo <= e["t"] <= t_td for e in self.early):
-                    continue
-                after = h[h[:, 0] >= t_td]
-                loaded = np.flatnonzero(after[:, 1 + f] > LATE_CONTACT_FORCE_N)
-                delay = float(after[loaded[0], 0] - t_td) if len(loaded) else float(h[-1, 0] - t_td)
-                if delay > LATE_CONTACT_MIN_S:
-                    out.append({"foot": name, "t_planned": t_td, "delay_s": delay})
-        return sorted(out, key=lambda c: c["t_planned"])
+            lp, ls = lifts[f]
+            before = lp < t_td_plan
+            t_lo = float(ls[before].max()) if before.any() else 0.0
+            if any(e["foot"] == name and t_lo <= e["t"] <= t_td for e in self.early):
+                continue
+            after = h[t_rec >= t_td]
+            loaded = np.flatnonzero(after[:, 1 + f] > LATE_CONTACT_FORCE_N)
+            delay = float(after[loaded[0], 0] - t_td) if len(loaded) else float(h[-1, 0] - t_td)
+            if delay > LATE_CONTACT_MIN_S:
+                out.append({"foot": name, "t_planned": t_td, "delay_s": delay})
+        return out
 
     def saturation(self, t_end: float) -> dict:
         recent = [x for x in self.sat if x[0] >= t_end - DIAG_WINDOW_S]
