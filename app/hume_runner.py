@@ -8,7 +8,6 @@ both robots alike. Metrics use the simulator's ground truth; the controller neve
 from __future__ import annotations
 
 import math
-
 from typing import Callable
 
 import mujoco

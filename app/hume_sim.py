@@ -133,7 +133,7 @@ class HumeSim:
             s = m.sensor(name)
             return slice(int(s.adr[0]), int(s.adr[0] + s.dim[0]))
 
-        self.s_touch = [adr("r_foot_touch").start, adr("l_foot_touch").start]
+        self.s_touch = np.array([adr("r_foot_touch").start, adr("l_foot_touch").start])  # sensordata indices
         self.s_gyro = adr("imu_gyro")
         self.s_acc = adr("imu_acc")
         self.foot_geoms = {m.geom("r_foot").id, m.geom("l_foot").id}
@@ -141,7 +141,6 @@ class HumeSim:
                                                   "r_knee_collision", "l_knee_collision")}
         self._is_body_geom = np.zeros(m.ngeom, dtype=bool)  # geom id -> a non-foot collision geom (fall check)
         self._is_body_geom[sorted(self.body_geoms)] = True
-        self._touch_idx = np.array(self.s_touch)
         self.dt_phys = float(m.opt.timestep)
         self.substeps = int(self.values["sim.substeps"])
         self.model.opt.timestep = SERVO_DT / self.substeps
@@ -179,8 +178,7 @@ class HumeSim:
     # ----- sensors ----------------------------------------------------------------------------------
     def contact_forces(self) -> np.ndarray:
         """(2,) foot normal forces [N] from the touch sensors (ground truth)."""
-        sd = self.data.sensordata
-        return np.array([sd[a] for a in self.s_touch])
+        return self.data.sensordata[self.s_touch]  # fancy indexing: a copy
 
     def foot_contact_wrenches_world(self) -> np.ndarray:
         """(2, 3) total contact force ON THE ENVIRONMENT at each foot, world frame (ground truth F_r)."""
@@ -228,7 +226,7 @@ class HumeSim:
         sd = d.sensordata
         t = float(d.time)
         gyro = sd[self.s_gyro] + self.gyro_bias + np.radians(p["imu.gyro_noise_deg_s"]) * self.rng.normal(size=3)
-        contact = sd[self._touch_idx] > p["sensors.contact_threshold"]
+        contact = sd[self.s_touch] > p["sensors.contact_threshold"]
         tau_meas = self.tau_spring + p["sensors.tau_noise"] * self.rng.normal(size=6)
         return HumeSensorFrame(
             t=t, q=d.qpos[self.qadr].copy(), qd=d.qvel[self.vadr].copy(), tau_spring=tau_meas,

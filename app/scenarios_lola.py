@@ -26,8 +26,8 @@ import numpy as np
 from scipy.signal import find_peaks
 
 from app.scenarios import ALL_METHODS_OFF, ALL_METHODS_ON, Scenario, board_under_step, register
-from controllers.params import Param
 from app.sim import PerModel
+from controllers.params import Param
 from models.terrain import Board, Terrain
 
 SEC = "Scenario"
