@@ -34,8 +34,9 @@ PARAMS = [
           "CoM height feedback on the desired normal force; used only while the CoM-acceleration method is off"),
     Param("balance.d_height", 300.0, 100.0, 600.0, "N s/m", "", "Balance control (original design)", SECTION,
           "CoM height rate feedback on the desired normal force (same condition)"),
-    Param("balance.torque_from_measured_load", 1.0, 0.0, 1.0, "1", "", "distribution", SECTION,
-          "foot torques = desired CoP offset x measured (not desired) normal force", kind="bool"),
+    Param("balance.torque_load_cap", 1.0, 0.0, 1.0, "1", "", "distribution", SECTION,
+          "foot torques = desired CoP offset x min(measured, desired) normal force; off: x desired (the paper's "
+          "distribution)", kind="bool"),
     Param("balance.cop_margin", 0.02, 0.0, 0.04, "m", "", "distribution", SECTION,
           "distance kept between a foot's desired CoP and the sole edge"),
 ]
@@ -138,10 +139,21 @@ def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: 
 def foot_torque_loads(p: dict, fz_meas_l: float, fz_meas_r: float, fz_d_l: float, fz_d_r: float
                       ) -> tuple[float, float]:
     """The normal forces that scale each foot's torques of λ_f,d, T_x = r_y F, T_y = −r_x F (r the CoP offset of
-    `distribute_scalars`). Our choice (balance.torque_from_measured_load, default on): the *measured* F_z, not
-    negative. Equal to the desired-load form once F_z tracks, but a foot that is still in the air (a late
-    contact) gets no torque demand, so the tilt loop (8) does not wind up the foot angle before it lands. Off:
-    the desired F_z. The paper's distribution heuristic (ref. 21) is not given; see `distribute`."""
-    if p["balance.torque_from_measured_load"]:
-        return max(fz_meas_l, 0.0), max(fz_meas_r, 0.0)
+    `distribute_scalars`).
+
+    Off (balance.torque_load_cap = 0): the desired F_z, the paper's distribution (torques follow the relative
+    loads). On (our choice, default): min(measured, desired) F_z, floored at 0. The two differ only where the
+    foot does not carry its desired load:
+    - a foot still in the air (a late contact: measured ≈ 0) gets no torque demand, so the tilt loop (8) does
+      not wind up the foot angle before it lands;
+    - a foot that carries more than asked (an early contact, whose desired load is F_z,ec = 30 N) is asked for
+      r × F_z,d, a wrench whose CoP r lies on the sole.
+
+    Why not the measured load alone (this module's first choice): with the early contact's 30 N demand, torques
+    of r × F_z,measured ask for a CoP T/F_z,d of metres. On a one-pad contact the coupling terms of V_f (1A)
+    turn that into tilt rates of ~10 rad/s: on step_off 1 cm (ref) the left foot's tilt hit its 0.25 limit on
+    both axes 30 ms after its early contact, the pad load rose to 2.8 kN and both feet left the ground.
+    (tests/test_lola_scenarios.py::test_an_early_contact_on_one_pad_does_not_wind_the_foot_tilt_up.)"""
+    if p["balance.torque_load_cap"]:
+        return max(min(fz_meas_l, fz_d_l), 0.0), max(min(fz_meas_r, fz_d_r), 0.0)
     return fz_d_l, fz_d_r

@@ -252,3 +252,33 @@ def test_per_model_values_are_rebuilt_for_a_new_model_only():
     assert ids.get(s.sim.model) == first and len(calls) == 1
     other = s.spec.compile()
     assert ids.get(other) == other.body("torso").id and len(calls) == 2
+
+
+def _early_contact_landing(sets: dict) -> tuple[list, float]:
+    """step_off 1 cm (ref) to 8.9 s: per tick (t, λ_d (2, 3), λ (2, 3), Δw (2, 3)); and the hybrid tilt limit."""
+    s = LolaSession("step_off", "ref", {"platform.height": 0.01, **sets})
+    rows = []
+    s.observers.append(lambda se: rows.append((se.controller.signals["t"], se.controller.signals["lambda_d"],
+                                               se.controller.signals["lambda"], se.controller.signals["dw"])))
+    s.run(until=8.9)
+    return rows, s.params["hybrid.max_tilt"]
+
+
+def test_an_early_contact_on_one_pad_does_not_wind_the_foot_tilt_up():
+    """balance.foot_torque_loads (default: torques from min(measured, desired) load). After the 1 cm step-off
+    the left foot, tilted with the torso, meets the floor early (~8.74 s) on one front pad and its desired load
+    drops to F_z,ec = 30 N. Every tick's desired wrench must put its CoP on the sole (|T_d| / F_z,d within the
+    pads' box), and the left foot's tilt must stay clear of its limit through that landing, with the pad load
+    under 2 x body weight. With torques from the measured load (the first choice) the CoP demand was metres
+    off the sole, the tilt hit 0.25 on both axes within 30 ms, the load reached 2.8 kN and the robot left the
+    ground."""
+    rows, max_tilt = _early_contact_landing({})
+    half_x, half_y = 0.11, 0.065  # pads' box: x ±(0.085 + 0.025), y ±(0.045 + 0.02)
+    for t, lam_d, _, _ in rows:
+        for f in range(2):
+            tx, ty, fz = (float(v) for v in lam_d[f])
+            if fz > 1.0:
+                assert abs(ty) / fz <= half_x + 1e-9 and abs(tx) / fz <= half_y + 1e-9, (t, f, lam_d[f])
+    landing = [(lam, dw) for t, _, lam, dw in rows if 8.7 <= t <= 8.9]
+    assert max(abs(float(dw[0][i])) for _, dw in landing for i in (0, 1)) < 0.6 * max_tilt
+    assert max(float(lam[0][2]) for lam, _ in landing) < 2 * 62 * 9.81

@@ -156,11 +156,13 @@ def test_late_contacts_under_a_held_plan_start_where_the_plan_reached_the_touchd
     """With pattern.hold_for_contact the plan's clock stops at the touchdown sample while the leading foot is not
     down: the late contact is timed from the tick the plan reached that sample (the tracker's sensor-clock
     touchdowns, the same mapping), not from the end of the hold."""
-    s = LolaSession("step_down", "ref", {"pattern.hold_for_contact": 1.0}, duration=10.0)
+    s = LolaSession("step_down", "ref", {"pattern.hold_for_contact": 1.0, "board.height": 0.04}, duration=10.0)
     tr = trace.trace(s, every_ms=1000.0)
     assert s.controller.plan_hold > 0.05 and tr.late_contacts
     td = s.tracker.series()["touchdowns"]
     for c in tr.late_contacts:
         foot = 0 if c["foot"] == "left" else 1
         assert np.min(np.abs(td[td[:, 1] == foot, 0] - c["t_planned"])) < 1e-9
-    assert max(c["delay_s"] for c in tr.late_contacts) > 0.1  # the hold itself is part of the lateness
+    # The hold itself is part of the lateness: the left foot's contact after the board is 70 ms late, 54 ms of
+    # it held (timed from the end of the hold it would be 16 ms, under the 30 ms threshold, and not reported).
+    assert max(c["delay_s"] for c in tr.late_contacts) > 0.05
