@@ -7,11 +7,12 @@ modifications Δw, the blending factors b_f, torso inclination and CoM height, a
 truth, the CoM speed and the capture point relative to the stance foot. The diagnosis lists, over the whole run,
 the late contacts (a planned touchdown whose foot carries < 100 N for longer than 30 ms), the early contacts the
 detector saw, and, for the last 0.5 s before a fall, how often the stance foot's torque demand sat at the sole
-limit (ankle saturation) and how few pads carried it. For the last lift-offs before the end it compares the
-measured CoM speed and capture point with the plan's, and gives the torso's pitch and roll rates (the IMU's, as
-the controller sees them) and the push-off force of the lifting foot. A late contact shows there as a capture
-point centimetres ahead of the plan's and a forward pitch rate: while the trailing foot carries the robot on its
-toe, behind the CoM, its ground force pitches the robot forward about the CoM (measured on step_off 1 cm:
+limit (ankle saturation) and how few pads carried it, and every episode of a foot's force-control
+modification Δw clipped at its kinematic limit (hybrid.max_tilt, hybrid.max_dz: a wound-up tilt loop). For the
+last lift-offs before the end it compares the measured CoM speed and capture point with the plan's, and gives
+the torso's pitch and roll rates (the IMU's, as the controller sees them) and the push-off force of the lifting
+foot. A late contact shows there as a capture point centimetres ahead of the plan's and a forward pitch rate:
+while the trailing foot carries the robot on its toe, behind the CoM, its ground force pitches the robot forward about the CoM (measured on step_off 1 cm:
 +18 to +45 N m for about 120 ms). Nothing here changes the run: the same session as
 `footlab run`, observed after each tick.
 
@@ -171,6 +172,8 @@ class TraceResult:
     stopped_early: bool = False
     """the run was stopped at the window end, before the scenario's end"""
     liftoffs: list[dict] = field(default_factory=list)
+    limits: list[dict] = field(default_factory=list)
+    """episodes of a foot's Δw at its kinematic limit (`FallDiagnosis.limit_episodes`)"""
 
     def diagnosis(self) -> list[str]:
         r = self.result
@@ -178,7 +181,7 @@ class TraceResult:
                 + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else "")
                 + (f" up to t={r['sim_time_s']:.3f} s (stopped at the window end)" if self.stopped_early else ""))
         return [head, *_summary_lines(self.late_contacts, self.early_contacts, self.saturation),
-                *_liftoff_lines(self.liftoffs[-LIFTOFFS_SHOWN:])]
+                *_limit_lines(self.limits), *_liftoff_lines(self.liftoffs[-LIFTOFFS_SHOWN:])]
 
 
 def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
@@ -190,6 +193,11 @@ def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
             f"support), {c['L_roll']:+.1f} roll; "
             f"the {c['foot']} foot pushed {c['push_off_n']:.0f} N in the {1000 * PUSH_OFF_WINDOW_S:.0f} ms after it"
             for c in liftoffs]
+
+
+def _limit_lines(episodes: list[dict]) -> list[str]:
+    return [f"{e['foot']} foot {e['what']} modification at its limit ({e['param']} {e['limit']:g}) from "
+            f"t={e['t_start']:.3f} s for {1000 * e['duration_s']:.0f} ms" for e in episodes]
 
 
 def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
@@ -228,6 +236,8 @@ class FallDiagnosis:
         self._pending: list[dict] = []  # lift-offs whose push-off window is still open
         self._k_prev = -1
         self._L_touchdown = math.nan  # pitch angular momentum at the latest planned touchdown [N m s]
+        self.limits: list[dict] = []  # closed and open episodes of Δw at a kinematic limit, in start order
+        self._open: dict[tuple[int, str], dict] = {}  # (foot, "tilt" | "height") -> its open episode
 
     def __call__(self, s) -> None:
         g = s.controller.signals
@@ -241,6 +251,7 @@ class FallDiagnosis:
             if ec[f] and not self.ec_prev[f]:
                 self.early.append({"foot": "left" if f == 0 else "right", "t": t, "fz": float(lam[f][2])})
         self.ec_prev = ec
+        self._track_limits(s.params, t, g["dw"])
         margin = float(s.params["balance.cop_margin"])
         lx, ly = self.sole[0] - margin, self.sole[1] - margin
         for f in range(2):
@@ -259,6 +270,30 @@ class FallDiagnosis:
                 self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
                 self.L_now = self.truth.angular_momentum(f)[0]
             self.rows.append([col.get(self, g) for col in COLUMNS])
+
+    def _track_limits(self, p, t: float, dw) -> None:
+        """Episodes of a foot's force-control modification Δw (2), (3) clipped at hybrid.max_tilt (|sin γ| of
+        either axis) or hybrid.max_dz: the force loop (8) asked for more than the kinematic limit allows (a tilt
+        wound up by an infeasible wrench demand, a foot that cannot reach the ground). One tick at the limit
+        opens an episode; the first tick off it closes it."""
+        lim_t, lim_z = float(p["hybrid.max_tilt"]), float(p["hybrid.max_dz"])
+        for f in range(2):
+            row = dw[f]
+            for what, param, lim, at in (
+                    ("tilt", "hybrid.max_tilt", lim_t, max(abs(float(row[0])), abs(float(row[1]))) >= lim_t - 1e-12),
+                    ("height", "hybrid.max_dz", lim_z, abs(float(row[2])) >= lim_z - 1e-12)):
+                key = (f, what)
+                ep = self._open.get(key)
+                if at and ep is None:
+                    ep = {"foot": "left" if f == 0 else "right", "what": what, "param": param, "limit": lim,
+                          "t_start": t, "duration_s": 0.0}
+                    self._open[key] = ep
+                    self.limits.append(ep)
+                elif at:
+                    ep["duration_s"] = t - ep["t_start"]
+                elif ep is not None:
+                    ep["duration_s"] = t - ep["t_start"]
+                    del self._open[key]
 
     def _liftoff_figures(self, s, t: float, k: int, lam, incl_rate) -> None:
         """At each planned lift-off (k: the controller's plan sample): measured and planned CoM speed and capture
@@ -347,7 +382,8 @@ class FallDiagnosis:
         if last is not None:
             late, early = late[-last:], early[-1:]
         lines = _summary_lines(late, early, self.saturation(t_end) if fell else {})
-        if fell:  # the last lift-off before the fall: how far the capture point was from the plan's
+        if fell:  # the latest limit episode; the last lift-off: how far the capture point was from the plan's
+            lines += _limit_lines(self.limits[-1:])
             lines += _liftoff_lines(self.all_liftoffs()[-1:])
         self._summary = (key, lines)
         return lines
@@ -370,7 +406,8 @@ def trace(session, start: float | None = None, end: float | None = None, every_m
         raise ValueError(f"trace window is empty: start {lo:.3f} s > end {hi:.3f} s")
     rows = [r for r in obs.rows if lo - 1e-9 <= r[0] <= hi + 1e-9]
     sat = obs.saturation(t_end) if res["status"] == "fell" else {}
-    return TraceResult(res, rows, (lo, hi), obs.late_contacts(), obs.early, sat, stopped, obs.all_liftoffs())
+    return TraceResult(res, rows, (lo, hi), obs.late_contacts(), obs.early, sat, stopped, obs.all_liftoffs(),
+                       obs.limits)
 
 
 def format_table(rows: list[list]) -> str:
@@ -417,6 +454,6 @@ def main(cmd) -> int:
 
         print(json.dumps({"result": tr.result, "window_s": list(tr.window), "late_contacts": tr.late_contacts,
                           "early_contacts": tr.early_contacts, "saturation": tr.saturation,
-                          "liftoffs": tr.liftoffs,
+                          "liftoffs": tr.liftoffs, "limits": tr.limits,
                           "columns": [c.name for c in COLUMNS], "n_rows": len(tr.rows)}, default=float))
     return 0

@@ -166,3 +166,23 @@ def test_late_contacts_under_a_held_plan_start_where_the_plan_reached_the_touchd
     # The hold itself is part of the lateness: the left foot's contact after the board is 70 ms late, 54 ms of
     # it held (timed from the end of the hold it would be 16 ms, under the 30 ms threshold, and not reported).
     assert max(c["delay_s"] for c in tr.late_contacts) > 0.05
+
+
+def test_limit_episodes_count_the_ticks_a_foot_modification_sits_at_its_kinematic_limit():
+    """The right foot lands heel-only on the board (heel_only, new) and its tilt loop drives the toe down to the
+    floor: |sin γ_y| reaches hybrid.max_tilt at ~8.16 s. The trace's episodes must cover exactly the ticks at the
+    limit, counted here from the controller's own Δw; flat walking never reaches a limit."""
+    s = LolaSession("heel_only", "new", duration=8.4)
+    at = []
+    s.observers.append(lambda se: at.append((se.controller.signals["t"],
+                                             float(np.max(np.abs(se.controller.signals["dw"][1][:2]))))))
+    tr = trace.trace(s, every_ms=1000.0)
+    lim = s.params["hybrid.max_tilt"]
+    ticks = [t for t, v in at if v >= lim - 1e-12]
+    eps = [e for e in tr.limits if e["foot"] == "right" and e["what"] == "tilt"]
+    assert ticks and eps and 8.1 < eps[0]["t_start"] < 8.25
+    assert eps[0]["t_start"] == pytest.approx(ticks[0])
+    assert sum(e["duration_s"] for e in eps) == pytest.approx(len(ticks) * s.sim.dt, abs=1.5e-3 * len(eps))
+    assert any("right foot tilt modification at its limit" in line for line in tr.diagnosis())
+    flat = trace.trace(LolaSession("flat", "ref", duration=3.0), every_ms=1000.0)
+    assert flat.limits == []

@@ -1,5 +1,6 @@
 """The status line at the top of the page: run state, sim time, real-time factor, controller time, gait phase,
-and after a LOLA fall the `app.trace.FallDiagnosis` lines (the latest late and early contact, ankle saturation)."""
+and after a LOLA fall the `app.trace.FallDiagnosis` lines (the latest late and early contact, ankle saturation,
+the latest foot modification at its kinematic limit)."""
 from __future__ import annotations
 
 import html
