@@ -13,8 +13,8 @@ last lift-offs before the end it compares the measured CoM speed and capture poi
 the torso's pitch and roll rates (the IMU's, as the controller sees them) and the push-off force of the lifting
 foot. A late contact shows there as a capture point centimetres ahead of the plan's and a forward pitch rate:
 while the trailing foot carries the robot on its toe, behind the CoM, its ground force pitches the robot forward
-about the CoM (measured on step_off 1 cm: +18 to +45 N m for about 120 ms). Nothing here changes the run: the same session as
-`footlab run`, observed after each tick.
+about the CoM (measured on step_off 1 cm: +18 to +45 N m for about 120 ms). Nothing here changes the run: the
+same session as `footlab run`, observed after each tick.
 
 Capture point (Pratt et al. 2006; the divergent component of the LIPM): ξ = c + ċ/ω, ω = sqrt(g / h), with c and
 ċ the CoM position and velocity in the world and h the CoM height above the stance TCP. Offsets are expressed in
