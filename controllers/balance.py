@@ -35,8 +35,8 @@ PARAMS = [
     Param("balance.d_height", 300.0, 100.0, 600.0, "N s/m", "", "Balance control (original design)", SECTION,
           "CoM height rate feedback on the desired normal force (same condition)"),
     Param("balance.torque_load_cap", 1.0, 0.0, 1.0, "1", "", "distribution", SECTION,
-          "foot torques = desired CoP offset x min(measured, desired) normal force; off: x desired (the paper's "
-          "distribution)", kind="bool"),
+          "foot torques = desired CoP offset x measured normal force, clipped to the sole x desired normal force; "
+          "off: offset x desired normal force (the paper's distribution)", kind="bool"),
     Param("balance.cop_margin", 0.02, 0.0, 0.04, "m", "", "distribution", SECTION,
           "distance kept between a foot's desired CoP and the sole edge"),
 ]
@@ -136,24 +136,28 @@ def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: 
     return r0, r1, pdx, pdy, min(max(ox, -lx), lx), min(max(oy, -ly), ly)
 
 
-def foot_torque_loads(p: dict, fz_meas_l: float, fz_meas_r: float, fz_d_l: float, fz_d_r: float
-                      ) -> tuple[float, float]:
-    """The normal forces that scale each foot's torques of λ_f,d, T_x = r_y F, T_y = −r_x F (r the CoP offset of
-    `distribute_scalars`).
+def foot_torques(p: dict, rx: float, ry: float, fz_meas: float, fz_d: float, sole_half: tuple[float, float]
+                 ) -> tuple[float, float]:
+    """One foot's torques of λ_f,d about its TCP, (T_x, T_y) in [N m], for the desired CoP offset (rx, ry) [m] of
+    `distribute_scalars`, its measured and desired normal forces [N] and the sole's half sizes [m].
 
-    Off (balance.torque_load_cap = 0): the desired F_z, the paper's distribution (torques follow the relative
-    loads). On (our choice, default): min(measured, desired) F_z, floored at 0. The two differ only where the
-    foot does not carry its desired load:
-    - a foot still in the air (a late contact: measured ≈ 0) gets no torque demand, so the tilt loop (8) does
-      not wind up the foot angle before it lands;
-    - a foot that carries more than asked (an early contact, whose desired load is F_z,ec = 30 N) is asked for
-      r × F_z,d, a wrench whose CoP r lies on the sole.
-
-    Why not the measured load alone (this module's first choice): with the early contact's 30 N demand, torques
-    of r × F_z,measured ask for a CoP T/F_z,d of metres. On a one-pad contact the coupling terms of V_f (1A)
-    turn that into tilt rates of ~10 rad/s: on step_off 1 cm (ref) the left foot's tilt hit its 0.25 limit on
-    both axes 30 ms after its early contact, the pad load rose to 2.8 kN and both feet left the ground.
-    (tests/test_lola_scenarios.py::test_an_early_contact_on_one_pad_does_not_wind_the_foot_tilt_up.)"""
-    if p["balance.torque_load_cap"]:
-        return max(min(fz_meas_l, fz_d_l), 0.0), max(min(fz_meas_r, fz_d_r), 0.0)
-    return fz_d_l, fz_d_r
+    Off (balance.torque_load_cap = 0): T = (r_y F_z,d, −r_x F_z,d), the paper's distribution (torques follow
+    the relative loads). On (our choice, default): the same CoP offset times the *measured* F_z (floored at 0),
+    so the force loop (8) puts the measured CoP at r whatever the load, then clipped to |T_x| <= a_y F_z,d,
+    |T_y| <= a_x F_z,d (a: sole half sizes): the desired wrench [T, F_z,d] keeps its CoP T / F_z,d on the sole.
+    - A foot still in the air (a late contact: measured ≈ 0) gets no torque demand, so the tilt loop does not
+      wind up the foot angle before it lands.
+    - A stance foot carrying more than planned keeps its full CoP authority (a 0.4 m/s push is walked off with
+      the CoM-acceleration method off; with min(measured, desired) F_z it was not).
+    - An early-contact foot, whose desired load is F_z,ec = 30 N, is asked for at most 30 N times the sole: with
+      the measured load alone the demand put the CoP metres off the sole, and on a one-pad contact the coupling
+      terms of V_f (1A) turned that into tilt rates of ~10 rad/s (step_off 1 cm, ref: the left foot's tilt hit
+      its 0.25 limit on both axes 30 ms after its early contact, the pad load rose to 2.8 kN and both feet left
+      the ground). tests/test_lola_scenarios.py::test_an_early_contact_on_one_pad_does_not_wind_the_foot_tilt_up.
+    """
+    if not p["balance.torque_load_cap"]:
+        return ry * fz_d, -rx * fz_d
+    f = fz_meas if fz_meas > 0.0 else 0.0
+    cx, cy = sole_half[1] * abs(fz_d), sole_half[0] * abs(fz_d)
+    tx, ty = ry * f, -rx * f
+    return min(max(tx, -cx), cx), min(max(ty, -cy), cy)

@@ -14,7 +14,7 @@ from typing import Iterable
 import numpy as np
 
 from controllers import balance, hybrid_control, walking_pattern
-from controllers.balance import (balance_torque_scalars, distribute, distribute_scalars, foot_torque_loads,
+from controllers.balance import (balance_torque_scalars, distribute, distribute_scalars, foot_torques,
                                  height_force)
 from controllers.com_acceleration import ComAcceleration
 from controllers.contact_model import PadLayout, v_full
@@ -293,8 +293,10 @@ class LolaController:
                                                       x1, y1, rho[0], rho[1], contact_plan[0] and contact_plan[1],
                                                       self.sole_half)
         Fz0, Fz1 = r0 * Fz_mod, r1 * Fz_mod
-        f0, f1 = foot_torque_loads(p, lam_rows[0][2], lam_rows[1][2], Fz0, Fz1)
-        lam_d = np.array([[ry * f0, -rx * f0, Fz0], [ry * f1, -rx * f1, Fz1]])
+        sole = self.sole_half
+        tx0, ty0 = foot_torques(p, rx, ry, lam_rows[0][2], Fz0, sole)
+        tx1, ty1 = foot_torques(p, rx, ry, lam_rows[1][2], Fz1, sole)
+        lam_d = np.array([[tx0, ty0, Fz0], [tx1, ty1, Fz1]])
         rho_d, cop_desired = np.array([r0, r1]), np.array([pdx, pdy])
         # The plan's own share of λ_f,d (no feedback), differentiated for λ̇_f,d in (8): precomputed, or
         # online while an early contact modifies the loads.

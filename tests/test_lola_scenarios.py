@@ -265,13 +265,13 @@ def _early_contact_landing(sets: dict) -> tuple[list, float]:
 
 
 def test_an_early_contact_on_one_pad_does_not_wind_the_foot_tilt_up():
-    """balance.foot_torque_loads (default: torques from min(measured, desired) load). After the 1 cm step-off
-    the left foot, tilted with the torso, meets the floor early (~8.74 s) on one front pad and its desired load
-    drops to F_z,ec = 30 N. Every tick's desired wrench must put its CoP on the sole (|T_d| / F_z,d within the
-    pads' box), and the left foot's tilt must stay clear of its limit through that landing, with the pad load
-    under 2 x body weight. With torques from the measured load (the first choice) the CoP demand was metres
-    off the sole, the tilt hit 0.25 on both axes within 30 ms, the load reached 2.8 kN and the robot left the
-    ground."""
+    """balance.foot_torques (default: the measured-load torques clipped to the sole times the desired load).
+    After the 1 cm step-off the left foot, tilted with the torso, meets the floor early (~8.74 s) on one front
+    pad and its desired load drops to F_z,ec = 30 N. Every tick's desired wrench must put its CoP on the sole
+    (|T_d| / F_z,d within the pads' box), and the left foot's tilt must stay clear of its limit through that
+    landing, with the pad load under 2 x body weight (measured: tilt 0.024, 395 N). With unclipped
+    measured-load torques (the first choice) the CoP demand was metres off the sole, the tilt hit 0.25 on both
+    axes within 30 ms, the load reached 2.6-2.8 kN and the robot left the ground."""
     rows, max_tilt = _early_contact_landing({})
     half_x, half_y = 0.11, 0.065  # pads' box: x ±(0.085 + 0.025), y ±(0.045 + 0.02)
     for t, lam_d, _, _ in rows:
