@@ -61,6 +61,20 @@ def board_missed(result: dict | None) -> bool:
                 and result["board_foot"] not in (result.get("board_touched_by") or []))
 
 
+PEAK_PROMINENCE_BODY_WEIGHT = 0.1  # a force peak counts if it stands out by 10 % of body weight (~59 N)
+
+
+def count_force_peaks(fz: np.ndarray, weight_n: float) -> int:
+    """Distinct peaks of a foot's F_z series [N] (Fig. 8: a bouncing foot shows a second peak): local maxima
+    whose prominence is at least PEAK_PROMINENCE_BODY_WEIGHT x the robot's weight `weight_n` [N].
+
+    The threshold is absolute. It was 25 % of the window's own maximum, which made the count depend on what else
+    the window held: a ref impact spike of 960 N hid a 360 N re-contact after a 200 ms flight (1 peak), while
+    the planned load build-up at the end of new's window let 200 N bursts count (2)."""
+    peaks, _ = find_peaks(np.asarray(fz, dtype=float), prominence=PEAK_PROMINENCE_BODY_WEIGHT * float(weight_n))
+    return int(len(peaks))
+
+
 class ImpactTracker:
     """Per-tick time series and the paper's metrics around the impact of the foot that meets the board.
 
@@ -176,8 +190,7 @@ class ImpactTracker:
                 dev = incl[w, a] - incl[i0, a]
                 out[key] = float(np.abs(dev).max())
             fz = self.fz[self.window(self.t_impact, 0.3), self.foot]
-            peaks, _ = find_peaks(fz, prominence=max(0.25 * float(fz.max()), 20.0))
-            out["force_peaks_after_impact"] = int(len(peaks))
+            out["force_peaks_after_impact"] = count_force_peaks(fz, self.s.controller.kin.mass * 9.81)
         return out
 
     def series(self) -> dict[str, np.ndarray]:

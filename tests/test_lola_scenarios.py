@@ -282,3 +282,25 @@ def test_an_early_contact_on_one_pad_does_not_wind_the_foot_tilt_up():
     landing = [(lam, dw) for t, _, lam, dw in rows if 8.7 <= t <= 8.9]
     assert max(abs(float(dw[0][i])) for _, dw in landing for i in (0, 1)) < 0.6 * max_tilt
     assert max(float(lam[0][2]) for lam, _ in landing) < 2 * 62 * 9.81
+
+
+def test_force_peaks_count_a_bounce_whatever_else_the_window_holds():
+    """count_force_peaks (Fig. 8's bouncing): an absolute prominence of 10 % of body weight. Synthetic 1 kHz
+    series over 0.3 s: a lone impact spike followed by the planned load build-up is 1 peak; a 960 N spike with a
+    300 N re-contact on its tail is 2 (the old 25 %-of-maximum rule called it 1); ±20 N chatter is no peak."""
+    from app.scenarios_lola import count_force_peaks
+
+    t = np.arange(0.0, 0.3, 0.001)
+    w = 60.0 * 9.81
+
+    def bump(t0, width, height):
+        return height * np.exp(-0.5 * ((t - t0) / width) ** 2)
+
+    ramp = np.clip((t - 0.2) / 0.1, 0.0, 1.0) * 550.0  # planned load build-up, rising to the window end
+    assert count_force_peaks(bump(0.04, 0.012, 960.0) + ramp, w) == 1
+    bounce = bump(0.04, 0.03, 960.0) + bump(0.12, 0.01, 300.0)  # the re-contact on the spike's tail
+    assert count_force_peaks(bounce, w) == 2
+    from scipy.signal import find_peaks
+    assert len(find_peaks(bounce, prominence=0.25 * bounce.max())[0]) == 1  # the old rule
+    chatter = 300.0 + 20.0 * np.sin(2 * np.pi * 40.0 * t)  # 40 N peak to trough
+    assert count_force_peaks(chatter, w) == 0
