@@ -111,7 +111,18 @@ def button(page, name: str) -> None:
 
 
 def tab(page, name: str) -> None:
-    click(page.get_by_role("tab", name=name))
+    """Select the tab `name`, until it reports itself selected: like a folder title (see `folder`), a click
+    that lands while the page is still laying out can be lost (seen once in a full local run: the Gains tab
+    stayed unselected and its Presets folder hidden for 60 s), so the click is repeated up to three times."""
+    t = page.get_by_role("tab", name=name)
+    for _ in range(3):
+        click(t)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:
+            if t.get_attribute("aria-selected") == "true":
+                return
+            time.sleep(0.1)
+    assert t.get_attribute("aria-selected") == "true", f"tab {name!r} not selected after three clicks"
 
 
 def folder(page, title: str, child=None) -> None:
