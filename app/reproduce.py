@@ -7,7 +7,10 @@ direction matches, and the bar of issue 3 with pass/miss), `DIR/results.json` (e
 PNG figures in the spirit of the paper's Figs 4, 5, 7, 8, 12, 13, 14, 16 and 17, ref and new on the same axes.
 
 Runs (job key: scenario, variant, --set):
-    flat/ref                     flat ground, all methods off
+    flat/ref                     flat ground, all methods off (the reference of early_contact and uneven)
+    flat/ref_as_{heel_only,toe_only,step_down}
+                                 flat ground with the method switches of that experiment's reference: every
+                                 reference must walk flat (issue 3), not only the all-off one
     early_contact/{ref,new}      Figs 4-8, 4 cm board
     heel_only/{ref,new}          Figs 11-14
     step_down_4cm/{ref,new}      Fig. 16, board.height=0.04
@@ -73,6 +76,26 @@ class Job:
 
 
 STEP_OFF_CM = (1, 2)  # heights of the diagnostic step_off rows [cm]
+PAPER_SCENARIOS = ("early_contact", "heel_only", "toe_only", "step_down", "uneven")
+
+
+def reference_switch_sets(available: dict) -> dict[str, dict[str, str]]:
+    """The distinct method-switch sets of the paper experiments' `ref` variants other than all-off (which
+    `flat/ref` already walks), keyed by the first experiment that uses each: {"heel_only": {...}, ...}, the
+    values as --set strings."""
+    from app.scenarios import ALL_METHODS_OFF
+
+    out: dict[str, dict[str, str]] = {}
+    seen = [dict(ALL_METHODS_OFF)]
+    for name in PAPER_SCENARIOS:
+        sc = available.get(name)
+        if sc is None:
+            continue
+        sw = {k: float(v) for k, v in sc.variants["ref"].items() if k in ALL_METHODS_OFF}
+        if sw not in seen:
+            seen.append(sw)
+            out[name] = {k: f"{v:g}" for k, v in sw.items()}
+    return out
 STEP_DOWN_LADDER_CM = (1, 2, 3, 4, 6)  # board heights of the step_down ladder row [cm]; 4 and 6 are the Fig. 16 runs
 
 
@@ -86,6 +109,9 @@ def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | N
     q = {**(QUICK_SETS if quick else {}), **(sets or {})}
     jobs = [Job("uneven/ref", "uneven", "ref", q), Job("uneven/new", "uneven", "new", q),
             Job("flat/ref", "flat", "ref", q)]
+    if "flat" in available:
+        jobs += [Job(f"flat/ref_as_{name}", "flat", "ref", {**sw, **q})
+                 for name, sw in reference_switch_sets(available).items()]
     if "impact_sweep" in available:
         jobs = [Job(f"impact_sweep/{v}", "impact_sweep", v, dict(q), quick=quick) for v in ("ref", "new")] + jobs
     for v in ("ref", "new"):
@@ -471,9 +497,13 @@ def build_rows(runs: dict) -> list[dict]:
                          None, "", {"ref_fell": _fell(r), "new_fell": _fell(n)}))
 
     fl = _res(runs, "flat/ref")
-    ok = None if fl is None else fl.get("status") != "fell"
-    rows.append(_row("flat_ref", "flat: the reference (all methods off) walks flat ground", "walks", "—",
-                     _outcome(fl), "—", None, "ref walks without falling", ok, "", {"ref_fell": _fell(fl)}))
+    extra = sorted(k for k in runs if k.startswith("flat/ref_as_"))
+    flats = [("all methods off", fl)] + [(f"{k[len('flat/ref_as_'):]}'s ref switches", _res(runs, k)) for k in extra]
+    ok = None if fl is None else all(r is not None and r.get("status") != "fell" for _, r in flats)
+    ours = "; ".join(f"{label}: {_outcome(r)}" for label, r in flats) if extra else _outcome(fl)
+    rows.append(_row("flat_ref", "flat: every experiment's reference (its method switches) walks flat ground",
+                     "walks", "—", ours, "—", None, "every ref walks without falling", ok, "",
+                     {"ref_fell": _fell(fl), **{k: _fell(_res(runs, k)) for k in extra}}))
 
     for row in rows:  # a run that raised: say so on every row that uses it
         errs = [f"{k}: {runs[k]['error']}" for k in runs

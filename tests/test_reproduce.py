@@ -302,3 +302,33 @@ def test_cli_refuses_a_bad_set_before_running(capsys):
         assert main(["reproduce", "--set", bad, "--out", "/nonexistent/never-written"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("footlab: error: reproduce:") and why in err[0]
+
+
+def test_every_reference_walks_flat_with_its_own_method_switches():
+    """Issue 3: "every ref walks flat". Besides all-off (early_contact's and uneven's ref), reproduce walks flat
+    ground with heel_only's ref switches (early contact only) and toe_only's (early contact + partial footholds;
+    step_down's ref is the same set); one of them falling is a miss of the flat row, named in our ref column."""
+    from app import scenarios
+
+    sets = rp.reference_switch_sets(scenarios.SCENARIOS)
+    assert set(sets) == {"heel_only", "toe_only"}
+    assert sets["heel_only"] == {"early_contact.enabled": "1", "partial.enabled": "0", "com_accel.enabled": "0"}
+    assert sets["toe_only"] == {"early_contact.enabled": "1", "partial.enabled": "1", "com_accel.enabled": "0"}
+    jobs = {j.key: j for j in rp.plan_jobs(sets={"balance.kp_x": "1600"})}
+    j = jobs["flat/ref_as_toe_only"]
+    assert (j.scenario, j.variant) == ("flat", "ref")
+    assert j.sets == {**sets["toe_only"], "balance.kp_x": "1600"}
+    from app.runner import LolaSession
+
+    s = LolaSession("flat", "ref", j.sets, duration=0.01)
+    assert (s.params["early_contact.enabled"], s.params["partial.enabled"], s.params["com_accel.enabled"]) == (1, 1, 0)
+
+    runs = paper_like_runs()
+    runs["flat/ref_as_heel_only"] = fake_run("flat/ref", series=False)
+    runs["flat/ref_as_toe_only"] = fake_run("flat/ref", fall=6.2, series=False)
+    row = {r["id"]: r for r in rp.build_rows(runs)}["flat_ref"]
+    assert row["result"] == "miss"
+    assert "toe_only's ref switches: falls at t = 6.200 s" in row["ours_ref"]
+    assert "heel_only's ref switches: walks on" in row["ours_ref"]
+    del runs["flat/ref_as_toe_only"]
+    assert {r["id"]: r for r in rp.build_rows(runs)}["flat_ref"]["result"] == "pass"
