@@ -357,7 +357,12 @@ class LolaController:
         yet down after an unplanned step-down. The trailing foot then carries the robot on its toe, behind the
         CoM, and its ground force pitches the robot forward (step_off 1 cm: +18 to +45 N m about the CoM for
         ~120 ms, +11 deg/s at lift-off), which a push of the same CoM speed does not do. The paper keeps the
-        original step timing for early contacts ("Early contacts") and says nothing of late ones."""
+        original step timing for early contacts ("Early contacts") and says nothing of late ones.
+
+        Limit: the held sample is the touchdown's, where the leading foot's b_f (ramping up after the planned
+        touchdown) is still ~0, so that foot waits position-controlled and does not search for lower ground;
+        it helps for step-downs of a few cm (walks 1-4 cm), not 6 cm (step_down 6 cm, new: 133 ms held,
+        b_f = 0 throughout, loaded only after the hold)."""
         pat = self.pattern
         c = pat.contact[k]
         if not (c[0] and c[1]):
