@@ -361,7 +361,7 @@ class LolaController:
 
         Limit: the held sample is the touchdown's, where the leading foot's b_f (ramping up after the planned
         touchdown) is still ~0, so that foot waits position-controlled and does not search for lower ground;
-        it helps for step-downs of a few cm (walks 1-4 cm), not 6 cm (step_down 6 cm, new: 133 ms held,
+        it helps for a few cm (ref walks step_off 1-2 cm and step_down 2-4 cm), not 6 cm (new: 133 ms held,
         b_f = 0 throughout, loaded only after the hold)."""
         pat = self.pattern
         c = pat.contact[k]
