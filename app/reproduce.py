@@ -21,6 +21,9 @@ Runs (job key: scenario, variant, --set):
     uneven/{ref,new}             Fig. 1
     impact_sweep/{ref,new}       "up to 1.08 m/s", only if the scenario is registered (its custom_run)
 
+Every run carries an `app.trace.FallDiagnosis` observer; the Runs table gives, for a run that fell, its last
+late contact and its last foot modification at a kinematic limit (`footlab trace` has the whole story).
+
 Only the public session API is used: `LolaSession(...)`, `.run()`, `.tracker.series()`, `.observers`, and
 `controller.signals` / `pattern` read by an observer for the series the tracker does not keep (Figs 4, 5).
 Exit code 0 when every run finished (a missed bar is a result, not an error), 1 when a run raised.
@@ -174,7 +177,7 @@ def run_job(job: Job, queue=None) -> dict:
     """Run one job (in a worker process); never raises: errors come back in "error"."""
     t0 = time.perf_counter()
     out = {"key": job.key, "scenario": job.scenario, "variant": job.variant, "sets": dict(job.sets),
-           "result": None, "series": None, "error": None, "wall_s": None}
+           "result": None, "series": None, "error": None, "wall_s": None, "why": []}
     try:
         from app import scenarios
 
@@ -185,8 +188,11 @@ def run_job(job: Job, queue=None) -> dict:
             out["result"] = sc.custom_run(job.variant, dict(job.sets), 0, job.duration, **_sweep_kwargs(sc, job))
         else:
             from app.runner import LolaSession
+            from app.trace import FallDiagnosis
 
             session = LolaSession(sc, job.variant, dict(job.sets), seed=0, duration=job.duration)
+            diag = FallDiagnosis(session)  # the late contacts and limit episodes, for the Runs table
+            session.observers.append(diag)
             rec = None
             if job.extras:
                 rec = _EcRecorder(session)
@@ -194,6 +200,7 @@ def run_job(job: Job, queue=None) -> dict:
             dur = session.duration
             progress = (lambda t: queue.put((job.key, min(1.0, t / dur)))) if queue is not None else None
             out["result"] = session.run(progress=progress)
+            out["why"] = why_lines(diag, out["result"])
             if session.tracker is not None:
                 out["series"] = session.tracker.series()
                 if rec is not None:
@@ -202,6 +209,15 @@ def run_job(job: Job, queue=None) -> dict:
         out["error"] = f"{type(e).__name__}: {e}"
     out["wall_s"] = round(time.perf_counter() - t0, 2)
     return out
+
+
+def why_lines(diag, result: dict) -> list[str]:
+    """For a run that fell: the trace diagnosis lines that say why in one glance (the last late contact, the
+    last foot modification at its kinematic limit); `footlab trace` gives the whole table. [] otherwise."""
+    if result.get("status") != "fell" or result.get("fall_time_s") is None:
+        return []
+    lines = diag.summary(float(result["fall_time_s"]), True, last=1)
+    return [ln for ln in lines if ln.startswith("late contact") or " modification at its limit " in ln]
 
 
 def run_all(jobs: list[Job], workers: int = WORKERS, show_progress: bool = True) -> dict[str, dict]:
@@ -577,14 +593,16 @@ def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False
     if notes:
         lines += ["", "Notes:", ""] + notes
     if runs:
-        lines += ["", "Runs:", "", "| run | --set | status | fall t [s] | steps | wall [s] |", "|---|---|---|---|---|---|"]
+        lines += ["", "Runs (why: `footlab trace` diagnosis of a fall, in short):", "",
+                  "| run | --set | status | fall t [s] | steps | wall [s] | why |", "|---|---|---|---|---|---|---|"]
         for k, o in runs.items():
             res = o.get("result") or {}
             sets = " ".join(f"{a}={b}" for a, b in (o.get("sets") or {}).items()) or "—"
             status = "error: " + o["error"] if o.get("error") else res.get("status", "done")
             ft = res.get("fall_time_s")
+            why = "; ".join(o.get("why") or []) or "—"
             lines.append(f"| {k} | {_cell(sets)} | {_cell(status)} | {'—' if ft is None else f'{ft:.3f}'} | "
-                         f"{res.get('steps', '—')} | {o.get('wall_s', '—')} |")
+                         f"{res.get('steps', '—')} | {o.get('wall_s', '—')} | {_cell(why)} |")
     return "\n".join(lines) + "\n"
 
 

@@ -332,3 +332,28 @@ def test_every_reference_walks_flat_with_its_own_method_switches():
     assert "heel_only's ref switches: walks on" in row["ours_ref"]
     del runs["flat/ref_as_toe_only"]
     assert {r["id"]: r for r in rp.build_rows(runs)}["flat_ref"]["result"] == "pass"
+
+
+def test_the_runs_table_says_why_a_run_fell():
+    """run_job attaches a FallDiagnosis; a fallen run keeps its last late contact and its last foot
+    modification at a kinematic limit (the lift-off and saturation lines are left to `footlab trace`), and the
+    Runs table shows them; a run that walks has none."""
+    class _Diag:
+        def summary(self, t_end, fell, last=None):
+            assert (t_end, fell, last) == (9.4, True, 1)
+            return ["late contact: right foot, planned touchdown t=8.040 s, carried 100 N only 155 ms later",
+                    "early contact detected: left foot at t=8.735 s, F_z 100 N",
+                    "last 0.5 s before the fall: stance-foot torque demand at the sole limit 100 % (roll)",
+                    "left foot tilt modification at its limit (hybrid.max_tilt 0.25) from t=8.821 s for 30 ms",
+                    "lift-off of the left foot at t=8.200 s: CoM 0.78 m/s"]
+
+    why = rp.why_lines(_Diag(), {"status": "fell", "fall_time_s": 9.4})
+    assert [w[:12] for w in why] == ["late contact", "left foot ti"]
+    assert rp.why_lines(_Diag(), {"status": "ok", "fall_time_s": None}) == []
+    out = rp.run_job(rp.Job("step_off_1cm/ref", "step_off", "ref", {"platform.height": "0.01"}))
+    assert out["error"] is None and out["result"]["status"] == "fell"
+    assert out["why"] and out["why"][0].startswith("late contact: right foot")
+    runs = paper_like_runs()
+    runs["step_off_1cm/ref"] = out
+    md = rp.format_table(rp.build_rows(runs), runs)
+    assert "| why |" in md and "late contact: right foot" in md

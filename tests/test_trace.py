@@ -68,7 +68,7 @@ def test_workbench_sessions_carry_the_fall_diagnosis():
     r = s.run()
     assert r["status"] == "fell"
     lines = s.diagnosis.summary(s.t, True, last=1)
-    assert lines[0].startswith("late contact:") and "sole limit" in lines[-2]
+    assert lines[0].startswith("late contact:") and any("sole limit" in ln for ln in lines[1:-1])
     assert lines[-1].startswith("lift-off of the") and "capture point" in lines[-1]
     assert len([x for x in lines if x.startswith("late contact")]) == 1
     n_late = len(s.diagnosis.late_contacts())
