@@ -79,6 +79,7 @@ class Job:
 
 
 STEP_OFF_CM = (1, 2)  # heights of the diagnostic step_off rows [cm]
+STEP_DOWN_LADDER_CM = (1, 2, 3, 4, 6)  # board heights of the step_down ladder row [cm]; 4 and 6 are the Fig. 16 runs
 PAPER_SCENARIOS = ("early_contact", "heel_only", "toe_only", "step_down", "uneven")
 
 
@@ -99,7 +100,6 @@ def reference_switch_sets(available: dict) -> dict[str, dict[str, str]]:
             seen.append(sw)
             out[name] = {k: f"{v:g}" for k, v in sw.items()}
     return out
-STEP_DOWN_LADDER_CM = (1, 2, 3, 4, 6)  # board heights of the step_down ladder row [cm]; 4 and 6 are the Fig. 16 runs
 
 
 def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | None = None) -> list[Job]:
@@ -212,12 +212,9 @@ def run_job(job: Job, queue=None) -> dict:
 
 
 def why_lines(diag, result: dict) -> list[str]:
-    """For a run that fell: the trace diagnosis lines that say why in one glance (the last late contact, the
-    last foot modification at its kinematic limit); `footlab trace` gives the whole table. [] otherwise."""
-    if result.get("status") != "fell" or result.get("fall_time_s") is None:
-        return []
-    lines = diag.summary(float(result["fall_time_s"]), True, last=1)
-    return [ln for ln in lines if ln.startswith("late contact") or " modification at its limit " in ln]
+    """For a run that fell: `FallDiagnosis.causes` (the last late contact, the last foot modification at its
+    kinematic limit); `footlab trace` gives the whole table. [] otherwise."""
+    return diag.causes() if result.get("status") == "fell" else []
 
 
 def run_all(jobs: list[Job], workers: int = WORKERS, show_progress: bool = True) -> dict[str, dict]:

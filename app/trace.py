@@ -173,7 +173,7 @@ class TraceResult:
     """the run was stopped at the window end, before the scenario's end"""
     liftoffs: list[dict] = field(default_factory=list)
     limits: list[dict] = field(default_factory=list)
-    """episodes of a foot's Δw at its kinematic limit (`FallDiagnosis.limit_episodes`)"""
+    """episodes of a foot's Δw at its kinematic limit (`FallDiagnosis.limits`)"""
 
     def diagnosis(self) -> list[str]:
         r = self.result
@@ -277,23 +277,20 @@ class FallDiagnosis:
         wound up by an infeasible wrench demand, a foot that cannot reach the ground). One tick at the limit
         opens an episode; the first tick off it closes it."""
         lim_t, lim_z = float(p["hybrid.max_tilt"]), float(p["hybrid.max_dz"])
-        for f in range(2):
-            row = dw[f]
-            for what, param, lim, at in (
-                    ("tilt", "hybrid.max_tilt", lim_t, max(abs(float(row[0])), abs(float(row[1]))) >= lim_t - 1e-12),
-                    ("height", "hybrid.max_dz", lim_z, abs(float(row[2])) >= lim_z - 1e-12)):
+        for f, (sx, sy, dz) in enumerate(dw.tolist()):  # one tolist: this runs every tick, live too
+            for what, param, lim, at in (("tilt", "hybrid.max_tilt", lim_t, max(abs(sx), abs(sy)) >= lim_t - 1e-12),
+                                         ("height", "hybrid.max_dz", lim_z, abs(dz) >= lim_z - 1e-12)):
                 key = (f, what)
                 ep = self._open.get(key)
-                if at and ep is None:
+                if ep is not None:
+                    ep["duration_s"] = t - ep["t_start"]
+                    if not at:
+                        del self._open[key]
+                elif at:
                     ep = {"foot": "left" if f == 0 else "right", "what": what, "param": param, "limit": lim,
                           "t_start": t, "duration_s": 0.0}
                     self._open[key] = ep
                     self.limits.append(ep)
-                elif at:
-                    ep["duration_s"] = t - ep["t_start"]
-                elif ep is not None:
-                    ep["duration_s"] = t - ep["t_start"]
-                    del self._open[key]
 
     def _liftoff_figures(self, s, t: float, k: int, lam, incl_rate) -> None:
         """At each planned lift-off (k: the controller's plan sample): measured and planned CoM speed and capture
@@ -368,6 +365,11 @@ class FallDiagnosis:
             return {}
         return {"tx": float(np.mean([x[1] for x in recent])), "ty": float(np.mean([x[2] for x in recent])),
                 "min_pads": int(min(x[3] for x in recent))}
+
+    def causes(self) -> list[str]:
+        """The two lines that say why a run fell at a glance: its latest late contact and its latest foot
+        modification at a kinematic limit (either may be missing)."""
+        return _summary_lines(self.late_contacts()[-1:], [], {}) + _limit_lines(self.limits[-1:])
 
     def summary(self, t_end: float, fell: bool, last: int | None = None) -> list[str]:
         """Diagnosis lines: late contacts, early contacts and (after a fall) the saturation figures and the last

@@ -335,17 +335,13 @@ def test_every_reference_walks_flat_with_its_own_method_switches():
 
 
 def test_the_runs_table_says_why_a_run_fell():
-    """run_job attaches a FallDiagnosis; a fallen run keeps its last late contact and its last foot
-    modification at a kinematic limit (the lift-off and saturation lines are left to `footlab trace`), and the
+    """run_job attaches a FallDiagnosis; a fallen run keeps its `causes()` (the last late contact and the last foot
+    modification at a kinematic limit: the lift-off and saturation lines are left to `footlab trace`), and the
     Runs table shows them; a run that walks has none."""
     class _Diag:
-        def summary(self, t_end, fell, last=None):
-            assert (t_end, fell, last) == (9.4, True, 1)
+        def causes(self):
             return ["late contact: right foot, planned touchdown t=8.040 s, carried 100 N only 155 ms later",
-                    "early contact detected: left foot at t=8.735 s, F_z 100 N",
-                    "last 0.5 s before the fall: stance-foot torque demand at the sole limit 100 % (roll)",
-                    "left foot tilt modification at its limit (hybrid.max_tilt 0.25) from t=8.821 s for 30 ms",
-                    "lift-off of the left foot at t=8.200 s: CoM 0.78 m/s"]
+                    "left foot tilt modification at its limit (hybrid.max_tilt 0.25) from t=8.821 s for 30 ms"]
 
     why = rp.why_lines(_Diag(), {"status": "fell", "fall_time_s": 9.4})
     assert [w[:12] for w in why] == ["late contact", "left foot ti"]

@@ -69,6 +69,9 @@ def test_workbench_sessions_carry_the_fall_diagnosis():
     assert r["status"] == "fell"
     lines = s.diagnosis.summary(s.t, True, last=1)
     assert lines[0].startswith("late contact:") and any("sole limit" in ln for ln in lines[1:-1])
+    # causes(): the summary's late-contact and limit lines only (what reproduce's Runs table shows)
+    assert s.diagnosis.causes() == [ln for ln in lines
+                                    if ln.startswith("late contact") or " modification at its limit " in ln]
     assert lines[-1].startswith("lift-off of the") and "capture point" in lines[-1]
     assert len([x for x in lines if x.startswith("late contact")]) == 1
     n_late = len(s.diagnosis.late_contacts())
