@@ -28,6 +28,7 @@ from scipy.signal import find_peaks
 from app.scenarios import ALL_METHODS_OFF, ALL_METHODS_ON, Scenario, board_under_step, register
 from app.sim import PerModel
 from controllers.params import Param
+from controllers.walking_pattern import GRAVITY
 from models.terrain import Board, Terrain
 
 SEC = "Scenario"
@@ -190,7 +191,7 @@ class ImpactTracker:
                 dev = incl[w, a] - incl[i0, a]
                 out[key] = float(np.abs(dev).max())
             fz = self.fz[self.window(self.t_impact, 0.3), self.foot]
-            out["force_peaks_after_impact"] = count_force_peaks(fz, self.s.controller.kin.mass * 9.81)
+            out["force_peaks_after_impact"] = count_force_peaks(fz, self.s.controller.kin.mass * GRAVITY)
         return out
 
     def series(self) -> dict[str, np.ndarray]:
