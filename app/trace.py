@@ -80,6 +80,14 @@ class GroundTruth:
         self._mj.mj_subtreeVel(self.sim.model, d)
         return d.subtree_com[torso].copy(), d.subtree_linvel[torso].copy()
 
+    def _momentum_in_foot_frame(self, f: int) -> tuple[float, float]:
+        """`angular_momentum` from the subtree values as they stand (mj_subtreeVel already called this tick)."""
+        torso, _ = self._lookup()
+        L = self.sim.data.subtree_angmom[torso]  # world frame, about the subtree's CoM (the whole robot)
+        _, yaw = self.foot(f)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        return -sy * float(L[0]) + cy * float(L[1]), cy * float(L[0]) + sy * float(L[1])
+
     def foot(self, f: int) -> tuple[np.ndarray, float]:
         """TCP position and heading (yaw) of foot f."""
         _, tcp = self._lookup()
@@ -91,19 +99,20 @@ class GroundTruth:
         """The robot's angular momentum about its CoM [N m s] in foot f's heading frame: (pitch, + forward; roll,
         + right), the signs of the IMU rates. A push through the CoM leaves it unchanged; a ground force whose line
         misses the CoM (the trailing toe carrying the robot behind it) changes it."""
-        torso, _ = self._lookup()
-        d = self.sim.data
-        self._mj.mj_subtreeVel(self.sim.model, d)
-        L = d.subtree_angmom[torso]  # world frame, about the subtree's CoM (the torso's subtree: the whole robot)
-        _, yaw = self.foot(f)
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        return -sy * float(L[0]) + cy * float(L[1]), cy * float(L[0]) + sy * float(L[1])
+        self._mj.mj_subtreeVel(self.sim.model, self.sim.data)
+        return self._momentum_in_foot_frame(f)
 
     def capture(self, f: int) -> tuple[np.ndarray, float]:
         """(capture point offset from foot f's TCP [forward, left] [m], forward CoM speed in that foot's frame)."""
         com, vel = self.com()
         tcp, yaw = self.foot(f)
         return capture_offset(com, vel, tcp, yaw), math.cos(yaw) * vel[0] + math.sin(yaw) * vel[1]
+
+    def capture_and_momentum(self, f: int) -> tuple[np.ndarray, float, float, float]:
+        """`capture` and `angular_momentum` of foot f at the same instant, with one mj_subtreeVel:
+        (offset [m], forward speed [m/s], L pitch, L roll [N m s])."""
+        cp, v = self.capture(f)
+        return (cp, v, *self._momentum_in_foot_frame(f))
 
 
 def planned_capture(pattern, k: int, f: int) -> tuple[np.ndarray, float]:
@@ -266,9 +275,8 @@ class FallDiagnosis:
             if self.truth is not None:
                 k = int(g["k"])
                 f = _stance_foot(self.pattern, k)
-                cp, v = self.truth.capture(f)
+                cp, v, self.L_now, _ = self.truth.capture_and_momentum(f)
                 self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
-                self.L_now = self.truth.angular_momentum(f)[0]
             self.rows.append([col.get(self, g) for col in COLUMNS])
 
     def _track_limits(self, p, t: float, dw) -> None:
@@ -308,9 +316,8 @@ class FallDiagnosis:
                 self._L_touchdown = self.truth.angular_momentum(f)[0]
             if pat.contact[k - 1, f] and not pat.contact[k, f]:
                 stance = 1 - f
-                cp, v = self.truth.capture(stance)
+                cp, v, L_pitch, L_roll = self.truth.capture_and_momentum(stance)
                 cp_plan, v_plan = planned_capture(pat, k, stance)
-                L_pitch, L_roll = self.truth.angular_momentum(stance)
                 self._pending.append({"t": t, "f": f, "foot": "left" if f == 0 else "right",
                                       "stance": "left" if stance == 0 else "right", "v": float(v),
                                       "v_plan": v_plan, "cp": cp.tolist(), "cp_plan": cp_plan.tolist(),

@@ -153,6 +153,8 @@ def test_angular_momentum_against_a_spinning_body():
     assert pitch == pytest.approx(0.5 * -1.5) and roll == pytest.approx(0.3 * 0.2)
     pitch, roll = gt.angular_momentum(0)  # heading 90 deg: forward is +y, lateral (pitch axis) is -x
     assert pitch == pytest.approx(-0.3 * 0.2) and roll == pytest.approx(0.5 * -1.5)
+    cp, v, L_pitch, L_roll = gt.capture_and_momentum(0)  # one mj_subtreeVel for both: the same figures
+    assert (L_pitch, L_roll) == (pitch, roll) and v == gt.capture(0)[1] and np.array_equal(cp, gt.capture(0)[0])
 
 
 def test_late_contacts_under_a_held_plan_start_where_the_plan_reached_the_touchdown():
