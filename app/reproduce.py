@@ -212,9 +212,13 @@ def run_job(job: Job, queue=None) -> dict:
 
 
 def why_lines(diag, result: dict) -> list[str]:
-    """For a run that fell: `FallDiagnosis.causes` (the last late contact, the last foot modification at its
-    kinematic limit); `footlab trace` gives the whole table. [] otherwise."""
-    return diag.causes() if result.get("status") == "fell" else []
+    """For a run that fell: `FallDiagnosis.causes` (the last late contact and the last foot modification at its
+    kinematic limit within two steps of the fall, else the last lift-off's capture point); `footlab trace` gives
+    the whole table. [] otherwise."""
+    if result.get("status") != "fell":
+        return []
+    t = result.get("fall_time_s")
+    return diag.causes(float(t if t is not None else result.get("sim_time_s", 0.0)))
 
 
 def run_all(jobs: list[Job], workers: int = WORKERS, show_progress: bool = True) -> dict[str, dict]:
@@ -481,20 +485,29 @@ def build_rows(runs: dict) -> list[dict]:
         sw_r, sw_n = _res(runs, "impact_sweep/ref"), _res(runs, "impact_sweep/new")
         m_r, m_n = (_num(sw_r, "max_compensated_impact_velocity_mps"),
                     _num(sw_n, "max_compensated_impact_velocity_mps"))
-        def shown(r, m):  # a sweep that ran but where every point fell: "none"
-            return "not run" if r is None else ("none (every point fell)" if m is None else _fmt(m, " m/s"))
+        c_r, c_n = (_num(sw_r, "max_contiguous_compensated_impact_velocity_mps"),
+                    _num(sw_n, "max_contiguous_compensated_impact_velocity_mps"))
 
-        lo_r = None if sw_r is None else (0.0 if m_r is None else m_r)  # none survived ranks below any speed
-        lo_n = None if sw_n is None else (0.0 if m_n is None else m_n)
+        def shown(r, m, c):  # the fastest point that walked, and the bound up to which every point walked
+            if r is None:
+                return "not run"
+            if m is None:
+                return "none (every point fell)"
+            return (f"{_fmt(m, ' m/s')} (fastest that walked); every point walked up to "
+                    + ("none: the slowest fell" if c is None else _fmt(c, " m/s")))
+
+        # Direction on the paper's kind of bound ("up to 1.08 m/s can be compensated"): every slower point walked.
+        lo_r = None if sw_r is None else (0.0 if c_r is None else c_r)  # none survived ranks below any speed
+        lo_n = None if sw_n is None else (0.0 if c_n is None else c_n)
         direction = None if lo_r is None or lo_n is None or lo_r == lo_n else lo_n > lo_r
         note = "; ".join(f"{v} points (impact m/s: status): " + ", ".join(
             f"{'?' if p.get('impact_velocity_mps') is None else format(p['impact_velocity_mps'], '.2f')} "
             f"{p.get('status', '?')}" for p in r["points"])
             for v, r in (("ref", sw_r), ("new", sw_n)) if r and r.get("points"))
         rows.append(_row("impact_sweep", "impact_sweep: largest compensated impact velocity",
-                         "not reported", f"{P['impact_v_max']:.2f} m/s (simulation)", shown(sw_r, m_r),
-                         shown(sw_n, m_n), direction, "report per variant (new > ref expected)", None, note,
-                         {"ref": m_r, "new": m_n}))
+                         "not reported", f"{P['impact_v_max']:.2f} m/s (simulation)", shown(sw_r, m_r, c_r),
+                         shown(sw_n, m_n, c_n), direction, "report per variant (new > ref expected)", None, note,
+                         {"ref": m_r, "new": m_n, "ref_contiguous": c_r, "new_contiguous": c_n}))
     else:
         rows.append(_row("impact_sweep", "impact_sweep: largest compensated impact velocity", "not reported",
                          f"{P['impact_v_max']:.2f} m/s (simulation)", "not run", "not run", None,
@@ -600,6 +613,14 @@ def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False
             why = "; ".join(o.get("why") or []) or "—"
             lines.append(f"| {k} | {_cell(sets)} | {_cell(status)} | {'—' if ft is None else f'{ft:.3f}'} | "
                          f"{res.get('steps', '—')} | {o.get('wall_s', '—')} | {_cell(why)} |")
+            for pt in res.get("points") or []:  # a sweep's runs (impact_sweep): one row each, wall time in the sweep's
+                pset = " ".join(f"{a}={b:g}" if isinstance(b, float) else f"{a}={b}"
+                                for a, b in (pt.get("sets") or {}).items()) or "—"
+                pft = pt.get("fall_time_s")
+                iv = pt.get("impact_velocity_mps")
+                lines.append(f"| {k} @ {'?' if iv is None else f'{iv:.2f}'} m/s | {_cell(pset)} | "
+                             f"{_cell(pt.get('status', '?'))} | {'—' if pft is None else f'{pft:.3f}'} | — | — | "
+                             f"{_cell('; '.join(pt.get('why') or []) or '—')} |")
     return "\n".join(lines) + "\n"
 
 

@@ -336,6 +336,9 @@ register(Scenario(
 SWEEP_SPEEDS = (0.4, 0.6, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4)
 
 
+SWEEP_KEYS = ("pattern.h_step", "pattern.fall_frac", "board.height")  # what `sweep_point` sets
+
+
 def sweep_point(v_target: float, T_ss: float) -> dict[str, float]:
     """Gait and board for an impact at about `v_target` [m/s]: the board top at half the step height, where the
     quintic descent is fastest (peak speed 1.875 h / (f T_ss))."""
@@ -344,29 +347,57 @@ def sweep_point(v_target: float, T_ss: float) -> dict[str, float]:
     return {"pattern.h_step": h, "pattern.fall_frac": f, "board.height": h / 2}
 
 
-def run_impact_sweep(variant: str, sets: dict, seed: int = 0, duration: float | None = None,
-                     speeds: tuple[float, ...] = SWEEP_SPEEDS) -> dict:
-    """One early_contact-style run per impact speed; the largest measured impact speed without a fall."""
-    from app.runner import LolaSession
-
-    sc = SCENARIOS_BY_NAME["impact_sweep"]
-    points = []
+def sweep_sets(variant_sets: dict, speeds: tuple[float, ...] = SWEEP_SPEEDS) -> list[tuple[float, dict]]:
+    """(target speed, the --set values of its run) for every sweep point: the point's gait and board, then the
+    caller's sets (which win). `footlab trace --scenario impact_sweep --set ...` with these values reruns one."""
     from controllers.walking_pattern import PARAMS as PATTERN
 
     d = {p.name: p.default for p in PATTERN}
-    T_step = float(sets.get("pattern.T_step", d["pattern.T_step"]))
-    T_ss = T_step * (1 - float(sets.get("pattern.ds_frac", d["pattern.ds_frac"])))
-    for v in speeds:
-        s = LolaSession(sc, variant, {**sweep_point(v, T_ss), **sets}, seed=seed, duration=duration)
+    T_step = float(variant_sets.get("pattern.T_step", d["pattern.T_step"]))
+    T_ss = T_step * (1 - float(variant_sets.get("pattern.ds_frac", d["pattern.ds_frac"])))
+    return [(v, {**sweep_point(v, T_ss), **variant_sets}) for v in speeds]
+
+
+def contiguous_survival(points: list[dict]) -> float | None:
+    """The largest measured impact speed [m/s] up to which every tested point walked (points in order of target
+    speed; None if the slowest fell). The paper's "up to 1.08 m/s can be compensated" is this kind of bound;
+    `max_compensated_impact_velocity_mps` (the fastest point that walked) can sit above a point that fell."""
+    best = None
+    for p in sorted(points, key=lambda q: q["target_mps"]):
+        if p["status"] != "ok" or p["impact_velocity_mps"] is None:
+            break
+        best = p["impact_velocity_mps"]
+    return best
+
+
+def run_impact_sweep(variant: str, sets: dict, seed: int = 0, duration: float | None = None,
+                     speeds: tuple[float, ...] = SWEEP_SPEEDS) -> dict:
+    """One early_contact-style run per impact speed: the largest measured impact speed without a fall, the
+    largest up to which no point fell, and for every point that fell the trace's short diagnosis (`why`)."""
+    from app.runner import LolaSession
+    from app.trace import FallDiagnosis
+
+    sc = SCENARIOS_BY_NAME["impact_sweep"]
+    points = []
+    for v, point_sets in sweep_sets(sets, speeds):
+        s = LolaSession(sc, variant, point_sets, seed=seed, duration=duration)
+        diag = FallDiagnosis(s)
+        s.observers.append(diag)
         r = s.run()
+        fell = r["status"] == "fell"
         points.append({"target_mps": v, "impact_velocity_mps": r["impact_velocity_mps"], "status": r["status"],
-                       "fall_time_s": r["fall_time_s"], "ec_delta_sagittal_deg": r["ec_delta_sagittal_deg"]})
+                       "fall_time_s": r["fall_time_s"], "ec_delta_sagittal_deg": r["ec_delta_sagittal_deg"],
+                       "sets": {k: point_sets[k] for k in SWEEP_KEYS},
+                       "why": diag.causes(float(r["fall_time_s"])) if fell and r["fall_time_s"] is not None else []})
     ok = [p["impact_velocity_mps"] for p in points if p["status"] == "ok" and p["impact_velocity_mps"] is not None]
     best = max(ok) if ok else None
+    cont = contiguous_survival(points)
+    fmt = lambda x: f"{x:.2f} m/s" if x is not None else "none"  # noqa: E731
     return {"robot": "lola", "scenario": "impact_sweep", "variant": variant, "seed": seed,
             "status": "ok", "points": points, "max_compensated_impact_velocity_mps": best,
-            "summary": f"lola impact_sweep [{variant}]: largest impact speed without a fall: "
-                       + (f"{best:.2f} m/s" if best is not None else "none") + " ("
+            "max_contiguous_compensated_impact_velocity_mps": cont,
+            "summary": f"lola impact_sweep [{variant}]: largest impact speed without a fall: {fmt(best)}; "
+                       f"every point walked up to: {fmt(cont)} ("
                        + ", ".join(f"{p['impact_velocity_mps'] or 0:.2f}:{p['status']}" for p in points) + ")"}
 
 

@@ -36,6 +36,7 @@ SATURATION_FRAC = 0.95  # |T_d| at >= 95 % of the sole limit counts as saturated
 DIAG_WINDOW_S = 0.5  # the part of the run before a fall that the saturation figures cover
 PUSH_OFF_WINDOW_S = 0.06  # the lifting foot's largest F_z within this time after its planned lift-off
 LIFTOFFS_SHOWN = 3  # the diagnosis lists the last this many lift-offs
+CAUSE_WINDOW_STEPS = 2  # `causes` names what happened within this many step times (pattern.T_step) before a fall
 GRAVITY = 9.81
 
 
@@ -247,6 +248,7 @@ class FallDiagnosis:
         self._L_touchdown = math.nan  # pitch angular momentum at the latest planned touchdown [N m s]
         self.limits: list[dict] = []  # closed and open episodes of Δw at a kinematic limit, in start order
         self._open: dict[tuple[int, str], dict] = {}  # (foot, "tilt" | "height") -> its open episode
+        self.cause_window_s = CAUSE_WINDOW_STEPS * float(session.params["pattern.T_step"])
 
     def __call__(self, s) -> None:
         g = s.controller.signals
@@ -373,10 +375,26 @@ class FallDiagnosis:
         return {"tx": float(np.mean([x[1] for x in recent])), "ty": float(np.mean([x[2] for x in recent])),
                 "min_pads": int(min(x[3] for x in recent))}
 
-    def causes(self) -> list[str]:
-        """The two lines that say why a run fell at a glance: its latest late contact and its latest foot
-        modification at a kinematic limit (either may be missing)."""
-        return _summary_lines(self.late_contacts()[-1:], [], {}) + _limit_lines(self.limits[-1:])
+    def causes(self, t_fall: float) -> list[str]:
+        """The lines that say why a run fell at a glance: its latest late contact and its latest foot modification
+        at a kinematic limit, each only if it falls within the last `cause_window_s` before `t_fall` [s] (two step
+        times: a late contact seconds before the fall, walked off since, is no cause). With neither in the window,
+        the last lift-off before the fall: the capture point and CoM speed against the plan's."""
+        lo = t_fall - self.cause_window_s
+        late = [c for c in self.late_contacts() if c["t_planned"] >= lo]
+        lim = [e for e in self.limits if e["t_start"] + e["duration_s"] >= lo]
+        lines = _summary_lines(late[-1:], [], {}) + _limit_lines(lim[-1:])
+        if lines:
+            return lines
+        lifts = [c for c in self.all_liftoffs() if c["t"] <= t_fall]
+        head = f"no late contact and no foot modification at a limit in the last {self.cause_window_s:.1f} s"
+        if not lifts:
+            return [head]
+        c = lifts[-1]
+        return [f"{head}; at the last lift-off ({c['foot']} foot, t={c['t']:.3f} s) the capture point was "
+                f"{100 * c['cp'][0]:+.1f} cm forward, {100 * c['cp'][1]:+.1f} cm left of the {c['stance']} TCP "
+                f"(plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f}), CoM {c['v']:.2f} m/s "
+                f"(plan {c['v_plan']:.2f})"]
 
     def summary(self, t_end: float, fell: bool, last: int | None = None) -> list[str]:
         """Diagnosis lines: late contacts, early contacts and (after a fall) the saturation figures and the last
@@ -448,9 +466,12 @@ def main(cmd) -> int:
     if cmd.robot != "lola":
         raise cli.CliError("trace supports --robot lola (Hume: use `footlab run` and the recording)")
     sc = scenarios.get(cmd.scenario)
-    if sc.custom_run is not None:
-        raise cli.CliError(f"scenario {cmd.scenario} is a sweep of several runs; trace one of its runs instead")
-    session = make_session("lola", cmd.scenario, cmd.variant, cli.parse_sets(cmd.set), seed=cmd.seed,
+    sets = cli.parse_sets(cmd.set)
+    if sc.custom_run is not None and not sets:  # with --set: one run of the sweep's setup, as the sweep runs it
+        raise cli.CliError(f"scenario {cmd.scenario} is a sweep of several runs; trace one of them with its --set "
+                           f"values (`footlab run --scenario {cmd.scenario} --json` and reproduce's Runs table list "
+                           f"them for every point)")
+    session = make_session("lola", cmd.scenario, cmd.variant, sets, seed=cmd.seed,
                            duration=cmd.duration)
     tr = trace(session, cmd.start, cmd.end, cmd.every_ms)
     print(format_table(tr.rows))

@@ -304,3 +304,27 @@ def test_force_peaks_count_a_bounce_whatever_else_the_window_holds():
     assert len(find_peaks(bounce, prominence=0.25 * bounce.max())[0]) == 1  # the old rule
     chatter = 300.0 + 20.0 * np.sin(2 * np.pi * 40.0 * t)  # 40 N peak to trough
     assert count_force_peaks(chatter, w) == 0
+
+
+def test_an_impact_sweep_point_is_rerun_exactly_by_trace_with_its_sets(capsys):
+    """Every sweep point carries its --set values and, if it fell, the short diagnosis; `footlab trace --scenario
+    impact_sweep --set ...` with those values is the same run (same fall time), so a fallen point can be opened."""
+    import json
+
+    from app.cli import main
+    from app.scenarios_lola import SWEEP_KEYS, contiguous_survival, run_impact_sweep, sweep_point
+
+    res = run_impact_sweep("new", {}, speeds=(0.4,))
+    (pt,) = res["points"]
+    assert pt["sets"] == sweep_point(0.4, 0.8 * (1 - 0.2)) and set(pt["sets"]) == set(SWEEP_KEYS)
+    assert res["max_contiguous_compensated_impact_velocity_mps"] == contiguous_survival(res["points"])
+    assert bool(pt["why"]) == (pt["status"] == "fell")
+    args = ["trace", "--scenario", "impact_sweep", "--variant", "new", "--json"]
+    for k, v in pt["sets"].items():
+        args += ["--set", f"{k}={v!r}"]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["result"]
+    assert out["status"] == pt["status"] and out["fall_time_s"] == pt["fall_time_s"]
+    assert out["impact_velocity_mps"] == pytest.approx(pt["impact_velocity_mps"])
+    assert main(["trace", "--scenario", "impact_sweep"]) == 2  # without --set: which of its runs?
+    assert "trace one of them with its --set values" in capsys.readouterr().err

@@ -79,8 +79,10 @@ def paper_like_runs(with_sweep: bool = True) -> dict:
     if with_sweep:
         pts = [{"target_mps": 0.7, "impact_velocity_mps": 0.7, "status": "ok"},
                {"target_mps": 1.1, "impact_velocity_mps": 1.08, "status": "fell"}]
-        runs += [fake_run("impact_sweep/ref", series=False, max_compensated_impact_velocity_mps=0.7, points=pts),
-                 fake_run("impact_sweep/new", series=False, max_compensated_impact_velocity_mps=1.08)]
+        runs += [fake_run("impact_sweep/ref", series=False, max_compensated_impact_velocity_mps=0.7,
+                          max_contiguous_compensated_impact_velocity_mps=0.7, points=pts),
+                 fake_run("impact_sweep/new", series=False, max_compensated_impact_velocity_mps=1.08,
+                          max_contiguous_compensated_impact_velocity_mps=1.08)]
     return {r["key"]: r for r in runs}
 
 
@@ -106,9 +108,45 @@ def test_rows_of_a_paper_like_result_all_pass():
     assert rows["step_down_4cm_forward"]["paper_new"] == "-47 %"
     assert rows["step_down_4cm_forward"]["values"]["change_pct"] == pytest.approx(-47.0)
     assert rows["step_down_4cm_left"]["paper_new"] == "-20 %" and rows["toe_only_sagittal"]["paper_new"] == "-28 %"
-    assert rows["impact_sweep"]["ours_new"] == "1.08 m/s" and rows["impact_sweep"]["ours_ref"] == "0.70 m/s"
+    assert rows["impact_sweep"]["ours_new"] == "1.08 m/s (fastest that walked); every point walked up to 1.08 m/s"
+    assert rows["impact_sweep"]["ours_ref"] == "0.70 m/s (fastest that walked); every point walked up to 0.70 m/s"
     assert "1.08" in rows["impact_sweep"]["paper_new"]
     assert rows["impact_sweep"]["note"] == "ref points (impact m/s: status): 0.70 ok, 1.08 fell"
+
+
+def test_the_impact_sweep_row_ranks_by_the_speed_up_to_which_every_point_walked():
+    """The paper's "up to 1.08 m/s can be compensated" is a bound below which nothing fell. A sweep whose fastest
+    walking point sits above a point that fell (our new: 0.55 ok, 0.76 fell, 0.84 ok) is shown with both figures,
+    and the direction follows the bound, not the fastest point."""
+    from app.scenarios_lola import contiguous_survival
+
+    pts = [{"target_mps": v, "impact_velocity_mps": iv, "status": st}
+           for v, iv, st in ((0.4, 0.34, "fell"), (0.6, 0.55, "ok"), (0.8, 0.76, "fell"), (0.9, 0.84, "ok"))]
+    assert contiguous_survival(pts) is None  # the slowest fell
+    assert contiguous_survival(pts[1:]) == 0.55 and contiguous_survival(pts[1:2] + pts[3:]) == 0.84
+    assert contiguous_survival(list(reversed(pts[1:]))) == 0.55  # sorted by target speed, not by list order
+    runs = paper_like_runs()
+    runs["impact_sweep/ref"]["result"].update(max_compensated_impact_velocity_mps=0.55,
+                                              max_contiguous_compensated_impact_velocity_mps=0.55)
+    runs["impact_sweep/new"]["result"].update(max_compensated_impact_velocity_mps=0.84,
+                                              max_contiguous_compensated_impact_velocity_mps=None)
+    row = {r["id"]: r for r in rp.build_rows(runs)}["impact_sweep"]
+    assert row["ours_new"] == "0.84 m/s (fastest that walked); every point walked up to none: the slowest fell"
+    assert row["direction_match"] is False  # 0.84 > 0.55, but nothing is compensated "up to" a speed in new
+    assert row["values"] == {"ref": 0.55, "new": 0.84, "ref_contiguous": 0.55, "new_contiguous": None}
+
+
+def test_the_runs_table_lists_every_sweep_point_with_its_sets_and_why():
+    runs = paper_like_runs()
+    runs["impact_sweep/new"]["result"]["points"] = [
+        {"target_mps": 0.8, "impact_velocity_mps": 0.763, "status": "fell", "fall_time_s": 9.499,
+         "sets": {"pattern.h_step": 0.07, "pattern.fall_frac": 0.25634765625, "board.height": 0.035},
+         "why": ["late contact: left foot, planned touchdown t=8.840 s, carried 100 N only 188 ms later"]},
+        {"target_mps": 0.9, "impact_velocity_mps": 0.839, "status": "ok", "fall_time_s": None, "sets": {}, "why": []}]
+    md = rp.format_table(rp.build_rows(runs), runs)
+    assert ("| impact_sweep/new @ 0.76 m/s | pattern.h_step=0.07 pattern.fall_frac=0.256348 board.height=0.035 | "
+            "fell | 9.499 | — | — | late contact: left foot") in md
+    assert "| impact_sweep/new @ 0.84 m/s | — | ok | — | — | — | — |" in md
 
 
 def test_rows_report_misses_and_missing_runs():
@@ -339,12 +377,15 @@ def test_the_runs_table_says_why_a_run_fell():
     modification at a kinematic limit: the lift-off and saturation lines are left to `footlab trace`), and the
     Runs table shows them; a run that walks has none."""
     class _Diag:
-        def causes(self):
+        t_fall = None
+
+        def causes(self, t_fall):
+            _Diag.t_fall = t_fall
             return ["late contact: right foot, planned touchdown t=8.040 s, carried 100 N only 155 ms later",
                     "left foot tilt modification at its limit (hybrid.max_tilt 0.25) from t=8.821 s for 30 ms"]
 
     why = rp.why_lines(_Diag(), {"status": "fell", "fall_time_s": 9.4})
-    assert [w[:12] for w in why] == ["late contact", "left foot ti"]
+    assert [w[:12] for w in why] == ["late contact", "left foot ti"] and _Diag.t_fall == 9.4
     assert rp.why_lines(_Diag(), {"status": "ok", "fall_time_s": None}) == []
     out = rp.run_job(rp.Job("step_off_1cm/ref", "step_off", "ref", {"platform.height": "0.01"}))
     assert out["error"] is None and out["result"]["status"] == "fell"

@@ -9,6 +9,7 @@ import pytest
 from app import trace
 from app.cli import main
 from app.runner import LolaSession
+from app.trace import FallDiagnosis
 
 
 def test_rows_are_the_controllers_signals():
@@ -69,8 +70,9 @@ def test_workbench_sessions_carry_the_fall_diagnosis():
     assert r["status"] == "fell"
     lines = s.diagnosis.summary(s.t, True, last=1)
     assert lines[0].startswith("late contact:") and any("sole limit" in ln for ln in lines[1:-1])
-    # causes(): the summary's late-contact and limit lines only (what reproduce's Runs table shows)
-    assert s.diagnosis.causes() == [ln for ln in lines
+    # causes(): the summary's late-contact and limit lines only (what reproduce's Runs table shows); this fall
+    # follows its late contact within two steps
+    assert s.diagnosis.causes(s.t) == [ln for ln in lines
                                     if ln.startswith("late contact") or " modification at its limit " in ln]
     assert lines[-1].startswith("lift-off of the") and "capture point" in lines[-1]
     assert len([x for x in lines if x.startswith("late contact")]) == 1
@@ -80,6 +82,30 @@ def test_workbench_sessions_carry_the_fall_diagnosis():
     h = make_session("hume", "balance", None, {}, duration=0.01)
     _attach_fall_diagnosis(h)
     assert not hasattr(h, "diagnosis")
+
+
+def test_causes_name_only_what_happened_within_two_steps_of_the_fall():
+    """impact_sweep's slowest point (new) has two short late contacts at 3.2 and 4.8 s and falls at 9.55 s,
+    sideways: the "why" must not blame a late contact walked off five seconds before; it gives the last lift-off's
+    capture point instead, which shows the sideways fall (far right of the left stance foot, against the plan's
+    1.7 cm)."""
+    from app.scenarios_lola import sweep_sets
+
+    _, sets = sweep_sets({})[0]
+    s = LolaSession("impact_sweep", "new", sets)
+    d = FallDiagnosis(s)
+    s.observers.append(d)
+    r = s.run()
+    assert r["status"] == "fell" and d.cause_window_s == pytest.approx(1.6)
+    late = d.late_contacts()
+    assert late and all(c["t_planned"] < r["fall_time_s"] - 1.6 for c in late)
+    why = d.causes(r["fall_time_s"])
+    assert len(why) == 1 and why[0].startswith("no late contact and no foot modification at a limit in the last 1.6 s")
+    lift = [c for c in d.all_liftoffs() if c["t"] <= r["fall_time_s"]][-1]
+    assert f"t={lift['t']:.3f} s" in why[0] and f"{100 * lift['cp'][1]:+.1f} cm left of the left TCP" in why[0]
+    assert lift["cp"][1] < -0.10  # the capture point 10+ cm right of the stance foot: the sideways fall
+    # the same run, asked about a fall right after its last late contact, names that contact
+    assert d.causes(late[-1]["t_planned"] + 1.0)[0].startswith("late contact: ")
 
 
 def test_an_early_contact_is_not_reported_late():
