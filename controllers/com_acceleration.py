@@ -22,6 +22,15 @@ Other notes on the PDF text:
 - (27) m Δz̈_c + D Δż_c + K Δz_c = e_z holds for g_c = 1. With the gain g_c of (26) the closed loop is
   m Δz̈_c + g_c D Δż_c + g_c K Δz_c = g_c e_z (effective mass m / g_c); the static compliance 1/K is
   unchanged. The test compares against this g_c form.
+- Damping of the paper's gains (K = 4500 N/m, D = 300 N s/m, m = 62 kg, g_c = 0.26): for an exogenous e_z the loop
+  above has ζ = sqrt(g_c) D / (2 sqrt(K m)) = 0.145. On a real contact e_z also carries the CoM's own inertia
+  (F_z = m (g + z̈_c), so e_z = -m Δz̈_c at F_z,d = m g): m (1 + g_c) / g_c Δz̈_c + D Δż_c + K Δz_c = 0, ζ = 0.129,
+  a 66 % overshoot. Measured (step_down 6 cm, new): stepping onto the board takes the CoM height over the
+  stance foot from 0.86 to 0.963 m against the reference 0.92 within 0.65 s, a 4.3 cm (72 %) overshoot. Where the
+  paper's (27) sets z_c,ref = 0, z_c could also be read as the method's own CoM offset (∫∫ of its output)
+  instead of the measured height over the loaded feet used here (`LolaController._com_height_error`, the
+  reading of "the actual vertical CoM position"); tried on step_down: 6 cm and 4 cm still fall (9.47 / 9.64 s,
+  against 9.52 / 9.80 s), so the measured reading is kept.
 - The rate limiter on a_f makes a_f continuous (C^0), not C^2 as the text says; Δẇ_f,3 is then C^0 and
   the foot position C^1.
 - Choice: g_c is applied inside the integral (∫ g_c (...) dτ), identical for a constant g_c, so that a

@@ -105,6 +105,29 @@ def test_closed_loop_matches_admittance_27(g_c):
     assert zs[-1] == pytest.approx(e / K, rel=2e-2)  # static compliance 1/K: the CoM is lowered 2.7 cm
 
 
+def test_the_inertia_in_the_force_error_lowers_the_damping_to_0_13():
+    """With the contact force of a point mass on the stance foot in the loop (e_z = m g - m (g + z̈_c) = -m z̈_c),
+    a 2 cm height error rings as m (1 + g_c)/g_c z̈ + D ż + K z = 0 (module notes): ζ = 0.129, overshoot 66 %,
+    where the exogenous-e_z loop has ζ = 0.145 (63 %). Both overshoots are measured on the discrete loop."""
+    def overshoot(inertia_in_error: bool) -> float:
+        c = ComAcceleration()
+        c.a_l = 1.0
+        z, zd, zdd, lo = -0.02, 0.0, 0.0, 0.0
+        for _ in range(3000):
+            e = -M * zdd if inertia_in_error else 0.0
+            out = c.step(e, 0.0, True, False, 0.0 - z, 0.0 - zd)
+            zd_new = -out.dw_l3
+            zdd, zd = (zd_new - zd) / DT, zd_new
+            z += zd * DT
+            lo = max(lo, z)
+        return lo / 0.02
+
+    for inertia, zeta in ((False, np.sqrt(G_C) * D / (2 * np.sqrt(K * M))),
+                          (True, np.sqrt(G_C / (1 + G_C)) * D / (2 * np.sqrt(K * M)))):
+        assert overshoot(inertia) == pytest.approx(np.exp(-np.pi * zeta / np.sqrt(1 - zeta ** 2)), abs=0.01)
+    assert np.sqrt(G_C / (1 + G_C)) * D / (2 * np.sqrt(K * M)) == pytest.approx(0.129, abs=1e-3)
+
+
 def test_height_tracking_returns_to_reference():
     c = ComAcceleration()
     c.a_l = 1.0
