@@ -105,6 +105,9 @@ class Reproduce:
     """shorter runs (for a smoke test)."""
     set: list[str] = field(default_factory=list)
     """KEY=VALUE robot-parameter overrides for every run (e.g. pattern.hold_for_contact=1); the table says so."""
+    only: list[str] = field(default_factory=list)
+    """run only the runs whose key starts with one of these (e.g. step_down_6cm early_contact/new); the rows of
+    runs left out read "not run" / n/a, and the table says so."""
 
 
 @dataclass
@@ -178,7 +181,8 @@ Command = Union[
 
 # List options that may also be given once per value, and the subcommands in which they are lists (None: every
 # subcommand that has the option). `--variant` is a list in `sweep` only; `run --variant` takes one value.
-REPEATABLE: dict[str, frozenset[str] | None] = {"--set": None, "--grid": None, "--variant": frozenset({"sweep"})}
+REPEATABLE: dict[str, frozenset[str] | None] = {"--set": None, "--grid": None, "--variant": frozenset({"sweep"}),
+                                                 "--only": frozenset({"reproduce"})}
 
 
 def _merge_repeated_sets(argv: list[str]) -> list[str]:

@@ -128,6 +128,17 @@ def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | N
     return [j for j in jobs if j.scenario in available]
 
 
+def select_jobs(jobs: list[Job], only: list[str]) -> list[Job]:
+    """`--only`: the jobs whose key starts with one of the prefixes (all jobs for none). Raises ValueError naming
+    a prefix that matches no run, with the run keys, before anything runs."""
+    if not only:
+        return jobs
+    for pre in only:
+        if not any(j.key.startswith(pre) for j in jobs):
+            raise ValueError(f"--only {pre}: matches no run; the runs are {', '.join(j.key for j in jobs)}")
+    return [j for j in jobs if any(j.key.startswith(pre) for pre in only)]
+
+
 # ----- running ------------------------------------------------------------------------------------------------
 class _EcRecorder:
     """Observer: the early-contact series of Figs 4 and 5 for the board foot (the tracker keeps a_ec, b, ρ)."""
@@ -509,9 +520,12 @@ def build_rows(runs: dict) -> list[dict]:
                          shown(sw_n, m_n, c_n), direction, "report per variant (new > ref expected)", None, note,
                          {"ref": m_r, "new": m_n, "ref_contiguous": c_r, "new_contiguous": c_n}))
     else:
+        from app import scenarios
+
+        why = "not run" if "impact_sweep" in scenarios.SCENARIOS else "scenario impact_sweep is not registered"
         rows.append(_row("impact_sweep", "impact_sweep: largest compensated impact velocity", "not reported",
                          f"{P['impact_v_max']:.2f} m/s (simulation)", "not run", "not run", None,
-                         "report per variant", None, "scenario impact_sweep is not registered"))
+                         "report per variant", None, why))
 
     rows.append(_ladder_row(runs))
 
@@ -582,11 +596,14 @@ def _cell(s) -> str:
     return str(s).replace("|", "\\|").replace("\n", " ")
 
 
-def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False, sets: dict | None = None) -> str:
+def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False, sets: dict | None = None,
+                 only: list[str] | None = None) -> str:
     """The markdown of DIR/table.md: the claims table, its notes and a list of the runs."""
     lines = ["# footlab reproduce --robot lola" + (" --quick (shortened runs: not the paper's setup)" if quick else "")
              + "".join(f" --set {k}={v}" for k, v in (sets or {}).items())
-             + (" (changed parameters: not the defaults)" if sets else ""),
+             + (" (changed parameters: not the defaults)" if sets else "")
+             + (" --only " + " ".join(only) + " (a subset: the rows of runs left out read not run / n/a)"
+                if only else ""),
              "",
              "Sygulla & Rixen 2020, Validation sections; bars from issue 3. direction: does our new-vs-ref "
              "change go the paper's way.", "",
@@ -882,11 +899,11 @@ def write_figures(runs: dict, out: Path | str) -> list[Path]:
 
 # ----- files and the command -----------------------------------------------------------------------------------
 def write_outputs(runs: dict, rows: list[dict], out: Path | str, quick: bool = False,
-                  jobs: list[Job] | None = None, sets: dict | None = None) -> dict:
+                  jobs: list[Job] | None = None, sets: dict | None = None, only: list[str] | None = None) -> dict:
     """table.md, results.json (raw results, no time series) and the figures. Returns the paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    table = format_table(rows, runs, quick, sets)
+    table = format_table(rows, runs, quick, sets, only)
     (out / "table.md").write_text(table)
     write_results(out / "results.json", "lola", quick, rows, runs,
                   {"jobs": [asdict(j) for j in jobs] if jobs else None})
@@ -917,6 +934,10 @@ def main(cmd) -> int:
             print("footlab: error: reproduce --robot hume is not available yet (no app/hume_reproduce.py)",
                   file=sys.stderr)
             return 2
+        if getattr(cmd, "only", None):
+            print("footlab: error: reproduce --only selects LOLA runs; --robot hume runs its experiments whole",
+                  file=sys.stderr)
+            return 2
         from app import hume_reproduce
 
         return int(hume_reproduce.main(cmd) or 0)
@@ -925,15 +946,16 @@ def main(cmd) -> int:
         return 2
     try:
         sets = robot_sets(getattr(cmd, "set", []) or [])
+        only = list(getattr(cmd, "only", []) or [])
+        jobs = select_jobs(plan_jobs(cmd.quick, sets=sets), only)
     except ValueError as e:
         print(f"footlab: error: reproduce: {e}", file=sys.stderr)
         return 2
-    jobs = plan_jobs(cmd.quick, sets=sets)
     t0 = time.perf_counter()
     runs = run_all(jobs, WORKERS)
     rows = build_rows(runs)
-    paths = write_outputs(runs, rows, cmd.out, cmd.quick, jobs, sets)
-    text = format_table(rows, None, cmd.quick, sets).rstrip()
+    paths = write_outputs(runs, rows, cmd.out, cmd.quick, jobs, sets, only)
+    text = format_table(rows, None, cmd.quick, sets, only).rstrip()
     summary = (f"\n{sum(r['result'] == 'pass' for r in rows)} pass, {sum(r['result'] == 'miss' for r in rows)} miss, "
                f"{sum(r['result'] == 'n/a' for r in rows)} n/a; {len(jobs)} runs in "
                f"{time.perf_counter() - t0:.0f} s; wrote {paths['table']}, {paths['results']} and "

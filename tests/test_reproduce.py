@@ -167,7 +167,7 @@ def test_rows_report_misses_and_missing_runs():
     assert rows["step_down_4cm_forward"]["direction_match"] is True
     assert rows["uneven"]["result"] == "miss" and rows["flat_ref"]["result"] == "miss"
     assert rows["toe_only_sagittal"]["result"] == "n/a" and rows["toe_only_sagittal"]["ours_new"] == "n/a"
-    assert rows["impact_sweep"]["ours_new"] == "not run" and "not registered" in rows["impact_sweep"]["note"]
+    assert rows["impact_sweep"]["ours_new"] == "not run" and rows["impact_sweep"]["note"] == "not run"
 
 
 def test_a_run_that_raised_is_named_on_its_rows():
@@ -340,6 +340,32 @@ def test_cli_refuses_a_bad_set_before_running(capsys):
         assert main(["reproduce", "--set", bad, "--out", "/nonexistent/never-written"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("footlab: error: reproduce:") and why in err[0]
+
+
+def test_only_runs_the_selected_runs_and_the_table_says_so(tmp_path, capsys):
+    """`--only PREFIX ...` keeps the runs whose key starts with a prefix (repeated flags merge), refuses a prefix that
+    matches no run before anything runs, and the table's title names the subset; rows left out read n/a."""
+    from app.cli import main
+
+    jobs = rp.plan_jobs(True)
+    keys = [j.key for j in rp.select_jobs(jobs, ["step_down_6cm", "early_contact/new"])]
+    assert keys == ["step_down_6cm/ref", "early_contact/new", "step_down_6cm/new"]  # plan order kept
+    assert rp.select_jobs(jobs, []) == jobs
+    with pytest.raises(ValueError, match="--only step_down_5cm: matches no run; the runs are impact_sweep/ref"):
+        rp.select_jobs(jobs, ["step_down_5cm"])
+    assert main(["reproduce", "--only", "nope", "--out", "/nonexistent/never-written"]) == 2
+    assert "matches no run" in capsys.readouterr().err
+    out = tmp_path / "sub"
+    assert main(["reproduce", "--quick", "--only", "step_off_1cm/ref", "--only", "flat/ref_as_heel", "--out",
+                 str(out)]) == 0
+    table = (out / "table.md").read_text()
+    assert table.splitlines()[0] == ("# footlab reproduce --robot lola --quick (shortened runs: not the paper's setup)"
+                                     " --only step_off_1cm/ref flat/ref_as_heel (a subset: the rows of runs left out "
+                                     "read not run / n/a)")
+    runs = [ln.split(" | ")[0].lstrip("| ") for ln in table.splitlines()
+            if ln.startswith("| ") and " | " in ln and ln.split(" | ")[0].lstrip("| ") not in ("run", "#")
+            and not ln.split(" | ")[0].lstrip("| ").isdigit()]
+    assert runs == ["flat/ref_as_heel_only", "step_off_1cm/ref"]
 
 
 def test_every_reference_walks_flat_with_its_own_method_switches():
