@@ -17,6 +17,11 @@ Notes on the PDF text (checked against the stated purpose):
   response 1 - (1 + t/T) e^(-t/T) is 96.0 % at 5T and reaches 99 % at 6.64T (about 20 ms for T = 3 ms).
   99 % in 5T is the first-order figure (1 - e^-5). tests/test_early_contact.py checks the true values.
 
+- The load modification must survive the distribution: its double-support shift recomputes the loads from the
+  desired CoP alone (controllers.balance), which erased ρ_ec the tick the planned double support began (F_z,d of
+  the early-contact foot 29 N -> 0 in one tick, early_contact/new at 8.040 s, found in review). `rho_floor` is the
+  modified load while it is in force; the controller passes it to the distribution as that foot's lowest load.
+
 See also: controllers.lowpass.LowPass2 (lpf), controllers.com_acceleration (the other feed into (5)).
 """
 from __future__ import annotations
@@ -139,6 +144,7 @@ class EarlyContact:
         self.t_ec = float("nan")
         self.t_ds = float("nan")
         self.rho_ec = 0.0
+        self._rho_mod = 0.0  # s ρ_ec of the last tick
         self._released_b = False
         self._released_rho = False
         self.dw_ec_raw = np.zeros(3)
@@ -227,6 +233,7 @@ class EarlyContact:
         F_ec = self._p["early_contact.F_z_ec"]
         self.rho_ec = min(1.0, F_ec / F_z_total) if F_z_total > 0.0 else 0.0
         b_mod, rho_mod = s, s * self.rho_ec
+        self._rho_mod = rho_mod
         handover = not np.isnan(self.t_ds)
         self._released_b = self._released_b or (handover and b_planned >= b_mod)
         self._released_rho = self._released_rho or (handover and rho_planned >= rho_mod)
@@ -234,6 +241,15 @@ class EarlyContact:
             self.b_f = max(b_planned, b_mod)
         if not self._released_rho:
             self.rho_f = max(rho_planned, rho_mod)
+
+    @property
+    def rho_floor(self) -> float:
+        """The modified load s ρ_ec while it is in force (detected, not yet handed back to the plan), else 0: the
+        distribution holds this foot's load at least there after its double-support shift
+        (controllers.balance.distribute_scalars), which would otherwise erase the modification."""
+        if not self.detected or self._released_rho:
+            return 0.0
+        return self._rho_mod
 
     def signals(self) -> dict[str, float | bool | np.ndarray]:
         """The named signals of the last tick, for telemetry."""

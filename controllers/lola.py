@@ -270,6 +270,7 @@ class LolaController:
         rho = row[self._ROW_RHO:self._ROW_RHO + 2]
         pads = s.pads.tolist()  # [[4 x bool], [4 x bool]]
         dw_ec, w_dot_id = self._dw_ec, self._w_dot_id
+        floor = [0.0, 0.0]  # the early-contact load modification, held through the double-support shift
         for f in range(2):
             ec = self.early[f]
             w_dot_id[2] = row[self._ROW_WDOT + f]  # ż_f,id − ż_c,id
@@ -278,6 +279,7 @@ class LolaController:
             if ec.detected:  # the module hands back to the plan once the plan catches up
                 b[f] = out.b_f
                 rho[f], rho[1 - f] = out.rho_f, 1.0 - out.rho_f
+                floor[f] = ec.rho_floor
             dw_ec[f] = out.dw_ec
 
         # Balance control (1) and force distribution.
@@ -291,7 +293,7 @@ class LolaController:
         x0, y0, x1, y1 = row[self._ROW_TCP:self._ROW_TCP + 4]
         r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz_mod, Tx + dTx, Ty + dTy, cx, cy, cz, x0, y0,
                                                       x1, y1, rho[0], rho[1], contact_plan[0] and contact_plan[1],
-                                                      self.sole_half)
+                                                      self.sole_half, floor)
         Fz0, Fz1 = r0 * Fz_mod, r1 * Fz_mod
         sole = self.sole_half
         tx0, ty0 = foot_torques(p, rx, ry, lam_rows[0][2], Fz0, sole)
@@ -305,7 +307,7 @@ class LolaController:
         else:
             F_id, T_id = pat.ideal_wrench(k)
             lam_ff = distribute(p, F_id, T_id, pat.com[k], pat.foot_pos[k, :, :2], rho, pat.contact[k],
-                                self.sole_half).lambda_d_torso
+                                self.sole_half, floor).lambda_d_torso
 
         # Contact model: static V_full (13), or V_f(t) of the partial-foothold pipeline (Fig. 9) in (21).
         V_full = self._v_full_both(p["hybrid.c_z"])

@@ -40,3 +40,25 @@ def test_distribution_realises_wrench_in_double_support():
         M += [r[1] * Fz + Tx, -r[0] * Fz + Ty]
     np.testing.assert_allclose(M, 0.0, atol=1e-9)
     assert out.rho[1] > 0.5  # load moved toward the foot nearer the desired CoP
+
+
+def test_the_double_support_shift_keeps_a_load_floor():
+    """The double-support shift (step 2) makes ρ a function of the desired CoP alone: an input load (the
+    early-contact modification) is erased. `rho_floor` holds a foot's load at the floor after the shift; a floor
+    of 0 changes nothing, and a floor below the shifted load changes nothing either."""
+    c = np.array([0.0, 0.0, 0.92])
+    tcp = np.array([[0.0, 0.09], [0.4, -0.09]])
+    F = np.array([0.0, 0.0, 589.0])
+    T = np.cross(np.array([0.01, 0.09, 0.0]) - c, F)  # desired CoP near the left (trailing) foot
+    both = np.array([True, True])
+    outs = [distribute(P, F, T, c, tcp, np.array([1.0 - r, r]), both, (0.11, 0.065)) for r in (0.0, 0.05, 0.3)]
+    assert outs[0].rho[1] == pytest.approx(outs[1].rho[1]) == pytest.approx(outs[2].rho[1])  # input erased
+    r_free = outs[0].rho[1]
+    assert r_free < 0.05
+    held = distribute(P, F, T, c, tcp, np.array([0.95, 0.05]), both, (0.11, 0.065), rho_floor=(0.0, 0.05))
+    assert held.rho[1] == pytest.approx(0.05) and held.lambda_d_torso[1, 2] == pytest.approx(0.05 * 589.0)
+    assert held.rho.sum() == pytest.approx(1.0)
+    low = distribute(P, F, T, c, tcp, np.array([0.95, 0.05]), both, (0.11, 0.065), rho_floor=(0.0, r_free / 2))
+    np.testing.assert_array_equal(low.lambda_d_torso, outs[1].lambda_d_torso)
+    left = distribute(P, F, -T, c, tcp, np.array([0.5, 0.5]), both, (0.11, 0.065), rho_floor=(0.2, 0.0))
+    assert left.rho[0] >= 0.2 - 1e-12

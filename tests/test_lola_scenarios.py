@@ -42,6 +42,27 @@ def test_early_contact_method_activates_and_reduces_inclination_change(early_con
     assert r_new["ec_delta_frontal_deg"] < r_ref["ec_delta_frontal_deg"]
 
 
+def test_the_early_contact_load_survives_the_planned_touchdown():
+    """Section "Early contacts": the early-contact foot's desired load is modified to F_z,ec = 30 N, not 0, until
+    the plan catches up. The distribution's double-support shift recomputes the loads from the desired CoP, and
+    used to erase that modification the tick the planned double support began (F_z,d 29 N -> 0 in one tick at
+    8.040 s, found in review). Now: from t_ec + Δt_b until the module hands back, the right foot's F_z,d stays
+    near F_z,ec, and it takes no step down at the planned touchdown."""
+    s = LolaSession("early_contact", "new", duration=8.2)
+    rows = []
+    s.observers.append(lambda se: rows.append((se.controller.signals["t"], float(se.controller.signals["lambda_d"][1][2]),
+                                               se.controller.early[1].rho_floor, bool(se.controller.signals["ds"]))))
+    s.run()
+    ec = s.controller.early[1]
+    assert ec.detected and 7.8 < ec.t_ec < 8.04
+    held = [(t, fz) for t, fz, floor, _ in rows if t >= ec.t_ec + 0.05 + 1e-9 and floor > 0.0]
+    t_ds = min(t for t, _, _, ds in rows if ds and t > ec.t_ec)
+    assert held and held[-1][0] > t_ds + 0.01  # the modification is still in force after the planned touchdown
+    assert min(fz for _, fz in held) > 0.9 * s.params["early_contact.F_z_ec"]
+    around = [fz for t, fz, _, _ in rows if t_ds - 0.02 <= t <= t_ds + 0.02]
+    assert min(np.diff(around)) > -5.0  # no step down across the planned touchdown
+
+
 def test_partial_foothold_estimator_sees_heel_only_contact():
     s = LolaSession("heel_only", "new", duration=8.1)
     s.run()

@@ -200,20 +200,21 @@ def test_late_contacts_under_a_held_plan_start_where_the_plan_reached_the_touchd
 
 
 def test_limit_episodes_count_the_ticks_a_foot_modification_sits_at_its_kinematic_limit():
-    """The right foot lands heel-only on the board (heel_only, new) and its tilt loop drives the toe down to the
-    floor: |sin γ_y| reaches hybrid.max_tilt at ~8.16 s. The trace's episodes must cover exactly the ticks at the
-    limit, counted here from the controller's own Δw; flat walking never reaches a limit."""
-    s = LolaSession("heel_only", "new", duration=8.4)
+    """After the 2 cm step-off (step_off, ref) the left foot touches with its toes and bounces off; its latched
+    toe-only contact model turns the double support's load demand into toe-down tilt, and |sin γ| reaches
+    hybrid.max_tilt at ~8.9 s (the latch wind-up of the README). The trace's episodes must cover exactly the
+    ticks at the limit, counted here from the controller's own Δw; flat walking never reaches a limit."""
+    s = LolaSession("step_off", "ref", {"platform.height": 0.02}, duration=9.05)
     at = []
     s.observers.append(lambda se: at.append((se.controller.signals["t"],
-                                             float(np.max(np.abs(se.controller.signals["dw"][1][:2]))))))
+                                             float(np.max(np.abs(se.controller.signals["dw"][0][:2]))))))
     tr = trace.trace(s, every_ms=1000.0)
     lim = s.params["hybrid.max_tilt"]
     ticks = [t for t, v in at if v >= lim - 1e-12]
-    eps = [e for e in tr.limits if e["foot"] == "right" and e["what"] == "tilt"]
-    assert ticks and eps and 8.1 < eps[0]["t_start"] < 8.25
+    eps = [e for e in tr.limits if e["foot"] == "left" and e["what"] == "tilt"]
+    assert ticks and eps and 8.8 < eps[0]["t_start"] < 9.0
     assert eps[0]["t_start"] == pytest.approx(ticks[0])
     assert sum(e["duration_s"] for e in eps) == pytest.approx(len(ticks) * s.sim.dt, abs=1.5e-3 * len(eps))
-    assert any("right foot tilt modification at its limit" in line for line in tr.diagnosis())
+    assert any("left foot tilt modification at its limit" in line for line in tr.diagnosis())
     flat = trace.trace(LolaSession("flat", "ref", duration=3.0), every_ms=1000.0)
     assert flat.limits == []
