@@ -62,6 +62,9 @@ class PadLayout:
             raise ValueError(f"PadLayout half_sizes must be > 0, got {h.tolist()}")
         object.__setattr__(self, "centres", c)
         object.__setattr__(self, "half_sizes", h)
+        object.__setattr__(self, "key", (c.tobytes(), h.tobytes()))  # the geometry by value, for caches
+
+    key: tuple[bytes, bytes] = field(init=False, repr=False, compare=False)
 
     @classmethod
     def default(cls) -> "PadLayout":

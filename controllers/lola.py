@@ -234,6 +234,7 @@ class LolaController:
             pipe.enabled = bool(p["partial.enabled"])
             pipe.cop.load_frac = p["partial.cop_load_frac"]
             pipe.estimator.dt_c, pipe.estimator.margin_d = p["partial.dt_c"], p["partial.margin_d"]
+            pipe.model.set_time_constant(p["partial.T_V"])
             if pipe.model.c_z != p["hybrid.c_z"]:
                 pipe.model.c_z = p["hybrid.c_z"]
                 pipe.model.v_full = v_full(self.layout, p["hybrid.c_z"])

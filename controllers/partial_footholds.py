@@ -148,14 +148,16 @@ def _edge_plane(pads: Sequence[int], toward: np.ndarray, layout: PadLayout, d: f
     return toward, float(max(support) + d)
 
 
-_BOUNDARY_CACHE: dict[tuple[int, int, float], list[Boundary]] = {}
+_BOUNDARY_CACHE: dict[tuple[int, tuple[bytes, bytes], float], list[Boundary]] = {}
 
 
 def boundaries(code: int, layout: PadLayout, margin_d: float) -> list[Boundary]:
     """The Fig. 10 rules for the closed-pad bit code (empty for 0 and 15); see the module docstring.
 
-    Cached per (code, layout, d): the rules depend on nothing else, and the estimator asks every tick."""
-    key = (int(code), id(layout), float(margin_d))
+    Cached per (code, layout geometry, d): the rules depend on nothing else, and the estimator asks every tick.
+    The layout is keyed by its values (`PadLayout.key`), not its id: Python reuses the id of a freed layout, and a
+    new layout with other pads then got the old one's rules (found in review)."""
+    key = (int(code), layout.key, float(margin_d))
     hit = _BOUNDARY_CACHE.get(key)
     if hit is None:
         hit = _BOUNDARY_CACHE[key] = _boundaries(code, layout, margin_d)
@@ -309,6 +311,12 @@ class ContactModelFilter:
         self._cache: dict[tuple[int, float], tuple[ContactGeometry, np.ndarray, float]] = {}  # + max |V_f,r|
         self._settled_code: tuple[int, float] | None = None
         self.reset()
+
+    def set_time_constant(self, T: float) -> None:
+        """A new T of (20) from the next step on, the filter kept at its present output (a live edit)."""
+        if T != self._lpf.T:
+            self._lpf = LowPass2(T, self._lpf.dt, shape=(3, 3), initial=self._lpf.y)
+            self._settled_code = None
 
     def reset(self) -> None:
         """Steady state at full contact."""

@@ -209,3 +209,35 @@ def test_pipeline_switch(enabled: float) -> None:
     assert pipe.estimator.out.enhanced_code == 12
     target = pipe.model.v_full if enabled == 0.0 else pipe.model.out.v_f_raw
     np.testing.assert_allclose(v, target, rtol=1e-6, atol=1e-9 * np.abs(target).max())
+
+
+def test_boundary_rules_follow_the_layout_values_not_its_id() -> None:
+    """The Fig. 10 rules are cached per layout geometry: a layout built after another one was freed (Python may
+    give it the same id) gets its own rules, and equal geometries share them."""
+    from controllers.partial_footholds import boundaries
+
+    seen = []
+    for k in range(20):
+        lay = PadLayout(centres=np.array([[0.085, 0.045], [0.085, -0.045], [-0.085, 0.045], [-0.085, -0.045]])
+                        * (1.0 + 0.02 * k))
+        fresh = boundaries(12, PadLayout(lay.centres.copy(), lay.half_sizes.copy()), 0.01)
+        got = boundaries(12, lay, 0.01)
+        assert [b.offsets.tolist() for b in got] == [b.offsets.tolist() for b in fresh]
+        seen.append(got[0].offsets.tolist())
+        del lay
+    assert len({str(x) for x in seen}) == 20  # every layout its own rule
+
+
+def test_a_live_edit_of_T_V_reaches_the_running_filter() -> None:
+    """partial.T_V (20) edited while LOLA walks: the running pipelines' V_f filters take it from the next tick,
+    keeping their output (no jump), as the other partial.* parameters do."""
+    from controllers.lola import LolaController
+    from models import LOLA_ROBOT
+
+    c = LolaController(str(LOLA_ROBOT))
+    y0 = [pipe.model._lpf.y.copy() for pipe in c.partial]
+    c.params.set("partial.T_V", 0.02)
+    c._sync_params()
+    for pipe, y in zip(c.partial, y0):
+        assert pipe.model._lpf.T == 0.02
+        np.testing.assert_array_equal(pipe.model._lpf.y, y)
