@@ -114,7 +114,7 @@ class LolaController:
         self.status, self.fall_time, self.fall_reason = "walking", None, ""
         self.plan_hold = 0.0  # [s] the plan's clock lags the sensor clock by this (pattern.hold_for_contact)
         self._held_this_ds = 0.0
-        self._z_prev: float | None = None
+        self._h_prev: list[float] | None = None  # CoM height over each TCP at the last tick [m]
         self._zd_filter = ScalarLowPass2(0.02, self.dt)
         self.com_height = float(self.pattern.com[0, 2])
 
@@ -404,10 +404,16 @@ class LolaController:
         }
 
     def _com_height_error(self, heights: list[float], rho: np.ndarray, z_ref: float) -> tuple[float, float]:
-        """z_c,ref − z_c and its rate, z_c the CoM height over the loaded feet (kinematics + IMU tilt)."""
+        """z_c,ref − z_c and its rate, z_c = Σ ρ_f h_f the CoM height over the loaded feet (kinematics + IMU tilt,
+        h_f over foot f, weighted by the relative loads).
+
+        The rate is Σ ρ_f ḣ_f, each foot's own height rate, not d/dt Σ ρ_f h_f: with the feet at different heights
+        (a board) a change of the loads alone moved the differenced mix by up to 0.74 m/s while the CoM moved at
+        0.10 m/s (step_down 6 cm at 8.117 s; found in review), a false CoM speed in the D term of (25)."""
         z = rho[0] * heights[0] + rho[1] * heights[1]
-        zd_raw = 0.0 if self._z_prev is None else (z - self._z_prev) / self.dt
-        self._z_prev = z
+        prev = self._h_prev
+        zd_raw = 0.0 if prev is None else (rho[0] * (heights[0] - prev[0]) + rho[1] * (heights[1] - prev[1])) / self.dt
+        self._h_prev = [heights[0], heights[1]]
         zd = float(self._zd_filter(zd_raw))
         self.com_height = z
         return z_ref - z, -zd

@@ -150,3 +150,22 @@ def test_switch_off_and_live_edit():
     c.update_params({"com_accel.g_c": 0.5})
     c.step(100.0, 100.0, True, True, 0.0, 0.0)
     assert c.integral == pytest.approx(0.5 * c.e_z / M * DT)
+
+
+def test_the_com_height_rate_of_25_is_not_moved_by_a_load_shift():
+    """z_c of (25) is the CoM height over the loaded feet, Σ ρ_f h_f. With the feet at different heights (a 6 cm
+    board under one) a load shift alone must not read as CoM speed; a CoM moving over both feet must."""
+    from controllers.lola import LolaController
+    from models import LOLA_ROBOT
+
+    c = LolaController(str(LOLA_ROBOT))
+    rates = []
+    for k in range(200):  # loads shift from the left to the right foot in 0.2 s; the CoM stands still
+        r = k / 199
+        err, derr = c._com_height_error([0.90, 0.96], np.array([1.0 - r, r]), 0.92)
+        rates.append(derr)
+    assert err == pytest.approx(0.92 - 0.96) and max(abs(x) for x in rates) == 0.0
+    for k in range(400):  # the CoM rises at 0.1 m/s over both feet, loads still shifting
+        r = 0.5 + 0.5 * np.sin(k / 40)
+        err, derr = c._com_height_error([0.90 + 1e-4 * k, 0.96 + 1e-4 * k], np.array([1.0 - r, r]), 0.92)
+    assert derr == pytest.approx(-0.1, rel=1e-6)  # ż_c,ref − ż_c with ż_c,ref = 0
