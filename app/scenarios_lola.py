@@ -63,6 +63,7 @@ def board_missed(result: dict | None) -> bool:
 
 
 PEAK_PROMINENCE_BODY_WEIGHT = 0.1  # a force peak counts if it stands out by 10 % of body weight (~59 N)
+PEAK_LEAD_S = 0.005  # the force-peak window opens this long before the foot's first touch (F_z still ~0)
 
 
 def count_force_peaks(fz: np.ndarray, weight_n: float) -> int:
@@ -81,9 +82,13 @@ class ImpactTracker:
 
     The impact instant is method-independent: the first tick at which a pad switch of the board foot closes
     while that foot is in its planned swing (the early-contact window). `ec_delta_*` are the changes in torso
-    inclination from that instant to their extreme within 0.5 s (Fig. 7); `force_peaks_after_impact` counts
-    distinct F_z peaks of that foot within 0.3 s (Fig. 8: bouncing shows as a second peak). Sagittal φy > 0
-    is forward; φx > 0 leans toward −y (right), so "left" inclination is −φx.
+    inclination from that instant to their extreme within 0.5 s (Fig. 7). The foot's first touch of its board
+    (a MuJoCo contact, checked every tick until it happens) comes ~5 ms earlier, since a switch needs ~30 N:
+    `impact_velocity_mps` is the foot's downward speed at that touch, and `force_peaks_after_impact` counts
+    distinct F_z peaks of that foot from 5 ms before it to 0.3 s after it (Fig. 8: bouncing shows as a second
+    peak). Started at the switch instead, the window cut the impact peak's rise (F_z already 78 N of its 116 N
+    in early_contact/new), so that peak lost its prominence and went uncounted (found in review). Sagittal
+    φy > 0 is forward; φx > 0 leans toward −y (right), so "left" inclination is −φx.
     """
 
     def __init__(self, session):
@@ -107,7 +112,8 @@ class ImpactTracker:
         self.k = np.zeros(n, dtype=np.int64)  # the controller's plan sample (behind t when the plan's clock held)
         self.n = 0
         self.t_impact: float | None = None
-        self.v_impact: float | None = None
+        self.v_impact: float | None = None  # at the first touch of the board
+        self.v_switch: float | None = None  # at the pad switch (t_impact)
         self._site = [session.sim.model.site("l_tcp").id, session.sim.model.site("r_tcp").id]
         self._z_prev = None
         self.board_touch: dict[int, float] = {}  # foot -> first time one of its pads touched a board
@@ -138,10 +144,12 @@ class ImpactTracker:
         if (self.t_impact is None and pat.swing[k] == f and pat.swing_s[k] > 0.1 and bool(np.any(sig["pads_raw"][f]))
                 and (self.step is None or pat.step[k] == self.step)):
             self.t_impact = sig["t"]
-            self.v_impact = float(-(z[f] - self._z_prev[f]) / s.sim.dt) if self._z_prev is not None else None
-        self._z_prev = z
-        if i % 10 == 0 and self.foot not in self.board_touch:  # every 10 ms until the board foot touched
+            self.v_switch = float(-(z[f] - self._z_prev[f]) / s.sim.dt) if self._z_prev is not None else None
+        if self.foot not in self.board_touch:  # every tick until the board foot touched: its impact speed
             self._board_contacts(s.sim.model, d, float(sig["t"]))
+            if self.foot in self.board_touch and self._z_prev is not None:
+                self.v_impact = float(-(z[f] - self._z_prev[f]) / s.sim.dt)
+        self._z_prev = z
         self.n += 1
 
     def _board_geoms(self, m) -> tuple[dict[int, int], np.ndarray]:
@@ -149,8 +157,8 @@ class ImpactTracker:
         return pads, np.array([m.geom(b.name).id for b in self.s.terrain.boards], dtype=int)
 
     def _board_contacts(self, m, d, t: float) -> None:
-        """Record the first time each foot's pads touch one of the scenario's boards (MuJoCo contacts, sampled
-        every 10 ms).
+        """Record the first time each foot's pads touch one of the scenario's boards (MuJoCo contacts, checked
+        every tick until the board foot has touched).
 
         A board run only tests its method if the board foot met the board: a robot that drifts sideways can
         walk past it and report a walk that proves nothing (see `board_missed` and `app.reproduce`)."""
@@ -180,7 +188,7 @@ class ImpactTracker:
             "board_touched_by": [("left", "right")[f] for f in sorted(self.board_touch)],
             "board_foot": ("left", "right")[self.foot],
             "board_touch_s": min(self.board_touch.values()) if self.board_touch else None,
-            "impact_velocity_mps": self.v_impact,
+            "impact_velocity_mps": self.v_impact if self.v_impact is not None else self.v_switch,
             "ec_delta_sagittal_deg": None, "ec_delta_frontal_deg": None, "force_peaks_after_impact": None,
         }
         out["board_missed"] = board_missed(out)
@@ -190,7 +198,9 @@ class ImpactTracker:
             for key, a in (("ec_delta_sagittal_deg", 1), ("ec_delta_frontal_deg", 0)):
                 dev = incl[w, a] - incl[i0, a]
                 out[key] = float(np.abs(dev).max())
-            fz = self.fz[self.window(self.t_impact, 0.3), self.foot]
+            t0 = self.board_touch.get(self.foot, self.t_impact)
+            t0 = min(t0, self.t_impact) - PEAK_LEAD_S
+            fz = self.fz[self.window(t0, 0.3 + PEAK_LEAD_S), self.foot]
             out["force_peaks_after_impact"] = count_force_peaks(fz, self.s.controller.kin.mass * GRAVITY)
         return out
 

@@ -63,6 +63,27 @@ def test_the_early_contact_load_survives_the_planned_touchdown():
     assert min(np.diff(around)) > -5.0  # no step down across the planned touchdown
 
 
+def test_impact_metrics_start_at_the_first_touch_of_the_board(early_contact_runs):
+    """The foot touches its board ~5 ms before a pad switch closes (a switch needs ~30 N). The impact speed is the
+    foot's downward speed at that touch (world z of its TCP, one tick's difference), and the force-peak window
+    opens 5 ms before it, where F_z is still ~0, so the impact peak keeps its full rise (a window opened at the
+    switch cut it: new read 2 peaks for its 3 contacts)."""
+    from app.scenarios_lola import PEAK_LEAD_S
+
+    for v in ("ref", "new"):
+        s, r = early_contact_runs[v]
+        tr = s.tracker
+        t_touch = r["board_touch_s"]
+        assert t_touch is not None and r["impact_time_s"] - 0.02 < t_touch < r["impact_time_s"]
+        i = int(np.searchsorted(tr.t[: tr.n], t_touch))
+        assert tr.t[i] == pytest.approx(t_touch)
+        z = tr.foot_z[: tr.n, tr.foot]
+        assert r["impact_velocity_mps"] == pytest.approx(-(z[i] - z[i - 1]) / s.sim.dt)
+        assert r["impact_velocity_mps"] > 0.3
+        w = tr.window(t_touch - PEAK_LEAD_S, 0.3 + PEAK_LEAD_S)
+        assert abs(tr.fz[w.start, tr.foot]) < 20.0  # the window opens before the load rises
+
+
 def test_partial_foothold_estimator_sees_heel_only_contact():
     s = LolaSession("heel_only", "new", duration=8.1)
     s.run()
