@@ -94,7 +94,11 @@ def solve_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, rtol:
 def preview_gains(z_c: float, dt: float, horizon_s: float, q_e: float = 1.0, r: float = 1e-6):
     """Katayama/Kajita preview-control gains for the cart-table model.
 
-    Returns (A, B, C, K_i, K_x, G_d) where u = -K_i Σe - K_x x - Σ_j G_d[j] p_ref[k+j], x = [c, ċ, c̈].
+    Returns (A, B, C, K_i, K_x, G_d) where u = -K_i Σe - K_x x - Σ_{j>=0} G_d[j] p_ref[k+1+j], x = [c, ċ, c̈]:
+    G_d[0] = G_p(1) = -K_i and G_d[j] = G_p(j+1), j >= 1, in Kajita's (2003) numbering. The first version
+    returned G_p(2), G_p(3), ... and applied them from p_ref[k+1] on: the preview ran one sample early and
+    lacked its G_p(1) term, so the planned CoM was the right one delayed by one tick and its ZMP tracked the
+    reference to 7.2 mm instead of 3.8 (found in review against a Riccati solution of the augmented system).
     """
     A = np.array([[1.0, dt, dt**2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
     B = np.array([[dt**3 / 6], [dt**2 / 2], [dt]])
@@ -108,9 +112,10 @@ def preview_gains(z_c: float, dt: float, horizon_s: float, q_e: float = 1.0, r: 
     Ac = Aa - Ba @ K
     n = int(round(horizon_s / dt))
     G = np.zeros(n)
-    X = -Ac.T @ P @ np.array([[1.0], [0.0], [0.0], [0.0]])
-    for j in range(n):
-        G[j] = (Ba.T @ X).item() / S
+    G[0] = -K[0, 0]  # G_p(1) = -K_i
+    X = -Ac.T @ P @ np.array([[1.0], [0.0], [0.0], [0.0]])  # X(1)
+    for j in range(1, n):
+        G[j] = (Ba.T @ X).item() / S  # G_p(j+1) = B^T X(j) / S
         X = Ac.T @ X
     return A, B, C, K[0, 0], K[0, 1:], G
 
@@ -209,7 +214,7 @@ def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> Walki
     t_start, t_stop, z_c = p["pattern.t_start"], p["pattern.t_stop"], p["pattern.z_com"]
     half_w = 0.5 * p["pattern.step_width"]
     t_end_walk = t_start + (n_steps + 1) * T_step
-    horizon = 1.6
+    horizon = 2.5  # preview horizon [s]: at 1.6 s the last gain was still 1 % of the first (3.8 mm ZMP error)
     n = int(round((t_end_walk + t_stop) / dt))
     t = np.arange(n) * dt
 

@@ -16,7 +16,16 @@ def pattern():
 def test_cart_table_zmp_tracks_reference(pattern):
     p, w = pattern
     zmp_cart = w.com[:, :2] - w.com_acc[:, :2] * p["pattern.z_com"] / GRAVITY
-    assert np.abs(zmp_cart - w.zmp).max() < 0.012  # preview control tracks within ~1 cm
+    # Within 1 mm with the 2.5 s horizon (measured 0.22 / 0.08 mm in x / y on the default walk); the preview
+    # applied one sample early and without its G_p(1) = -K_i term tracked to 4.9 mm (7.2 at 1.6 s).
+    assert np.abs(zmp_cart - w.zmp).max() < 1e-3
+
+
+def test_the_preview_gain_sequence_starts_with_minus_K_i() -> None:
+    """Kajita 2003: G_p(1) = -K_i, then G_p(l) = B^T (A_c^T)^(l-2) X(1) / S, decaying to 0 over the horizon."""
+    _, _, _, Ki, _, G = preview_gains(0.92, 0.001, 2.5)
+    assert G[0] == -Ki and len(G) == 2500
+    assert abs(G[-1]) < 1e-3 * abs(G[1])
 
 
 def test_gait_parameters(pattern):
