@@ -8,9 +8,10 @@ PNG figures in the spirit of the paper's Figs 4, 5, 7, 8, 12, 13, 14, 16 and 17,
 
 Runs (job key: scenario, variant, --set):
     flat/ref                     flat ground, all methods off (the reference of early_contact and uneven)
-    flat/ref_as_{heel_only,toe_only,step_down}
+    flat/ref_as_{heel_only,toe_only}
                                  flat ground with the method switches of that experiment's reference: every
-                                 reference must walk flat (issue 3), not only the all-off one
+                                 reference must walk flat (issue 3), not only the all-off one (one run per
+                                 distinct set, named after its first experiment: toe_only's is step_down's too)
     early_contact/{ref,new}      Figs 4-8, 4 cm board
     heel_only/{ref,new}          Figs 11-14
     step_down_4cm/{ref,new}      Fig. 16, board.height=0.04
@@ -46,6 +47,7 @@ from app.reproduce_io import jsonable, pyplot, save_figure, write_results
 WORKERS = 2
 QUICK_SETS = {"pattern.n_steps": "10"}
 QUICK_SWEEP_POINTS = 3
+EC_WINDOW_S = 0.5  # the Δ inclination window of the early-contact rows (`ImpactTracker`)
 
 # ----- the paper's values (Validation sections; page text in ../shared/seeds/000_4020629bd91261d6.txt) -------
 PAPER = {
@@ -100,6 +102,17 @@ def reference_switch_sets(available: dict) -> dict[str, dict[str, str]]:
             seen.append(sw)
             out[name] = {k: f"{v:g}" for k, v in sw.items()}
     return out
+
+
+def _switch_set_users(available: dict) -> dict[str, str]:
+    """reference_switch_sets' key -> every paper experiment whose ref uses that set ("toe_only and step_down")."""
+    from app.scenarios import ALL_METHODS_OFF
+
+    def sw(name):
+        return {k: float(v) for k, v in available[name].variants["ref"].items() if k in ALL_METHODS_OFF}
+
+    names = [n for n in PAPER_SCENARIOS if n in available]
+    return {key: " and ".join(n for n in names if sw(n) == sw(key)) for key in reference_switch_sets(available)}
 
 
 def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | None = None) -> list[Job]:
@@ -372,11 +385,12 @@ def _board_missed(runs_by_variant: dict) -> str:
 
 
 def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, bar_text=None, note="",
-                   must_walk: tuple = (), board_runs: dict | None = None) -> dict:
+                   must_walk: tuple = (), board_runs: dict | None = None, void: str = "") -> dict:
     """A 'new is lower than ref' row; with bar_frac the bar is a reduction of at least bar_frac.
 
     must_walk: the runs (result dicts) that walk on in the paper's experiment. If one of them fell here, the
-    maxima are taken up to different falls and do not compare: the row is a miss whatever the numbers say."""
+    maxima are taken up to different falls and do not compare: the row is a miss whatever the numbers say.
+    void: a reason the values do not measure the claim (a miss, with the reason in the note)."""
     pct = _pct(ref, new)
     direction = None if ref is None or new is None else new < ref
     if bar_frac is None:
@@ -389,6 +403,8 @@ def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, ba
     missed = _board_missed(board_runs or {})
     if missed:
         ok, note = False, _add_note(note, missed)
+    if void and ok is not None:
+        ok, note = False, _add_note(note, void)
     ours_new = _fmt(new) + ("" if pct is None else f" ({pct:+.0f} %)")
     return _row(rid, claim, paper_ref, paper_new, _fmt(ref), ours_new, direction, bar, ok, note,
                 {"ref": ref, "new": new, "change_pct": pct})
@@ -399,15 +415,20 @@ def build_rows(runs: dict) -> list[dict]:
     P = PAPER
     rows = []
     ec_r, ec_n = _res(runs, "early_contact/ref"), _res(runs, "early_contact/new")
-    ec_note = "; ".join(n for n in (_fall_note(ec_r, "ref", "; Δ is measured within 0.5 s of the impact"),
+    ec_note = "; ".join(n for n in (_fall_note(ec_r, "ref", "; Δ is measured within 0.5 s of the impact"
+                                               "; the paper's ref walks on, so ours is a weaker baseline"),
                                     _fall_note(ec_n, "new", "; Δ is measured within 0.5 s of the impact")) if n)
+    inside = [v for v, r in (("ref", ec_r), ("new", ec_n)) if _fell(r) and _num(r, "impact_time_s") is not None
+              and _num(r, "fall_time_s") is not None and r["fall_time_s"] < r["impact_time_s"] + EC_WINDOW_S]
+    ec_void = (" and ".join(inside) + f" fell within {EC_WINDOW_S:g} s of the impact: Δ runs into the fall: miss"
+               if inside else "")
     for rid, key, label, (pr, pn) in (
             ("ec_sagittal", "ec_delta_sagittal_deg", "sagittal", P["ec_sagittal"]),
             ("ec_frontal", "ec_delta_frontal_deg", "frontal", P["ec_frontal"])):
         rows.append(_reduction_row(
             rid, f"early_contact 4 cm: impact-induced change in {label} torso inclination (Fig. 7)",
             _num(ec_r, key), _num(ec_n, key), f"{pr:.1f}°", f"{pn:.1f}° ({_pct(pr, pn):+.0f} %)",
-            bar_frac=EC_REDUCTION_BAR, note=ec_note))
+            bar_frac=EC_REDUCTION_BAR, note=ec_note, board_runs={"ref": ec_r, "new": ec_n}, void=ec_void))
 
     pk_r, pk_n = _num(ec_r, "force_peaks_after_impact"), _num(ec_n, "force_peaks_after_impact")
     if pk_r is None or pk_n is None:
@@ -504,8 +525,9 @@ def build_rows(runs: dict) -> list[dict]:
                 return "not run"
             if m is None:
                 return "none (every point fell)"
-            return (f"{_fmt(m, ' m/s')} (fastest that walked); every point walked up to "
-                    + ("none: the slowest fell" if c is None else _fmt(c, " m/s")))
+            return (f"{_fmt(m, ' m/s')} (fastest that walked); "
+                    + ("none walked up to it: the slowest point fell" if c is None
+                       else f"every point walked up to {_fmt(c, ' m/s')}"))
 
         # Direction on the paper's kind of bound ("up to 1.08 m/s can be compensated"): every slower point walked.
         lo_r = None if sw_r is None else (0.0 if c_r is None else c_r)  # none survived ranks below any speed
@@ -536,13 +558,22 @@ def build_rows(runs: dict) -> list[dict]:
                          _outcome(r), _outcome(n), None, "info: both should walk on (the paper's ref walks 4 cm)",
                          None, "", {"ref_fell": _fell(r), "new_fell": _fell(n)}))
 
+    from app import scenarios
+
+    sets = reference_switch_sets(scenarios.SCENARIOS)
     fl = _res(runs, "flat/ref")
-    extra = sorted(k for k in runs if k.startswith("flat/ref_as_"))
-    flats = [("all methods off", fl)] + [(f"{k[len('flat/ref_as_'):]}'s ref switches", _res(runs, k)) for k in extra]
-    ok = None if fl is None else all(r is not None and r.get("status") != "fell" for _, r in flats)
+    extra = sorted(set(k for k in runs if k.startswith("flat/ref_as_")) | {f"flat/ref_as_{n}" for n in sets})
+    users = _switch_set_users(scenarios.SCENARIOS)
+    flats = [("all methods off", fl)] + [(f"{users.get(k[len('flat/ref_as_'):], k[len('flat/ref_as_'):])}'s ref "
+                                          "switches", _res(runs, k)) for k in extra]
+    ran = [r for _, r in flats if r is not None]
+    ok = None if fl is None else all(r.get("status") != "fell" for r in ran)
+    flat_note = ""
+    if ok and len(ran) < len(flats):  # every ran ref walked, but not every reference was run (--only)
+        ok, flat_note = None, "not run: " + ", ".join(label for label, r in flats if r is None)
     ours = "; ".join(f"{label}: {_outcome(r)}" for label, r in flats) if extra else _outcome(fl)
     rows.append(_row("flat_ref", "flat: every experiment's reference (its method switches) walks flat ground",
-                     "walks", "—", ours, "—", None, "every ref walks without falling", ok, "",
+                     "walks", "—", ours, "—", None, "every ref walks without falling", ok, flat_note,
                      {"ref_fell": _fell(fl), **{k: _fell(_res(runs, k)) for k in extra}}))
 
     for row in rows:  # a run that raised: say so on every row that uses it
@@ -670,16 +701,29 @@ def _impact(runs: dict, *keys: str) -> float | None:
     return None
 
 
-def _fell_label(label: str, res: dict | None) -> str:
+def _fell_label(label: str, res: dict | None, t_window_end: float | None = None) -> str:
     if res is not None and res.get("status") == "fell" and res.get("fall_time_s") is not None:
-        return f"{label} (fell at {res['fall_time_s']:.2f} s: ×)"
+        ft = res["fall_time_s"]
+        if t_window_end is not None and ft > t_window_end:
+            return f"{label} (fell at {ft:.2f} s, after this window: >)"
+        return f"{label} (fell at {ft:.2f} s: ×)"
     return label
 
 
 def _mark_fall(ax, s: dict, y: np.ndarray, res: dict | None, m: np.ndarray, color: str) -> None:
-    if res is not None and res.get("status") == "fell" and m.any():
-        i = np.flatnonzero(m)[-1]
-        ax.plot(s["t"][i], y[i], "x", color=color, ms=9, mew=2)
+    """× at the fall (the last recorded sample at or before the fall time) if it lies in the plotted window, else
+    > at the window's right end: the fall came later. (The × used to sit at the window's last sample whatever the
+    fall time: Fig. 8's ref × at 8.42 s for a fall at 9.18 s; found in review.)"""
+    if res is None or res.get("status") != "fell" or not m.any():
+        return
+    t = np.asarray(s["t"])
+    idx = np.flatnonzero(m)
+    ft = res.get("fall_time_s")
+    if ft is not None and ft > t[idx[-1]] + 1.5e-3:
+        ax.plot(t[idx[-1]], y[idx[-1]], ">", color=color, ms=8)
+        return
+    i = idx[-1] if ft is None else idx[max(0, int(np.searchsorted(t[idx], ft + 1e-9)) - 1)]
+    ax.plot(t[i], y[i], "x", color=color, ms=9, mew=2)
 
 
 def _mark_impact(ax, t_imp: float | None, label: str = "impact") -> None:
@@ -712,7 +756,8 @@ def _compare(ax, runs: dict, base: str, y_of, t_lim: tuple, ylabel: str) -> bool
         m = _window(s, *t_lim)
         y = np.asarray(y_of(s))
         res = _res(runs, f"{base}/{v}")
-        ax.plot(s["t"][m], y[m], **{**style, "label": _fell_label(style["label"], res)})
+        t_end = float(np.asarray(s["t"])[m][-1]) if m.any() else None
+        ax.plot(s["t"][m], y[m], **{**style, "label": _fell_label(style["label"], res, t_end)})
         _mark_fall(ax, s, y, res, m, style["color"])
         drawn = True
     ax.set_ylabel(ylabel)

@@ -316,15 +316,38 @@ def uneven_plate(values: dict, pattern) -> Terrain:
 
 
 class PlateTracker(ImpactTracker):
-    """Did the robot cross the whole plate? Adds `plate_crossed` and the plate's extent."""
+    """Did the robot cross the whole plate? Adds `plate_crossed`, the plate's extent and `plate_off_steps_s`.
+
+    Crossed: the run did not fall, both feet end past the plate's far edge, and every tick a foot stood loaded
+    (F_z > 100 N) within the plate's x extent it stood within its y extent too. The first rule looked at x
+    alone, so a robot drifting sideways past the 0.5 m wide plate would have "crossed" it (found in review)."""
+
+    def __init__(self, session):
+        super().__init__(session)
+        b = session.terrain.boards
+        self._x = (min(q.x - q.length / 2 for q in b), max(q.x + q.length / 2 for q in b)) if b else (0.0, 0.0)
+        self._y = (min(q.y - q.width / 2 for q in b), max(q.y + q.width / 2 for q in b)) if b else (0.0, 0.0)
+        self.on_plate = [0, 0]  # loaded ticks of each foot over the plate
+        self.off_plate = 0  # loaded ticks of a foot within the plate's x extent but beside it
+
+    def update(self, s) -> None:
+        super().update(s)
+        d, fz = s.sim.data, s.controller.signals["lambda"]
+        for f, site in enumerate(self._site):
+            x, y = float(d.site_xpos[site][0]), float(d.site_xpos[site][1])
+            if float(fz[f][2]) > 100.0 and self._x[0] <= x <= self._x[1]:
+                if self._y[0] <= y <= self._y[1]:
+                    self.on_plate[f] += 1
+                else:
+                    self.off_plate += 1
 
     def result(self) -> dict:
         out = super().result()
-        xs = [b.x + b.length / 2 for b in self.s.terrain.boards]
-        end = max(xs) if xs else 0.0
         feet_x = [self.s.sim.data.site_xpos[i][0] for i in self._site]
-        out["plate_end_x_m"] = end
-        out["plate_crossed"] = bool(self.s.status != "fell" and min(feet_x) > end)
+        out["plate_end_x_m"] = self._x[1]
+        out["plate_off_ticks"] = self.off_plate
+        out["plate_crossed"] = bool(self.s.status != "fell" and min(feet_x) > self._x[1] and self.off_plate == 0
+                                    and min(self.on_plate) > 0)
         return out
 
 

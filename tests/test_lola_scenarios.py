@@ -370,3 +370,22 @@ def test_an_impact_sweep_point_is_rerun_exactly_by_trace_with_its_sets(capsys):
     assert out["impact_velocity_mps"] == pytest.approx(pt["impact_velocity_mps"])
     assert main(["trace", "--scenario", "impact_sweep"]) == 2  # without --set: which of its runs?
     assert "trace one of them with its --set values" in capsys.readouterr().err
+
+
+def test_the_plate_counts_as_crossed_only_when_the_feet_stood_on_it():
+    """uneven: a foot standing loaded within the plate's x extent must stand within its y extent too; a robot
+    that walks beside the plate has not crossed it, whatever its x. Here the real walk onto the plate (first
+    plate step at ~4.2 s) loads both feet on it; the same walk judged against a plate moved 1 m to the left has
+    every one of those ticks beside it."""
+    from app.scenarios_lola import PlateTracker
+
+    s = LolaSession("uneven", "new", duration=6.3)
+    tr = s.tracker
+    assert isinstance(tr, PlateTracker)
+    shifted = PlateTracker(s)
+    shifted._y = (tr._y[0] + 1.0, tr._y[1] + 1.0)
+    s.observers.append(shifted.update)
+    s.run()
+    assert min(tr.on_plate) > 0 and tr.off_plate == 0
+    assert shifted.on_plate == [0, 0] and shifted.off_plate == sum(tr.on_plate)
+    assert s.tracker.result()["plate_crossed"] is False  # not past the plate's end at 6.3 s

@@ -60,6 +60,8 @@ def paper_like_runs(with_sweep: bool = True) -> dict:
     """Synthetic results that reproduce every claim of the paper."""
     runs = [
         fake_run("flat/ref", series=False),
+        fake_run("flat/ref_as_heel_only", series=False),
+        fake_run("flat/ref_as_toe_only", series=False),
         fake_run("early_contact/ref", amp=3.1, ec_delta_sagittal_deg=3.1, ec_delta_frontal_deg=3.7,
                  force_peaks_after_impact=2, impact_velocity_mps=0.6),
         fake_run("early_contact/new", amp=1.2, ec_delta_sagittal_deg=1.2, ec_delta_frontal_deg=1.6,
@@ -131,7 +133,7 @@ def test_the_impact_sweep_row_ranks_by_the_speed_up_to_which_every_point_walked(
     runs["impact_sweep/new"]["result"].update(max_compensated_impact_velocity_mps=0.84,
                                               max_contiguous_compensated_impact_velocity_mps=None)
     row = {r["id"]: r for r in rp.build_rows(runs)}["impact_sweep"]
-    assert row["ours_new"] == "0.84 m/s (fastest that walked); every point walked up to none: the slowest fell"
+    assert row["ours_new"] == "0.84 m/s (fastest that walked); none walked up to it: the slowest point fell"
     assert row["direction_match"] is False  # 0.84 > 0.55, but nothing is compensated "up to" a speed in new
     assert row["values"] == {"ref": 0.55, "new": 0.84, "ref_contiguous": 0.55, "new_contiguous": None}
 
@@ -342,6 +344,43 @@ def test_cli_refuses_a_bad_set_before_running(capsys):
         assert len(err) == 1 and err[0].startswith("footlab: error: reproduce:") and why in err[0]
 
 
+def test_an_early_contact_row_is_void_when_a_run_falls_inside_its_window():
+    """Δ inclination is taken within 0.5 s of the impact: a run that falls inside that window has its Δ run into
+    the fall, and the rows must not pass on it (ref falling 0.2 s after the impact with Δ 19.9° against new's 11°
+    read as a -45 % pass)."""
+    runs = paper_like_runs()
+    runs["early_contact/ref"]["result"].update(status="fell", fall_time_s=8.1, impact_time_s=7.9,
+                                               ec_delta_sagittal_deg=19.9, ec_delta_frontal_deg=19.9)
+    runs["early_contact/new"]["result"].update(impact_time_s=7.9, ec_delta_sagittal_deg=11.0,
+                                               ec_delta_frontal_deg=11.0)
+    rows = {r["id"]: r for r in rp.build_rows(runs)}
+    for rid in ("ec_sagittal", "ec_frontal"):
+        assert rows[rid]["result"] == "miss" and rows[rid]["direction_match"] is True
+        assert "ref fell within 0.5 s of the impact: Δ runs into the fall: miss" in rows[rid]["note"]
+    runs["early_contact/ref"]["result"]["fall_time_s"] = 9.2  # after the window: the Δ stands
+    assert {r["id"]: r for r in rp.build_rows(runs)}["ec_sagittal"]["result"] == "pass"
+
+
+def test_the_fall_mark_sits_at_the_fall_or_says_it_came_later():
+    """Figures: × at the last sample at or before the fall when the fall is in the plotted window; > at the
+    window's end (and "after this window" in the legend) when the run fell later."""
+    plt = rp.pyplot()
+    fig, ax = plt.subplots()
+    s = {"t": np.arange(0.0, 3.0, 0.001)}
+    y = np.sin(s["t"])
+    m = s["t"] <= 2.0
+    rp._mark_fall(ax, s, y, {"status": "fell", "fall_time_s": 1.5}, s["t"] <= 2.0, "k")
+    rp._mark_fall(ax, s, y, {"status": "fell", "fall_time_s": 2.7}, m, "r")
+    rp._mark_fall(ax, s, y, {"status": "ok", "fall_time_s": None}, m, "b")
+    (x1, y1), (x2, y2) = [(ln.get_xdata()[0], ln.get_ydata()[0]) for ln in ax.lines]
+    assert [ln.get_marker() for ln in ax.lines] == ["x", ">"]
+    assert x1 == pytest.approx(1.5) and y1 == pytest.approx(np.sin(1.5)) and x2 == pytest.approx(2.0)
+    assert rp._fell_label("ref", {"status": "fell", "fall_time_s": 2.7}, 2.0) == \
+        "ref (fell at 2.70 s, after this window: >)"
+    assert rp._fell_label("ref", {"status": "fell", "fall_time_s": 1.5}, 2.0) == "ref (fell at 1.50 s: ×)"
+    plt.close(fig)
+
+
 def test_only_runs_the_selected_runs_and_the_table_says_so(tmp_path, capsys):
     """`--only PREFIX ...` keeps the runs whose key starts with a prefix (repeated flags merge), refuses a prefix that
     matches no run before anything runs, and the table's title names the subset; rows left out read n/a."""
@@ -392,10 +431,14 @@ def test_every_reference_walks_flat_with_its_own_method_switches():
     runs["flat/ref_as_toe_only"] = fake_run("flat/ref", fall=6.2, series=False)
     row = {r["id"]: r for r in rp.build_rows(runs)}["flat_ref"]
     assert row["result"] == "miss"
-    assert "toe_only's ref switches: falls at t = 6.200 s" in row["ours_ref"]
+    assert "toe_only and step_down's ref switches: falls at t = 6.200 s" in row["ours_ref"]
     assert "heel_only's ref switches: walks on" in row["ours_ref"]
-    del runs["flat/ref_as_toe_only"]
+    runs["flat/ref_as_toe_only"] = fake_run("flat/ref", series=False)
     assert {r["id"]: r for r in rp.build_rows(runs)}["flat_ref"]["result"] == "pass"
+    del runs["flat/ref_as_toe_only"]  # not run (--only): every ran ref walked, but not every reference ran
+    row = {r["id"]: r for r in rp.build_rows(runs)}["flat_ref"]
+    assert row["result"] == "n/a" and row["note"] == "not run: toe_only and step_down's ref switches"
+    assert "toe_only and step_down's ref switches: not run" in row["ours_ref"]
 
 
 def test_the_runs_table_says_why_a_run_fell():
