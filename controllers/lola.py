@@ -290,6 +290,13 @@ class LolaController:
         Fz_mod = Fz
         if not p["com_accel.enabled"]:
             Fz_mod = Fz + height_force(p, z_err, zd_err)
+            if Fz_mod > 0.0:
+                for f in range(2):  # the modified load is F_z,ec in newtons of the total actually distributed
+                    if floor[f] > 0.0:
+                        binding = rho[f] == floor[f]
+                        floor[f] *= Fz / Fz_mod
+                        if binding:
+                            rho[f], rho[1 - f] = floor[f], 1.0 - floor[f]
         cx, cy, cz = row[self._ROW_COM:self._ROW_COM + 3]
         x0, y0, x1, y1 = row[self._ROW_TCP:self._ROW_TCP + 4]
         r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz_mod, Tx + dTx, Ty + dTy, cx, cy, cz, x0, y0,

@@ -59,6 +59,10 @@ def test_the_early_contact_load_survives_the_planned_touchdown():
     t_ds = min(t for t, _, _, ds in rows if ds and t > ec.t_ec)
     assert held and held[-1][0] > t_ds + 0.01  # the modification is still in force after the planned touchdown
     assert min(fz for _, fz in held) > 0.9 * s.params["early_contact.F_z_ec"]
+    # where the modification binds (the plan's load below it), F_z,d is F_z,ec itself, also with the height law's
+    # force in the total (com_accel off here): 30 N, not 30 N x (total distributed / total planned)
+    binding = [fz for t, fz, floor, ds in rows if t >= ec.t_ec + 0.05 + 1e-9 and floor > 0.0 and not ds]
+    assert binding and max(abs(fz - s.params["early_contact.F_z_ec"]) for fz in binding) < 1e-6
     around = [fz for t, fz, _, _ in rows if t_ds - 0.02 <= t <= t_ds + 0.02]
     assert min(np.diff(around)) > -5.0  # no step down across the planned touchdown
 
