@@ -199,8 +199,9 @@ def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
             f"capture point {100 * c['cp'][0]:+.1f} cm forward, {100 * c['cp'][1]:+.1f} cm left of the {c['stance']} "
             f"TCP (plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f}); torso pitching "
             f"{c['pitch_rate_dps']:+.0f} deg/s (+ forward), rolling {c['roll_rate_dps']:+.0f} deg/s (+ right); "
-            f"angular momentum about the CoM {c['L_pitch']:+.1f} N m s pitch ({c['dL_pitch_ds']:+.1f} in the double "
-            f"support), {c['L_roll']:+.1f} roll; "
+            f"angular momentum about the CoM {c['L_pitch']:+.1f} N m s pitch ("
+            + (f"{c['dL_pitch_ds']:+.1f} in the double support" if math.isfinite(c['dL_pitch_ds'])
+               else "no double support before it") + f"), {c['L_roll']:+.1f} roll; "
             f"the {c['foot']} foot pushed {c['push_off_n']:.0f} N in the {1000 * PUSH_OFF_WINDOW_S:.0f} ms after it"
             for c in liftoffs]
 
@@ -212,7 +213,9 @@ def _limit_lines(episodes: list[dict]) -> list[str]:
 
 def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
     lines = [f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s, carried "
-             f"{LATE_CONTACT_FORCE_N:.0f} N only {1000 * c['delay_s']:.0f} ms later" for c in late]
+             f"{LATE_CONTACT_FORCE_N:.0f} N only {1000 * c['delay_s']:.0f} ms later" if c.get("loaded", True) else
+             f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s, had not carried "
+             f"{LATE_CONTACT_FORCE_N:.0f} N when the run ended {1000 * c['delay_s']:.0f} ms later" for c in late]
     lines += [f"early contact detected: {c['foot']} foot at t={c['t']:.3f} s, F_z {c['fz']:.0f} N" for c in early]
     if sat:
         lines.append(f"last {DIAG_WINDOW_S:.1f} s before the fall: stance-foot torque demand at the sole limit "
@@ -234,7 +237,8 @@ class FallDiagnosis:
         c = session.controller
         self.sole = c.sole_half
         self.pattern = c.pattern
-        self.fz_hist: list[tuple[float, float, float, float]] = []  # t, F_z left, F_z right, plan sample k
+        # t, F_z left, F_z right, plan sample k, any pad closed left, right
+        self.fz_hist: list[tuple[float, float, float, float, float, float]] = []
         self.sat: list[tuple[float, bool, bool, int]] = []
         self.ec_prev = (False, False)
         self.early: list[dict] = []
@@ -256,7 +260,9 @@ class FallDiagnosis:
             return
         t = float(g["t"])
         lam, lam_d = g["lambda"], g["lambda_d"]
-        self.fz_hist.append((t, float(lam[0][2]), float(lam[1][2]), float(g["k"])))
+        pads = g["pads_raw"]
+        self.fz_hist.append((t, float(lam[0][2]), float(lam[1][2]), float(g["k"]), float(any(pads[0])),
+                             float(any(pads[1]))))
         ec = tuple(bool(x) for x in g["ec_detected"])
         for f in range(2):
             if ec[f] and not self.ec_prev[f]:
@@ -265,12 +271,17 @@ class FallDiagnosis:
         self._track_limits(s.params, t, g["dw"])
         margin = float(s.params["balance.cop_margin"])
         lx, ly = self.sole[0] - margin, self.sole[1] - margin
-        for f in range(2):
-            fz = float(lam[f][2])
-            if fz > LATE_CONTACT_FORCE_N:
-                sx = abs(float(lam_d[f][0])) >= SATURATION_FRAC * ly * fz
-                sy = abs(float(lam_d[f][1])) >= SATURATION_FRAC * lx * fz
-                self.sat.append((t, sx, sy, int(sum(bool(p) for p in g["pads_raw"][f]))))
+        f = _stance_foot(self.pattern, int(g["k"]))  # the foot the robot stands on (the saturation figure's)
+        fz, fz_d = float(lam[f][2]), float(lam_d[f][2])
+        if fz > LATE_CONTACT_FORCE_N:
+            # At the limit: the desired CoP at the sole-minus-margin clip of the distribution, or the torque at the
+            # cap |T| <= a F_z,d of balance.foot_torques (an early-contact foot's 30 N).
+            cap = bool(s.params["balance.torque_load_cap"])
+            lim_x = min(ly * fz, self.sole[1] * abs(fz_d)) if cap else ly * abs(fz_d)
+            lim_y = min(lx * fz, self.sole[0] * abs(fz_d)) if cap else lx * abs(fz_d)
+            sx = abs(float(lam_d[f][0])) >= SATURATION_FRAC * lim_x
+            sy = abs(float(lam_d[f][1])) >= SATURATION_FRAC * lim_y
+            self.sat.append((t, sx, sy, int(sum(bool(p) for p in g["pads_raw"][f]))))
         if self.truth is not None:
             self._liftoff_figures(s, t, int(g["k"]), lam, g["incl_rate"])
         if self.every and s.ticks % self.every == 0:
@@ -335,8 +346,12 @@ class FallDiagnosis:
     def late_contacts(self) -> list[dict]:
         """Planned touchdowns whose foot carried LATE_CONTACT_FORCE_N only more than LATE_CONTACT_MIN_S later.
 
-        A touchdown whose foot the early-contact detector caught in the swing before it is not late: that foot
-        met the ground early and the method holds its load at F_z,ec = 30 N on purpose."""
+        A touchdown whose foot the early-contact detector caught in the swing before it, and that still has a pad
+        closed at the planned touchdown, is not late: that foot met the ground early and the method holds its load
+        at F_z,ec = 30 N on purpose. One that bounced off after its early contact (no pad closed at the planned
+        touchdown) is timed like any other: step_down/ref's right foot, caught at 7.863 s, was in the air from
+        7.97 to 8.14 s and carried 100 N 113 ms after its planned touchdown, and went unreported (found in
+        review). `loaded` is False for a foot that had not carried the load when the run ended."""
         if not self.fz_hist:
             return []
         from app.scenarios_lola import planned_on_sensor_clock
@@ -359,13 +374,15 @@ class FallDiagnosis:
             lp, ls = lifts[f]
             before = lp < t_td_plan
             t_lo = float(ls[before].max()) if before.any() else 0.0
-            if any(e["foot"] == name and t_lo <= e["t"] <= t_td for e in self.early):
-                continue
             after = h[t_rec >= t_td]
+            if not len(after):
+                continue
+            if after[0, 4 + f] and any(e["foot"] == name and t_lo <= e["t"] <= t_td for e in self.early):
+                continue
             loaded = np.flatnonzero(after[:, 1 + f] > LATE_CONTACT_FORCE_N)
             delay = float(after[loaded[0], 0] - t_td) if len(loaded) else float(h[-1, 0] - t_td)
             if delay > LATE_CONTACT_MIN_S:
-                out.append({"foot": name, "t_planned": t_td, "delay_s": delay})
+                out.append({"foot": name, "t_planned": t_td, "delay_s": delay, "loaded": bool(len(loaded))})
         return out
 
     def saturation(self, t_end: float) -> dict:

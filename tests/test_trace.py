@@ -108,17 +108,27 @@ def test_causes_name_only_what_happened_within_two_steps_of_the_fall():
     assert d.causes(late[-1]["t_planned"] + 1.0)[0].startswith("late contact: ")
 
 
-def test_an_early_contact_is_not_reported_late():
-    """early_contact (new): the right foot meets the board before its planned touchdown, and the method then
-    holds its load at F_z,ec = 30 N (< 100 N) on purpose; that touchdown is an early contact, not a late one."""
-    s = LolaSession("early_contact", "new", {}, duration=8.4)
-    tr = trace.trace(s, every_ms=100.0)
-    (ec,) = [e for e in tr.early_contacts if e["foot"] == "right"]
-    c = s.pattern.contact[:, 1]
-    tds = (np.flatnonzero(~c[:-1] & c[1:]) + 1) * s.pattern.dt  # the right foot's planned touchdowns
-    t_td = float(tds[tds > ec["t"]].min())  # the one the early contact came before
-    assert ec["t"] < t_td
-    assert not [c for c in tr.late_contacts if c["foot"] == "right" and abs(c["t_planned"] - t_td) < 0.01]
+def test_an_early_contact_is_not_reported_late_unless_the_foot_bounced_off():
+    """toe_only (new): the right foot meets the board before its planned touchdown and stays on it; the method
+    holds its load at F_z,ec = 30 N (< 100 N) on purpose, so that touchdown is an early contact, not a late one.
+    early_contact (new): the light foot bounces off the board after its early contact and has no pad closed at
+    the planned touchdown (8.040 s): it is timed like any touchdown, and is late by the time it carries 100 N."""
+    for scenario, bounced in (("toe_only", False), ("early_contact", True)):
+        s = LolaSession(scenario, "new", {}, duration=8.4)
+        pads = {}
+        s.observers.append(lambda se: pads.__setitem__(round(se.controller.signals["t"], 3),
+                                                       any(se.controller.signals["pads_raw"][1])))
+        tr = trace.trace(s, every_ms=100.0)
+        (ec,) = [e for e in tr.early_contacts if e["foot"] == "right"]
+        c = s.pattern.contact[:, 1]
+        tds = (np.flatnonzero(~c[:-1] & c[1:]) + 1) * s.pattern.dt  # the right foot's planned touchdowns
+        t_td = float(tds[tds > ec["t"]].min())  # the one the early contact came before
+        assert ec["t"] < t_td
+        assert pads[round(t_td, 3)] is not bounced  # in contact at the planned touchdown, or off the board
+        late = [c for c in tr.late_contacts if c["foot"] == "right" and abs(c["t_planned"] - t_td) < 0.01]
+        assert bool(late) == bounced, (scenario, late)
+        if late:
+            assert late[0]["loaded"] and late[0]["delay_s"] > trace.LATE_CONTACT_MIN_S
 
 
 def test_capture_offset_against_hand_computation():
@@ -218,3 +228,20 @@ def test_limit_episodes_count_the_ticks_a_foot_modification_sits_at_its_kinemati
     assert any("left foot tilt modification at its limit" in line for line in tr.diagnosis())
     flat = trace.trace(LolaSession("flat", "ref", duration=3.0), every_ms=1000.0)
     assert flat.limits == []
+
+
+def test_the_saturation_figure_counts_the_stance_foot_only():
+    """"stance-foot torque demand at the sole limit": one sample per tick, of the foot the robot stands on (the
+    planned contact foot, in double support the leading one), never of the other loaded foot. It used to count
+    every foot over 100 N, which diluted the figure with an early-contact foot held at 30 N (64 % against the
+    stance foot's 100 % on step_off 4 cm)."""
+    s = LolaSession("step_off", "ref", {"platform.height": 0.04})
+    d = FallDiagnosis(s)
+    feet = []
+    s.observers.append(d)
+    s.observers.append(lambda se: feet.append((se.controller.signals["t"],
+                                               trace._stance_foot(se.pattern, int(se.controller.signals["k"])),
+                                               [float(x[2]) for x in se.controller.signals["lambda"]])))
+    s.run()
+    loaded = {round(t, 6) for t, f, fz in feet if fz[f] > trace.LATE_CONTACT_FORCE_N}
+    assert [round(x[0], 6) for x in d.sat] == sorted(loaded)  # one entry per tick the stance foot is loaded
