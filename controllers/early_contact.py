@@ -137,6 +137,13 @@ class EarlyContact:
     def enabled(self) -> bool:
         return self._enabled
 
+    def new_swing(self) -> None:
+        """The foot's planned swing begins (its planned lift-off): forget the last early contact. Called by the
+        controller on the lift-off tick; the window's rising edge (`step`) forgets it too. Without the call,
+        `detected` stayed set for the first 65 ms of the next swing (until the window opened), so the other
+        modules saw an early contact that belonged to the previous step (found in review)."""
+        self._new_swing()
+
     def _new_swing(self) -> None:
         """Forget the last early contact: one early contact per swing."""
         self.a_ec = 0.0

@@ -103,6 +103,7 @@ class LolaController:
         self.q_ik = self.kin.solve_pose(q0, self.pattern.com[0], self.pattern.foot_pos[0], iters=60)
         self.hybrid.reset()
         self.early = [EarlyContact(p, self.dt) for _ in range(2)]
+        self._contact_prev = [True, True]  # planned contact of each foot at the last tick (lift-off edges)
         self.partial = [PartialFootholdPipeline(self.kin.mass * walking_pattern.GRAVITY, p["hybrid.c_z"],
                                                 self.layout, self.dt, p) for _ in range(2)]
         self.com_accel = ComAcceleration(p, self.dt)
@@ -274,6 +275,9 @@ class LolaController:
         floor = [0.0, 0.0]  # the early-contact load modification, held through the double-support shift
         for f in range(2):
             ec = self.early[f]
+            if self._contact_prev[f] and not contact_plan[f]:
+                ec.new_swing()  # planned lift-off: the last step's early contact is over
+            self._contact_prev[f] = contact_plan[f]
             w_dot_id[2] = row[self._ROW_WDOT + f]  # ż_f,id − ż_c,id
             out = ec.step(s.t, swing == f and in_window, contact_plan[f], pads[f], lam_rows[f][2], w_dot_id,
                           b[f], rho[f], Fz)

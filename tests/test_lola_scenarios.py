@@ -67,6 +67,21 @@ def test_the_early_contact_load_survives_the_planned_touchdown():
     assert min(np.diff(around)) > -5.0  # no step down across the planned touchdown
 
 
+def test_an_early_contact_is_forgotten_at_the_foot_s_next_lift_off():
+    """One early contact per swing: the flag is cleared on the foot's planned lift-off tick, so the partial-
+    foothold latch resets there as for any foot (it stayed set 65 ms into the next swing, until the early-contact
+    window opened)."""
+    s = LolaSession("early_contact", "new", duration=9.1)
+    rows = []
+    s.observers.append(lambda se: rows.append((se.controller.signals["t"], se.controller.early[1].detected,
+                                               bool(se.pattern.contact[int(se.controller.signals["k"]), 1]))))
+    s.run()
+    t_lo = min(t for t, _, c in rows if t > 8.5 and not c)  # the right foot's planned lift-off after the board
+    before = [d for t, d, _ in rows if 8.2 < t < t_lo]
+    after = [d for t, d, _ in rows if t >= t_lo]
+    assert all(before) and not any(after)
+
+
 def test_impact_metrics_start_at_the_first_touch_of_the_board(early_contact_runs):
     """The foot touches its board ~5 ms before a pad switch closes (a switch needs ~30 N). The impact speed is the
     foot's downward speed at that touch (world z of its TCP, one tick's difference), and the force-peak window
