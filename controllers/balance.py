@@ -14,6 +14,10 @@ normal forces". The paper cites that heuristic (ref. 21) without stating it; our
      margin, i.e. by foot torques T_x = r_y F_z, T_y = −r_x F_z about each TCP.
 Between 2 and 3 a foot's load can be held at a floor: the early-contact method's modified load (section "Early
 contacts": the desired load of the early-contact foot "is modified to match a low normal force F_z,ec = 30 N").
+Step 2's shift is scaled by min(b_l, b_r), the blend factors of (5): it fades in with the leading foot's force
+control after the planned touchdown and out with the trailing foot's before the planned lift-off. Unscaled, it was
+switched off in one tick at every lift-off, and the stance foot's F_z,d jumped by what the balance feedback had
+shifted: 40-57 N per step on flat ground, 443 -> 665 N in early_contact/new at 8.200 s (found in review).
 Step 2 makes ρ a function of p_d alone (ρ_r = (p_d − x_l)·s / |s|², whatever ρ came in), so without the floor the
 modification was erased the tick the planned double support began: F_z,d of the early-contact foot fell from
 29 N to 0 in one tick (and λ̇_f,d spiked to −3e4 N/s), leaving that foot to track the zero-force reference the
@@ -94,7 +98,7 @@ def desired_cop(F: np.ndarray, T_com: np.ndarray, com: np.ndarray) -> np.ndarray
 
 def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_xy: np.ndarray,
                rho_planned: np.ndarray, contact_planned: np.ndarray, sole_half: tuple[float, float],
-               rho_floor: tuple[float, float] = (0.0, 0.0)) -> Distribution:
+               rho_floor: tuple[float, float] = (0.0, 0.0), shift_gain: float = 1.0) -> Distribution:
     """Distribute Λ_mod = (F, T_com) to the feet (see module docstring).
 
     Args:
@@ -113,7 +117,7 @@ def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_x
     r0, r1 = (float(r) for r in _floats(rho_planned))
     r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz, Tx, Ty, cx, cy, cz, x0, y0, x1, y1, r0, r1,
                                                   bool(contact_planned[0] and contact_planned[1]), sole_half,
-                                                  rho_floor)
+                                                  rho_floor, shift_gain)
     Fz0, Fz1 = r0 * Fz, r1 * Fz
     lam = np.array([[ry * Fz0, -rx * Fz0, Fz0], [ry * Fz1, -rx * Fz1, Fz1]])
     return Distribution(lam, np.array([r0, r1]), np.zeros(3), np.array([pdx, pdy]), np.array([rx, ry]))
@@ -122,13 +126,14 @@ def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_x
 def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: float, cx: float, cy: float,
                        cz: float, x0: float, y0: float, x1: float, y1: float, r0: float, r1: float,
                        double_support: bool, sole_half: tuple[float, float],
-                       rho_floor: tuple[float, float] = (0.0, 0.0)
+                       rho_floor: tuple[float, float] = (0.0, 0.0), shift_gain: float = 1.0
                        ) -> tuple[float, float, float, float, float, float]:
     """The three steps of `distribute` on Python floats: returns (ρ_l, ρ_r, p_d,x, p_d,y, r_x, r_y).
 
     (F, T_com) total force and torque about the CoM, c the planned CoM, (x_f, y_f) the TCPs, (r0, r1) the planned
     loads; p_d the desired total CoP, (r_x, r_y) the CoP offset of every loaded foot (F_z,f = ρ_f F_z,
-    T_x,f = r_y F_z,f, T_y,f = −r_x F_z,f); rho_floor: each foot's lowest load after step 2 (module docstring)."""
+    T_x,f = r_y F_z,f, T_y,f = −r_x F_z,f); rho_floor: each foot's lowest load after step 2 (module docstring);
+    shift_gain in [0, 1] scales step 2's shift (the controller passes min(b_l, b_r), module docstring)."""
     # Step 1, desired_cop: T = (p − c) × F with p_z = 0.
     r_z = -cz
     pdx, pdy = cx + (r_z * Fx - Ty) / Fz, cy + (Tx + r_z * Fy) / Fz
@@ -138,7 +143,7 @@ def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: 
         L2 = sx * sx + sy * sy
         ppx, ppy = r0 * x0 + r1 * x1, r0 * y0 + r1 * y1
         if L2 > 1e-6:
-            r1 = min(max(r1 + ((pdx - ppx) * sx + (pdy - ppy) * sy) / L2, 0.0), 1.0)
+            r1 = min(max(r1 + shift_gain * ((pdx - ppx) * sx + (pdy - ppy) * sy) / L2, 0.0), 1.0)
             r0 = 1.0 - r1
     f0, f1 = rho_floor
     if r1 < f1:  # the early-contact load modification holds (module docstring)

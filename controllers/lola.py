@@ -305,7 +305,7 @@ class LolaController:
         x0, y0, x1, y1 = row[self._ROW_TCP:self._ROW_TCP + 4]
         r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz_mod, Tx + dTx, Ty + dTy, cx, cy, cz, x0, y0,
                                                       x1, y1, rho[0], rho[1], contact_plan[0] and contact_plan[1],
-                                                      self.sole_half, floor)
+                                                      self.sole_half, floor, min(b[0], b[1]))
         Fz0, Fz1 = r0 * Fz_mod, r1 * Fz_mod
         sole = self.sole_half
         tx0, ty0 = foot_torques(p, rx, ry, lam_rows[0][2], Fz0, sole)

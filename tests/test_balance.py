@@ -62,3 +62,18 @@ def test_the_double_support_shift_keeps_a_load_floor():
     np.testing.assert_array_equal(low.lambda_d_torso, outs[1].lambda_d_torso)
     left = distribute(P, F, -T, c, tcp, np.array([0.5, 0.5]), both, (0.11, 0.065), rho_floor=(0.2, 0.0))
     assert left.rho[0] >= 0.2 - 1e-12
+
+
+def test_the_double_support_shift_scales_with_its_gain():
+    """shift_gain (the controller's min(b_l, b_r)) scales step 2's load shift: 0 keeps the input loads, 1 is the
+    full shift, and values between interpolate; so the shift fades out with the trailing foot's force control
+    and nothing is left to switch off at the planned lift-off."""
+    c = np.array([0.0, 0.0, 0.92])
+    tcp = np.array([[0.0, 0.09], [0.4, -0.09]])
+    F = np.array([0.0, 0.0, 589.0])
+    T = np.cross(np.array([0.3, -0.05, 0.0]) - c, F)
+    both = np.array([True, True])
+    rho0 = np.array([0.6, 0.4])
+    r = [distribute(P, F, T, c, tcp, rho0, both, (0.11, 0.065), shift_gain=g).rho[1] for g in (0.0, 0.5, 1.0)]
+    assert r[0] == pytest.approx(0.4) and r[2] > 0.6
+    assert r[1] == pytest.approx((r[0] + r[2]) / 2)
