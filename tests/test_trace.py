@@ -85,27 +85,28 @@ def test_workbench_sessions_carry_the_fall_diagnosis():
 
 
 def test_causes_name_only_what_happened_within_two_steps_of_the_fall():
-    """impact_sweep's slowest point (new) has two short late contacts at 3.2 and 4.8 s and falls at 9.55 s,
-    sideways: the "why" must not blame a late contact walked off five seconds before; it gives the last lift-off's
-    capture point instead, which shows the sideways fall (far right of the left stance foot, against the plan's
-    1.7 cm)."""
-    from app.scenarios_lola import sweep_sets
-
-    _, sets = sweep_sets({})[0]
-    s = LolaSession("impact_sweep", "new", sets)
+    """The "why" must not blame a late contact or limit episode walked off seconds before the fall: only those
+    within two step times (1.6 s) of it count; with neither, it gives the last lift-off's capture point and CoM
+    speed against the plan's. Fed with a real session's diagnosis object and a synthetic history."""
+    s = LolaSession("flat", "ref", duration=0.01)
     d = FallDiagnosis(s)
-    s.observers.append(d)
-    r = s.run()
-    assert r["status"] == "fell" and d.cause_window_s == pytest.approx(1.6)
-    late = d.late_contacts()
-    assert late and all(c["t_planned"] < r["fall_time_s"] - 1.6 for c in late)
-    why = d.causes(r["fall_time_s"])
-    assert len(why) == 1 and why[0].startswith("no late contact and no foot modification at a limit in the last 1.6 s")
-    lift = [c for c in d.all_liftoffs() if c["t"] <= r["fall_time_s"]][-1]
-    assert f"t={lift['t']:.3f} s" in why[0] and f"{100 * lift['cp'][1]:+.1f} cm left of the left TCP" in why[0]
-    assert lift["cp"][1] < -0.10  # the capture point 10+ cm right of the stance foot: the sideways fall
-    # the same run, asked about a fall right after its last late contact, names that contact
-    assert d.causes(late[-1]["t_planned"] + 1.0)[0].startswith("late contact: ")
+    assert d.cause_window_s == pytest.approx(1.6)
+    late = [{"foot": "right", "t_planned": 3.24, "delay_s": 0.07, "loaded": True},
+            {"foot": "left", "t_planned": 8.84, "delay_s": 0.19, "loaded": True}]
+    d.late_contacts = lambda: late
+    d.limits = [{"foot": "right", "what": "tilt", "param": "hybrid.max_tilt", "limit": 0.25, "t_start": 5.0,
+                 "duration_s": 0.1}]
+    d.liftoffs = [{"t": 9.0, "f": 1, "foot": "right", "stance": "left", "v": 0.46, "v_plan": 0.61,
+                   "cp": [-0.004, -0.181], "cp_plan": [0.038, -0.017]}]
+    assert d.causes(9.5) == ["late contact: left foot, planned touchdown t=8.840 s, carried 100 N only 190 ms later"]
+    late.pop()
+    why = d.causes(9.5)  # the late contact at 3.24 s and the limit episode at 5.0 s are outside the window
+    assert why == ["no late contact and no foot modification at a limit in the last 1.6 s; at the last lift-off "
+                   "(right foot, t=9.000 s) the capture point was -0.4 cm forward, -18.1 cm left of the left TCP "
+                   "(plan +3.8, -1.7), CoM 0.46 m/s (plan 0.61)"]
+    assert d.causes(6.0) == ["right foot tilt modification at its limit (hybrid.max_tilt 0.25) from t=5.000 s for "
+                             "100 ms"]  # the late contact at 3.24 s is 2.8 s before this fall: no cause
+    assert d.causes(4.5)[0] == "late contact: right foot, planned touchdown t=3.240 s, carried 100 N only 70 ms later"
 
 
 def test_an_early_contact_is_not_reported_late_unless_the_foot_bounced_off():

@@ -26,7 +26,7 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from app.sessions import make_session
-from app.workbench import (LAYOUTS, Workbench, board_aabb, convex_hull, layout_boards, next_touchdown,
+from app.workbench import (LAYOUTS, Workbench, board_aabb, convex_hull, layout_boards, next_landing, next_touchdown,
                            slider_step)
 from models.terrain import Board
 
@@ -261,7 +261,8 @@ def test_drop_board_under_right_foot(wb, page) -> None:
         wb.session.observers.remove(pause_at_left_liftoff)
         wb.session.observers.append(touch)
         t_drop = wb.session.t
-        k_td, p_td = next_touchdown(wb.session.pattern, t_drop, 1)
+        k_td, _ = next_touchdown(wb.session.pattern, t_drop, 1)
+        _, p_td = next_landing(wb.session, 1)  # the planned landing moved with the robot's drift from the plan
     button(page, "Drop board under right foot")
     def added():
         with wb.lock:  # terrain and model change together under the lock
@@ -272,10 +273,20 @@ def test_drop_board_under_right_foot(wb, page) -> None:
     g = m.geom(board.name).id
     assert m.geom_bodyid[g] == 0 and m.geom_pos[g][2] + m.geom_size[g][2] == pytest.approx(board.height)
     np.testing.assert_allclose(m.geom_pos[g][:2], [board.x, board.y])
-    np.testing.assert_allclose([board.x, board.y], p_td[:2], err_msg="centred on the planned touchdown")
-    assert board.y < 0, "under the right foot's track"
+    np.testing.assert_allclose([board.x, board.y], p_td[:2], err_msg="centred on the coming touchdown")
+    with wb.lock:
+        y_left = float(wb.session.sim.data.site_xpos[wb.session.sim.model.site("l_tcp").id][1])
+    assert board.y < y_left, "under the right foot's track"
     wb._set_paused(False)  # Play through the page is tested above; here the Boards tab stays open
-    wait_for(lambda: hits, "the right foot's pads to touch the board")
+    try:
+        wait_for(lambda: hits, "the right foot's pads to touch the board")
+    except AssertionError as e:
+        with wb.lock:
+            ss = wb.session
+            r_tcp = ss.sim.data.site_xpos[ss.sim.model.site("r_tcp").id].round(3).tolist()
+            state = (f"session {ss.status} at t={ss.t:.3f} ({ss.controller.fall_reason or ss.error}), paused "
+                     f"{wb.paused}, dropped at t={t_drop:.3f}, board {board.as_dict()}, right TCP {r_tcp}")
+        raise AssertionError(f"{e}: {state}") from None
     t_td = k_td * wb.session.pattern.dt
     assert t_td - 0.2 < hits[0] < t_td + 0.05, "at the planned touchdown (a 3 cm board: a little early)"
     page.get_by_text(board.name).first.wait_for()
@@ -363,6 +374,34 @@ def test_next_touchdown_matches_the_planned_gait(flat) -> None:
             assert k * pat.dt == pytest.approx(td[i], abs=2e-3)
             np.testing.assert_allclose(pos[:2], pat.footsteps[i][:2], atol=1e-9)
     assert next_touchdown(pat, pat.duration, 0) is None
+
+
+def test_the_next_landing_moves_with_the_robot_s_drift_from_its_plan() -> None:
+    """The plan is open-loop in heading: a robot displaced from it (here by hand: 0.5 m forward, 0.3 m right,
+    turned 10 deg) lands its feet displaced the same way, and so do the workbench's dropped boards."""
+    import math
+
+    import mujoco
+
+    from app.runner import LolaSession
+
+    s = LolaSession("flat", "new")
+    for _ in range(10):
+        s.tick()
+    t0, p0 = next_landing(s, 1)
+    stance = s.sim.data.site_xpos[s.sim.model.site("r_tcp").id][:2].copy()  # the right foot stands at t = 0.01
+    d, m = s.sim.data, s.sim.model
+    yaw = math.radians(10.0)
+    d.qpos[0:2] += (0.5, -0.3)
+    q = d.qpos[3:7].copy()
+    mujoco.mju_mulQuat(d.qpos[3:7], np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]), q)
+    mujoco.mj_forward(m, d)
+    t1, p1 = next_landing(s, 1)
+    stance1 = d.site_xpos[m.site("r_tcp").id][:2]
+    c, sn = math.cos(yaw), math.sin(yaw)
+    rel = p0[:2] - stance
+    np.testing.assert_allclose(p1[:2], stance1 + [c * rel[0] - sn * rel[1], sn * rel[0] + c * rel[1]], atol=1e-5)
+    assert t1 == t0 and p1[2] == p0[2]
 
 
 def test_layouts_relative_to_the_next_touchdown(flat) -> None:

@@ -16,6 +16,7 @@ import viser
 
 from app import meshes
 from app.workbench.geometry import (FEET, LAYOUTS, board_aabb, foot_index, layout_boards, next_landing,
+                                    plan_to_world, planned_to_actual,
                                     overlapping, plan_time)
 from models.terrain import Board
 
@@ -117,7 +118,7 @@ class BoardsPanel:
             if nxt is None:
                 raise ValueError(f"board refused: no landing of the {FEET[side]} foot is planned now")
             _, p = nxt
-            return self.add_boards([Board(float(p[0]), float(p[1]), L, W, h)])[0]
+            return self.add_boards([Board(float(p[0]), float(p[1]), L, W, h, yaw=plan_to_world(s)[2])])[0]
 
     def place_layout(self, kind: str, side: int, height: float | None = None, length: float | None = None,
                      width: float | None = None) -> list[Board]:
@@ -127,7 +128,12 @@ class BoardsPanel:
             s = self.session
             if getattr(s, "pattern", None) is None:
                 raise ValueError("board layouts are placed on a planned walk; this robot plans step by step")
-            return self.add_boards(layout_boards(kind, s.pattern, plan_time(s), foot_index(s, side), h, L, W))
+            boards = layout_boards(kind, s.pattern, plan_time(s), foot_index(s, side), h, L, W)
+            dyaw = plan_to_world(s)[2]
+            for b in boards:  # where the robot, drifted from its plan, will step
+                b.x, b.y = (float(v) for v in planned_to_actual(s, np.array([b.x, b.y])))
+                b.yaw += dyaw
+            return self.add_boards(boards)
 
     def _find_board(self, s: Any, name: str) -> Board:
         for b in s.terrain.boards:

@@ -37,15 +37,45 @@ def plan_time(session: Any) -> float:
     return session.t - float(getattr(session.controller, "plan_hold", 0.0))
 
 
+def plan_to_world(session: Any) -> tuple[np.ndarray, np.ndarray, float]:
+    """How the walking robot sits against its plan: (planned xy, actual xy, yaw difference [rad]) of the foot
+    that stands now (the right one in double support). A planned point q is where the robot will put it at
+    actual + R(dyaw) (q - planned). The plan is blind and open-loop in heading, so over a long walk the robot
+    drifts from it (flat_long: ~5 m sideways in 150 steps); a board dropped at the plan's landing point landed
+    beside the foot (found when the browser test's board, dropped 38 s into the walk, was never touched)."""
+    pat = session.pattern
+    k = pat.index(plan_time(session))
+    f = 1 if pat.contact[k, 1] else 0
+    m, d = session.sim.model, session.sim.data
+    site = m.site(("l_tcp", "r_tcp")[f]).id
+    R = d.site_xmat[site].reshape(3, 3)
+    return (np.asarray(pat.foot_pos[k, f, :2], float), np.asarray(d.site_xpos[site][:2], float),
+            math.atan2(R[1, 0], R[0, 0]))
+
+
+def planned_to_actual(session: Any, q_xy: np.ndarray) -> np.ndarray:
+    """A planned ground point (x, y) [m] moved with the robot's drift from its plan (`plan_to_world`)."""
+    planned, actual, dyaw = plan_to_world(session)
+    c, s_ = math.cos(dyaw), math.sin(dyaw)
+    dx, dy = np.asarray(q_xy, float)[:2] - planned
+    return actual + np.array([c * dx - s_ * dy, s_ * dx + c * dy])
+
+
 def next_landing(session: Any, foot: int) -> tuple[float, np.ndarray] | None:
     """Time [s] (nan if unknown) and position (3,) [m] where `foot` lands next, robot-agnostic: from the
-    planned pattern when the session has one (LOLA), else from the controller's "next_footstep" signal for
-    the swinging foot (Hume's PIP planner: swing foot = 1 - "stance"). None when there is no landing to come."""
+    planned pattern when the session has one (LOLA), moved with the robot's drift from its plan
+    (`planned_to_actual`), else from the controller's "next_footstep" signal for the swinging foot (Hume's PIP
+    planner: swing foot = 1 - "stance"). None when there is no landing to come."""
     pattern = getattr(session, "pattern", None)
     if pattern is not None:
         t_plan = plan_time(session)
         nxt = next_touchdown(pattern, t_plan, foot)
-        return None if nxt is None else (nxt[0] * pattern.dt + session.t - t_plan, nxt[1])
+        if nxt is None:
+            return None
+        p = np.array(nxt[1], float)
+        if hasattr(session, "sim") and hasattr(session.sim, "data"):
+            p[:2] = planned_to_actual(session, p[:2])
+        return nxt[0] * pattern.dt + session.t - t_plan, p
     sig = session.controller.signals
     nf, stance = sig.get("next_footstep"), sig.get("stance")
     if nf is None or stance is None or int(stance) == foot:
