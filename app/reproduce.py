@@ -589,10 +589,11 @@ def _ladder_row(runs: dict) -> dict:
     4 cm and falls at 6 cm, new walks 6 cm). A run that missed its board, or that did not run, walked nothing."""
     from app.scenarios_lola import board_missed
 
-    best, parts = {}, []
+    best, parts, missed = {}, [], {}
     for v in ("ref", "new"):
         done = [(cm, _res(runs, f"step_down_{cm}cm/{v}")) for cm in STEP_DOWN_LADDER_CM]
         done = [(cm, r) for cm, r in done if r is not None]
+        missed[v] = any(board_missed(r) for _, r in done)
         walked = [cm for cm, r in done if r.get("status") != "fell" and not board_missed(r)]
         best[v] = None if not done else (max(walked) if walked else 0)
         if done:
@@ -602,7 +603,11 @@ def _ladder_row(runs: dict) -> dict:
                 for cm, r in done))
 
     def shown(v):
-        return "not run" if best[v] is None else ("none (every height fell)" if best[v] == 0 else f"{best[v]} cm")
+        if best[v] is None:
+            return "not run"
+        if best[v] == 0:
+            return "none (every height fell or missed its board)" if missed[v] else "none (every height fell)"
+        return f"{best[v]} cm"
 
     b_r, b_n = best["ref"], best["new"]
     direction = None if b_r is None or b_n is None or b_r == b_n else b_n > b_r

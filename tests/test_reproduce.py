@@ -311,6 +311,9 @@ def test_step_down_ladder_row_reports_the_largest_board_walked():
         del runs[f"step_down_{cm}cm/new"]
     lad = {r["id"]: r for r in rp.build_rows(runs)}["step_down_ladder"]
     assert (lad["ours_ref"], lad["ours_new"], lad["direction_match"]) == ("none (every height fell)", "not run", None)
+    runs["step_down_6cm/ref"]["result"].update(status="ok", fall_time_s=None, board_foot="right", board_touched_by=[])
+    lad = {r["id"]: r for r in rp.build_rows(runs)}["step_down_ladder"]
+    assert lad["ours_ref"] == "none (every height fell or missed its board)" and "6 cm board missed" in lad["note"]
 
 
 def test_set_reaches_every_run_and_the_table_says_so():
