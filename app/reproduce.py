@@ -97,22 +97,25 @@ def reference_switch_sets(available: dict) -> dict[str, dict[str, str]]:
         sc = available.get(name)
         if sc is None:
             continue
-        sw = {k: float(v) for k, v in sc.variants["ref"].items() if k in ALL_METHODS_OFF}
+        sw = _ref_switches(sc)
         if sw not in seen:
             seen.append(sw)
             out[name] = {k: f"{v:g}" for k, v in sw.items()}
     return out
 
 
-def _switch_set_users(available: dict) -> dict[str, str]:
-    """reference_switch_sets' key -> every paper experiment whose ref uses that set ("toe_only and step_down")."""
+def _ref_switches(sc) -> dict[str, float]:
+    """The method switches (the keys of ALL_METHODS_OFF) of a scenario's `ref` variant."""
     from app.scenarios import ALL_METHODS_OFF
 
-    def sw(name):
-        return {k: float(v) for k, v in available[name].variants["ref"].items() if k in ALL_METHODS_OFF}
+    return {k: float(v) for k, v in sc.variants["ref"].items() if k in ALL_METHODS_OFF}
 
+
+def _switch_set_users(available: dict) -> dict[str, str]:
+    """reference_switch_sets' key -> every paper experiment whose ref uses that set ("toe_only and step_down")."""
     names = [n for n in PAPER_SCENARIOS if n in available]
-    return {key: " and ".join(n for n in names if sw(n) == sw(key)) for key in reference_switch_sets(available)}
+    return {key: " and ".join(n for n in names if _ref_switches(available[n]) == _ref_switches(available[key]))
+            for key in reference_switch_sets(available)}
 
 
 def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | None = None) -> list[Job]:

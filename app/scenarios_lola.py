@@ -27,6 +27,7 @@ from scipy.signal import find_peaks
 
 from app.scenarios import ALL_METHODS_OFF, ALL_METHODS_ON, Scenario, board_under_step, register
 from app.sim import PerModel
+from app.trace import LATE_CONTACT_FORCE_N
 from controllers.params import Param
 from controllers.walking_pattern import GRAVITY
 from models.terrain import Board, Terrain
@@ -316,10 +317,10 @@ def uneven_plate(values: dict, pattern) -> Terrain:
 
 
 class PlateTracker(ImpactTracker):
-    """Did the robot cross the whole plate? Adds `plate_crossed`, the plate's extent and `plate_off_steps_s`.
+    """Did the robot cross the whole plate? Adds `plate_crossed`, the plate's extent and `plate_off_ticks`.
 
     Crossed: the run did not fall, both feet end past the plate's far edge, and every tick a foot stood loaded
-    (F_z > 100 N) within the plate's x extent it stood within its y extent too. The first rule looked at x
+    (F_z > LATE_CONTACT_FORCE_N, 100 N: the load at which trace counts a foot as down) within the plate's x extent it stood within its y extent too. The first rule looked at x
     alone, so a robot drifting sideways past the 0.5 m wide plate would have "crossed" it (found in review)."""
 
     def __init__(self, session):
@@ -335,7 +336,7 @@ class PlateTracker(ImpactTracker):
         d, fz = s.sim.data, s.controller.signals["lambda"]
         for f, site in enumerate(self._site):
             x, y = float(d.site_xpos[site][0]), float(d.site_xpos[site][1])
-            if float(fz[f][2]) > 100.0 and self._x[0] <= x <= self._x[1]:
+            if float(fz[f][2]) > LATE_CONTACT_FORCE_N and self._x[0] <= x <= self._x[1]:
                 if self._y[0] <= y <= self._y[1]:
                     self.on_plate[f] += 1
                 else:
@@ -407,6 +408,7 @@ def run_impact_sweep(variant: str, sets: dict, seed: int = 0, duration: float | 
                      speeds: tuple[float, ...] = SWEEP_SPEEDS) -> dict:
     """One early_contact-style run per impact speed: the largest measured impact speed without a fall, the
     largest up to which no point fell, and for every point that fell the trace's short diagnosis (`why`)."""
+    from app.reproduce import why_lines
     from app.runner import LolaSession
     from app.trace import FallDiagnosis
 
@@ -417,11 +419,10 @@ def run_impact_sweep(variant: str, sets: dict, seed: int = 0, duration: float | 
         diag = FallDiagnosis(s)
         s.observers.append(diag)
         r = s.run()
-        fell = r["status"] == "fell"
         points.append({"target_mps": v, "impact_velocity_mps": r["impact_velocity_mps"], "status": r["status"],
                        "fall_time_s": r["fall_time_s"], "ec_delta_sagittal_deg": r["ec_delta_sagittal_deg"],
                        "sets": {k: point_sets[k] for k in SWEEP_KEYS},
-                       "why": diag.causes(float(r["fall_time_s"])) if fell and r["fall_time_s"] is not None else []})
+                       "why": why_lines(diag, r)})
     ok = [p["impact_velocity_mps"] for p in points if p["status"] == "ok" and p["impact_velocity_mps"] is not None]
     best = max(ok) if ok else None
     cont = contiguous_survival(points)

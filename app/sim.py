@@ -53,6 +53,12 @@ class SimDiverged(RuntimeError):
     """The physics state became non-finite (NaN/Inf)."""
 
 
+def site_pose(data: mujoco.MjData, site: int) -> tuple[np.ndarray, float]:
+    """World position (3,) [m] (a copy) and heading (yaw about z) [rad] of a site."""
+    R = data.site_xmat[site]  # (9,) row-major
+    return data.site_xpos[site].copy(), math.atan2(float(R[3]), float(R[0]))
+
+
 def inclination_from_quat(quat_wxyz: np.ndarray) -> np.ndarray:
     """Torso inclination [φx, φy] in [rad] from its world orientation: the tilt of the torso z axis.
 
@@ -102,6 +108,7 @@ class LolaSim:
         self.s_gyro = sl("imu_gyro")
         self.gyro_xy_idx = np.arange(self.s_gyro.start, self.s_gyro.start + 2)
         self.torso_id = m.body("torso").id
+        self.tcp_ids = (m.site("l_tcp").id, m.site("r_tcp").id)
         # read(): every controller sensor in one gather, in the order force (2, 3), torque (2, 3), pads (2, 4),
         # IMU quaternion (4), gyro x/y (2); the frame's arrays are views of that one copy.
         self._gather = np.concatenate([self.force_idx.ravel(), self.torque_idx.ravel(), self.pad_idx.ravel(),
@@ -177,3 +184,7 @@ class LolaSim:
 
     def torso_pos(self) -> np.ndarray:
         return self.data.xpos[self.torso_id].copy()
+
+    def tcp_pose(self, f: int) -> tuple[np.ndarray, float]:
+        """World position (3,) [m] and heading (yaw about z) [rad] of foot f's TCP (0 left, 1 right)."""
+        return site_pose(self.data, self.tcp_ids[f])

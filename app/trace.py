@@ -66,9 +66,9 @@ class GroundTruth:
     def __init__(self, sim):
         import mujoco
 
-        from app.sim import PerModel
+        from app.sim import PerModel, site_pose
 
-        self._mj, self.sim = mujoco, sim
+        self._mj, self.sim, self._site_pose = mujoco, sim, site_pose
         self._ids = PerModel(lambda m: (m.body("torso").id, [m.site("l_tcp").id, m.site("r_tcp").id]))
 
     def _lookup(self) -> tuple[int, list[int]]:
@@ -90,11 +90,8 @@ class GroundTruth:
         return -sy * float(L[0]) + cy * float(L[1]), cy * float(L[0]) + sy * float(L[1])
 
     def foot(self, f: int) -> tuple[np.ndarray, float]:
-        """TCP position and heading (yaw) of foot f."""
-        _, tcp = self._lookup()
-        d = self.sim.data
-        R = d.site_xmat[tcp[f]].reshape(3, 3)
-        return d.site_xpos[tcp[f]].copy(), math.atan2(R[1, 0], R[0, 0])
+        """TCP position and heading (yaw) of foot f (`app.sim.site_pose`)."""
+        return self._site_pose(self.sim.data, self._lookup()[1][f])
 
     def angular_momentum(self, f: int) -> tuple[float, float]:
         """The robot's angular momentum about its CoM [N m s] in foot f's heading frame: (pitch, + forward; roll,

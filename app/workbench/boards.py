@@ -129,10 +129,10 @@ class BoardsPanel:
             if getattr(s, "pattern", None) is None:
                 raise ValueError("board layouts are placed on a planned walk; this robot plans step by step")
             boards = layout_boards(kind, s.pattern, plan_time(s), foot_index(s, side), h, L, W)
-            dyaw = plan_to_world(s)[2]
+            drift = plan_to_world(s)
             for b in boards:  # where the robot, drifted from its plan, will step
-                b.x, b.y = (float(v) for v in planned_to_actual(s, np.array([b.x, b.y])))
-                b.yaw += dyaw
+                b.x, b.y = (float(v) for v in planned_to_actual(drift, np.array([b.x, b.y])))
+                b.yaw += drift[2]
             return self.add_boards(boards)
 
     def _find_board(self, s: Any, name: str) -> Board:

@@ -46,16 +46,13 @@ def plan_to_world(session: Any) -> tuple[np.ndarray, np.ndarray, float]:
     pat = session.pattern
     k = pat.index(plan_time(session))
     f = 1 if pat.contact[k, 1] else 0
-    m, d = session.sim.model, session.sim.data
-    site = m.site(("l_tcp", "r_tcp")[f]).id
-    R = d.site_xmat[site].reshape(3, 3)
-    return (np.asarray(pat.foot_pos[k, f, :2], float), np.asarray(d.site_xpos[site][:2], float),
-            math.atan2(R[1, 0], R[0, 0]))
+    pos, yaw = session.sim.tcp_pose(f)
+    return np.asarray(pat.foot_pos[k, f, :2], float), pos[:2], yaw
 
 
-def planned_to_actual(session: Any, q_xy: np.ndarray) -> np.ndarray:
-    """A planned ground point (x, y) [m] moved with the robot's drift from its plan (`plan_to_world`)."""
-    planned, actual, dyaw = plan_to_world(session)
+def planned_to_actual(drift: tuple[np.ndarray, np.ndarray, float], q_xy: np.ndarray) -> np.ndarray:
+    """A planned ground point (x, y) [m] moved with the robot's drift from its plan (`plan_to_world`'s result)."""
+    planned, actual, dyaw = drift
     c, s_ = math.cos(dyaw), math.sin(dyaw)
     dx, dy = np.asarray(q_xy, float)[:2] - planned
     return actual + np.array([c * dx - s_ * dy, s_ * dx + c * dy])
@@ -73,8 +70,8 @@ def next_landing(session: Any, foot: int) -> tuple[float, np.ndarray] | None:
         if nxt is None:
             return None
         p = np.array(nxt[1], float)
-        if hasattr(session, "sim") and hasattr(session.sim, "data"):
-            p[:2] = planned_to_actual(session, p[:2])
+        if hasattr(getattr(session, "sim", None), "tcp_pose"):  # a simulated robot to measure the drift on
+            p[:2] = planned_to_actual(plan_to_world(session), p[:2])
         return nxt[0] * pattern.dt + session.t - t_plan, p
     sig = session.controller.signals
     nf, stance = sig.get("next_footstep"), sig.get("stance")
