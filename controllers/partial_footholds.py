@@ -35,9 +35,11 @@ PARAMS: list[Param] = [
     Param("partial.dt_c", 0.02, 0.0, 0.1, "s", "Δt_c", "Fig. 9 (i)", _SEC,
           "Closing delay on first contact; not given in the paper: 20 ms covers the spread of pad triggering "
           "during load build-up and stays well inside double support."),
-    Param("partial.margin_d", 0.01, 0.0, 0.02, "m", "d", "Fig. 10", _SEC,
-          "CoP boundary margin; not given in the paper: 10 mm is about 3x the CoP noise at 30 % body weight and "
-          "below half of the 50 mm gap between left and right pads."),
+    Param("partial.margin_d", 0.02, 0.0, 0.02, "m", "d", "Fig. 10", _SEC,
+          "CoP boundary margin; not given in the paper. It must exceed the FT CoP's error, which the foot's inertia "
+          "makes 10-24 mm at p99 while a foot lands on a partial foothold (python -m app.cop_calibration): at "
+          "10 mm both toe pads of heel_only were closed 140 ms before the toe touched. 20 mm stays below half "
+          "of the 50 mm gap between left and right pads."),
     Param("partial.cop_load_frac", 0.3, 0.0, 1.0, "1", "", "Fig. 9 (1)", _SEC,
           "CoP calculator active when F_z exceeds this fraction of the body weight."),
     Param("partial.T_V", 0.005, 0.001, 0.05, "s", "T", "(20)", _SEC, "Low-pass time constant for V_f."),

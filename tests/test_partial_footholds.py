@@ -241,3 +241,36 @@ def test_a_live_edit_of_T_V_reaches_the_running_filter() -> None:
     for pipe, y in zip(c.partial, y0):
         assert pipe.model._lpf.T == 0.02
         np.testing.assert_array_equal(pipe.model._lpf.y, y)
+
+
+# ----- the CoP calculator against ground truth, and the margin d it implies (app/cop_calibration.py) -----------
+
+def test_the_ground_truth_cop_agrees_with_the_ft_cop_on_a_standing_robot():
+    """The calibration's reference: MuJoCo's contact CoP per foot equals the FT CoP when the foot does not move
+    (the FT reading's static foot weight is compensated, `LolaController._wrench_rows`), so what the calibration
+    reports in walking is the CoP calculator's own error."""
+    from app.cop_calibration import _pad_geoms, true_cops
+    from app.runner import LolaSession
+
+    s = LolaSession("flat", "ref", {})
+    while s.tick() and s.controller.signals["t"] < 0.6:
+        pass
+    m, d, sg = s.sim.model, s.sim.data, s.controller.signals
+    truth = true_cops(m, d, _pad_geoms(m), (m.site("l_tcp").id, m.site("r_tcp").id))
+    for f in range(2):
+        assert truth[f][1] > 200.0  # both feet carry, so the CoP is defined
+        assert np.allclose(np.asarray(sg["cop_foot"][f]), truth[f][0], atol=2e-4), (f, sg["cop_foot"][f], truth[f])
+
+
+def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_experiment():
+    """Strategy (iii) with the default margin d: every pad it closes while the right heel lands on the board
+    (heel_only/new, 7.8-8.4 s) carries force within 0.1 s. With d = 10 mm (the old default) the first CoP sample
+    after activation (FT x = -49.7 mm, true -59.8 mm, boundary -50 mm) closed both toe pads 140 ms before the toe
+    touched, so the estimator reported full contact through the heel-only phase."""
+    from app.cop_calibration import measure
+
+    d = next(p.default for p in PARAMS if p.name == "partial.margin_d")
+    r = measure("heel_only", "new", d, t_end=8.4, t_start=7.8)
+    assert r["status"] == "walking"
+    assert r["rule_closures"] >= 1, r  # the rule does act in this window (the toe's neighbour pad)
+    assert r["false_closures"] == [], r
