@@ -21,8 +21,8 @@ own inertia (a torque that does not scale with the load), so it is largest at ac
 estimator closed both toe pads of heel_only/new at t = 8.122 s, the first tick of the CoP calculator (FT CoP
 x = -49.7 mm, true -59.8 mm, boundary -50 mm), 140 ms before the toe touched: Fig. 12 then showed full contact
 (15) through the whole heel-only phase, i.e. the static model the method is compared against. With 15 and 20 mm
-no closure was false in these runs, and the missed pad-ticks stayed within 10 % (e.g. heel_only 343 / 344 / 327
-of ~11,000 loaded ticks at 10 / 15 / 20 mm).
+no closure was false in these runs. The missed pad-ticks changed by -5 to +23 % from 10 to 20 mm (heel_only 343 /
+344 / 327, flat 255 / 298 / 313 at 10 / 15 / 20 mm), at most 3 % of the loaded ticks in every run.
 """
 from __future__ import annotations
 
