@@ -122,6 +122,32 @@ def measure(scenario: str, variant: str, margin_d: float, t_end: float | None = 
             "missed_pad_ticks": missed, "loaded_ticks": loaded}
 
 
+def parse_jobs(runs: list[str], margins: list[float]) -> list[tuple[str, str, float]]:
+    """(scenario, variant, d) for every d x run, checked before anything runs: LOLA scenario names, their variants
+    and d within `partial.margin_d`'s range; a ValueError names what is wrong."""
+    from app.scenarios import get
+    from controllers.partial_footholds import PARAMS
+
+    lo, hi = next((p.lo, p.hi) for p in PARAMS if p.name == "partial.margin_d")
+    bad = [d for d in margins if not lo <= d <= hi]
+    if bad:
+        raise ValueError(f"--d {bad} outside partial.margin_d's range [{lo}, {hi}] m")
+    pairs = []
+    for r in runs:
+        scenario, sep, variant = r.partition(":")
+        if not sep or not variant:
+            raise ValueError(f"--runs {r!r}: expected SCENARIO:VARIANT, e.g. heel_only:new")
+        try:
+            sc = get(scenario)
+        except KeyError as e:
+            raise ValueError(str(e).strip('"')) from None
+        if sc.robot != "lola" or variant not in sc.variants:
+            raise ValueError(f"--runs {r!r}: {scenario} is not a LOLA scenario with variant {variant!r} "
+                             f"(robot {sc.robot}, variants {', '.join(sc.variants)})")
+        pairs.append((scenario, variant))
+    return [(sc, v, d) for d in margins for sc, v in pairs]
+
+
 def _measure(job: tuple[str, str, float]) -> dict:
     return measure(*job)
 
@@ -131,7 +157,10 @@ def main() -> None:
     ap.add_argument("--d", type=float, nargs="+", default=[0.01, 0.015, 0.02], help="margins to compare [m]")
     ap.add_argument("--runs", nargs="+", default=list(DEFAULT_RUNS), help="scenario:variant pairs")
     a = ap.parse_args()
-    jobs = [(*r.split(":"), d) for d in a.d for r in a.runs]
+    try:
+        jobs = parse_jobs(a.runs, a.d)
+    except ValueError as e:
+        ap.error(str(e))
     print(f"{'run':22s} {'d mm':>5s} {'status':8s} {'CoP err x/y p50 mm':>19s} {'p99 mm':>13s} "
           f"{'closures':>8s} {'false':>5s} {'missed/loaded ticks':>20s}")
     with ProcessPoolExecutor(2) as ex:

@@ -274,3 +274,15 @@ def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_exp
     assert r["status"] == "walking"
     assert r["rule_closures"] >= 1, r  # the rule does act in this window (the toe's neighbour pad)
     assert r["false_closures"] == [], r
+
+
+def test_the_cop_calibration_refuses_bad_runs_and_margins_before_running():
+    from app.cop_calibration import parse_jobs
+
+    assert parse_jobs(["heel_only:new", "flat:ref"], [0.01, 0.02]) == [
+        ("heel_only", "new", 0.01), ("flat", "ref", 0.01), ("heel_only", "new", 0.02), ("flat", "ref", 0.02)]
+    for runs, d, msg in ((["nope:new"], [0.02], "unknown scenario"), (["flat"], [0.02], "SCENARIO:VARIANT"),
+                         (["flat:bogus"], [0.02], "variant 'bogus'"), (["balance:new"], [0.02], "robot hume"),
+                         (["flat:new"], [0.5], "outside partial.margin_d's range")):
+        with pytest.raises(ValueError, match=msg):
+            parse_jobs(runs, d)
