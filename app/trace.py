@@ -8,7 +8,10 @@ truth, the CoM speed and the capture point relative to the stance foot. The diag
 the late contacts (a planned touchdown whose foot carries < 100 N for longer than 30 ms), the early contacts the
 detector saw, and, for the last 0.5 s before a fall, how often the stance foot's torque demand sat at the sole
 limit (ankle saturation) and how few pads carried it, and every episode of a foot's force-control
-modification Δw clipped at its kinematic limit (hybrid.max_tilt, hybrid.max_dz: a wound-up tilt loop). For the
+modification Δw clipped at its kinematic limit (hybrid.max_tilt, hybrid.max_dz: a wound-up tilt loop), and every
+pad the contact estimator closed by its CoP rule (iii) that did not touch within 0.1 s (the pads' touch sensors:
+the partial-foothold model then has a contact area the foot does not have; `python -m app.cop_calibration`
+measures this per run and margin d). For the
 last lift-offs before the end it compares the measured CoM speed and capture point with the plan's, and gives
 the torso's pitch and roll rates (the IMU's, as the controller sees them) and the push-off force of the lifting
 foot. A late contact shows there as a capture point centimetres ahead of the plan's and a forward pitch rate:
@@ -37,6 +40,8 @@ DIAG_WINDOW_S = 0.5  # the part of the run before a fall that the saturation fig
 PUSH_OFF_WINDOW_S = 0.06  # the lifting foot's largest F_z within this time after its planned lift-off
 LIFTOFFS_SHOWN = 3  # the diagnosis lists the last this many lift-offs
 CAUSE_WINDOW_STEPS = 2  # `causes` names what happened within this many step times (pattern.T_step) before a fall
+ESTIMATOR_CHECK_S = 0.1  # a pad that the CoP rule (iii) closes must carry force within this time [s] ...
+ESTIMATOR_TOUCH_N = 5.0  # ... above this touch-sensor force [N] (app/cop_calibration.py uses the same)
 GRAVITY = 9.81
 
 
@@ -181,6 +186,8 @@ class TraceResult:
     liftoffs: list[dict] = field(default_factory=list)
     limits: list[dict] = field(default_factory=list)
     """episodes of a foot's Δw at its kinematic limit (`FallDiagnosis.limits`)"""
+    false_closures: list[dict] = field(default_factory=list)
+    """pads the contact estimator closed by its CoP rule that did not touch (`FallDiagnosis.false_closures`)"""
 
     def diagnosis(self) -> list[str]:
         r = self.result
@@ -188,7 +195,8 @@ class TraceResult:
                 + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else "")
                 + (f" up to t={r['sim_time_s']:.3f} s (stopped at the window end)" if self.stopped_early else ""))
         return [head, *_summary_lines(self.late_contacts, self.early_contacts, self.saturation),
-                *_limit_lines(self.limits), *_liftoff_lines(self.liftoffs[-LIFTOFFS_SHOWN:])]
+                *_limit_lines(self.limits), *_estimator_lines(self.false_closures),
+                *_liftoff_lines(self.liftoffs[-LIFTOFFS_SHOWN:])]
 
 
 def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
@@ -206,6 +214,18 @@ def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
 def _limit_lines(episodes: list[dict]) -> list[str]:
     return [f"{e['foot']} foot {e['what']} modification at its limit ({e['param']} {e['limit']:g}) from "
             f"t={e['t_start']:.3f} s for {1000 * e['duration_s']:.0f} ms" for e in episodes]
+
+
+def _estimator_lines(closures: list[dict]) -> list[str]:
+    return [f"contact estimator: {c['foot']} foot {' and '.join(c['pads'])} pad{'s' if len(c['pads']) > 1 else ''} "
+            f"closed by the CoP rule (iii) at t={c['t']:.3f} s without touching within "
+            f"{1000 * ESTIMATOR_CHECK_S:.0f} ms (ground truth; partial.margin_d {1000 * c['margin_d']:g} mm)"
+            for c in closures]
+
+
+def _pad_names(layout) -> list[str]:
+    """'front left' ... per pad of the controller's layout (foot frame: +x forward, +y left)."""
+    return [("front" if x > 0 else "rear") + " " + ("left" if y > 0 else "right") for x, y in layout.centres.tolist()]
 
 
 def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
@@ -250,6 +270,12 @@ class FallDiagnosis:
         self.limits: list[dict] = []  # closed and open episodes of Δw at a kinematic limit, in start order
         self._open: dict[tuple[int, str], dict] = {}  # (foot, "tilt" | "height") -> its open episode
         self.cause_window_s = CAUSE_WINDOW_STEPS * float(session.params["pattern.T_step"])
+        # The contact estimator's CoP rule (iii) against the pads' touch sensors (ground truth, cheap: only the
+        # ticks on which a closure waits for its check read them).
+        self.false_closures: list[dict] = []
+        self._closing: list[list] = []  # [t, foot, pad] closed by rule (iii), not yet seen touching
+        self._enh_prev = [0, 0]
+        self._pad_names = _pad_names(c.layout) if hasattr(c, "layout") else []
 
     def __call__(self, s) -> None:
         g = s.controller.signals
@@ -281,6 +307,8 @@ class FallDiagnosis:
             self.sat.append((t, sx, sy, int(sum(bool(p) for p in g["pads_raw"][f]))))
         if self.truth is not None:
             self._liftoff_figures(s, t, int(g["k"]), lam, g["incl_rate"])
+            if "code_enh" in g:
+                self._check_estimator(s, t, g)
         if self.every and s.ticks % self.every == 0:
             if self.truth is not None:
                 k = int(g["k"])
@@ -288,6 +316,36 @@ class FallDiagnosis:
                 cp, v, self.L_now, _ = self.truth.capture_and_momentum(f)
                 self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
             self.rows.append([col.get(self, g) for col in COLUMNS])
+
+    def _check_estimator(self, s, t: float, g) -> None:
+        """Pads that rule (iii) closed (in the enhanced state, not switched, not closed the tick before) must carry
+        force within ESTIMATOR_CHECK_S; the ones that do not are `false_closures`, one entry per foot and tick:
+        the estimator then reports a contact area the foot does not have (app/cop_calibration.py measures this
+        over whole runs)."""
+        for f in range(2):
+            e = int(g["code_enh"][f])
+            new = e & ~self._enh_prev[f] & ~int(g["code_raw"][f])
+            self._enh_prev[f] = e
+            self._closing += [[t, f, k] for k in range(4) if new >> k & 1]
+        if not self._closing:
+            return
+        touch = s.sim.pad_forces()
+        keep = []
+        for ev in self._closing:
+            if touch[ev[1], ev[2]] > ESTIMATOR_TOUCH_N:
+                continue  # it touched: a true closure
+            if t - ev[0] <= ESTIMATOR_CHECK_S:
+                keep.append(ev)
+                continue
+            t0, f, k = ev
+            last = self.false_closures[-1] if self.false_closures else None
+            name = self._pad_names[k] if k < len(self._pad_names) else f"pad {k}"
+            if last is not None and last["t"] == t0 and last["foot_index"] == f:
+                last["pads"].append(name)
+            else:
+                self.false_closures.append({"foot": "left" if f == 0 else "right", "foot_index": f, "t": t0,
+                                            "pads": [name], "margin_d": float(s.params["partial.margin_d"])})
+        self._closing = keep
 
     def _track_limits(self, p, t: float, dw) -> None:
         """Episodes of a foot's force-control modification Δw (2), (3) clipped at hybrid.max_tilt (|sin γ| of
@@ -423,8 +481,9 @@ class FallDiagnosis:
         if last is not None:
             late, early = late[-last:], early[-1:]
         lines = _summary_lines(late, early, self.saturation(t_end) if fell else {})
-        if fell:  # the latest limit episode; the last lift-off: how far the capture point was from the plan's
+        if fell:  # the latest limit episode and false estimator closure; the last lift-off's capture point
             lines += _limit_lines(self.limits[-1:])
+            lines += _estimator_lines(self.false_closures[-1:])
             lines += _liftoff_lines(self.all_liftoffs()[-1:])
         self._summary = (key, lines)
         return lines
@@ -448,7 +507,7 @@ def trace(session, start: float | None = None, end: float | None = None, every_m
     rows = [r for r in obs.rows if lo - 1e-9 <= r[0] <= hi + 1e-9]
     sat = obs.saturation(t_end) if res["status"] == "fell" else {}
     return TraceResult(res, rows, (lo, hi), obs.late_contacts(), obs.early, sat, stopped, obs.all_liftoffs(),
-                       obs.limits)
+                       obs.limits, obs.false_closures)
 
 
 def format_table(rows: list[list]) -> str:
@@ -498,6 +557,6 @@ def main(cmd) -> int:
 
         print(json.dumps({"result": tr.result, "window_s": list(tr.window), "late_contacts": tr.late_contacts,
                           "early_contacts": tr.early_contacts, "saturation": tr.saturation,
-                          "liftoffs": tr.liftoffs, "limits": tr.limits,
+                          "liftoffs": tr.liftoffs, "limits": tr.limits, "false_closures": tr.false_closures,
                           "columns": [c.name for c in COLUMNS], "n_rows": len(tr.rows)}, default=float))
     return 0

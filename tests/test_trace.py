@@ -246,3 +246,45 @@ def test_the_saturation_figure_counts_the_stance_foot_only():
     s.run()
     loaded = {round(t, 6) for t, f, fz in feet if fz[f] > trace.LATE_CONTACT_FORCE_N}
     assert [round(x[0], 6) for x in d.sat] == sorted(loaded)  # one entry per tick the stance foot is loaded
+
+
+def test_the_estimator_check_flags_a_cop_rule_closure_whose_pad_never_touches():
+    """FallDiagnosis._check_estimator on a synthetic stream: a pad that rule (iii) closes (enhanced, not switched)
+    and whose touch sensor stays at 0 for 0.1 s is one false closure; one whose pad touches within 0.1 s is none;
+    a switched (raw) pad is never checked."""
+    class _Sim:
+        touch = np.zeros((2, 4))
+
+        def pad_forces(self):
+            return self.touch.copy()
+
+    class _S:
+        sim, params = _Sim(), {"partial.margin_d": 0.02}
+
+    d = FallDiagnosis.__new__(FallDiagnosis)
+    d.false_closures, d._closing, d._enh_prev = [], [], [0, 0]
+    d._pad_names = ["front left", "front right", "rear left", "rear right"]
+    s = _S()
+    g = lambda enh, raw: {"code_enh": enh, "code_raw": raw}  # noqa: E731
+    d._check_estimator(s, 1.000, g((12, 0), (12, 0)))  # heel pads switched: nothing to check
+    assert d._closing == []
+    d._check_estimator(s, 1.001, g((15, 0), (12, 0)))  # both front pads closed by the rule
+    for k in range(2, 120):
+        if k == 40:
+            s.sim.touch[0, 1] = 50.0  # the front right pad touches 39 ms later
+        d._check_estimator(s, 1.0 + k * 1e-3, g((15, 0), (12, 0)))
+    assert d.false_closures == [{"foot": "left", "foot_index": 0, "t": 1.001, "pads": ["front left"],
+                                 "margin_d": 0.02}]
+    assert trace._estimator_lines(d.false_closures) == [
+        "contact estimator: left foot front left pad closed by the CoP rule (iii) at t=1.001 s without touching "
+        "within 100 ms (ground truth; partial.margin_d 20 mm)"]
+
+
+def test_trace_names_the_heel_only_false_closure_of_a_too_small_margin():
+    """The finding behind partial.margin_d = 20 mm, through `footlab trace`'s own check: with d = 10 mm, heel_only/new
+    closes both front pads at the CoP calculator's first tick (8.122 s), 140 ms before the toe touches."""
+    tr = trace.trace(LolaSession("heel_only", "new", {"partial.margin_d": 0.01}), end=8.3)
+    assert [(c["foot"], c["t"], c["pads"]) for c in tr.false_closures] == [
+        ("right", pytest.approx(8.122, abs=2e-3), ["front left", "front right"])]
+    assert any(line.startswith("contact estimator: right foot front left and front right pads") for line in
+               tr.diagnosis())
