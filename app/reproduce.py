@@ -204,7 +204,7 @@ def run_job(job: Job, queue=None) -> dict:
     """Run one job (in a worker process); never raises: errors come back in "error"."""
     t0 = time.perf_counter()
     out = {"key": job.key, "scenario": job.scenario, "variant": job.variant, "sets": dict(job.sets),
-           "result": None, "series": None, "error": None, "wall_s": None, "why": []}
+           "result": None, "series": None, "error": None, "wall_s": None, "why": [], "late": [], "liftoffs": []}
     try:
         from app import scenarios
 
@@ -215,7 +215,7 @@ def run_job(job: Job, queue=None) -> dict:
             out["result"] = sc.custom_run(job.variant, dict(job.sets), 0, job.duration, **_sweep_kwargs(sc, job))
         else:
             from app.runner import LolaSession
-            from app.trace import FallDiagnosis
+            from app.trace import FallDiagnosis, liftoff_capture
 
             session = LolaSession(sc, job.variant, dict(job.sets), seed=0, duration=job.duration)
             diag = FallDiagnosis(session)  # the late contacts and limit episodes, for the Runs table
@@ -228,6 +228,8 @@ def run_job(job: Job, queue=None) -> dict:
             progress = (lambda t: queue.put((job.key, min(1.0, t / dur)))) if queue is not None else None
             out["result"] = session.run(progress=progress)
             out["why"] = why_lines(diag, out["result"])
+            out["late"] = diag.late_contact_aftermath()  # for fig_late_contacts.png
+            out["liftoffs"] = [{"t": c["t"], **liftoff_capture(c)} for c in diag.all_liftoffs()]
             if session.tracker is not None:
                 out["series"] = session.tracker.series()
                 if rec is not None:
@@ -924,6 +926,46 @@ def _fig17(plt, runs):
                         "Fig. 17 — toe only: dynamic contact only (ref) vs combined (new)", "toe contact")
 
 
+def _fig_late_contacts(plt, runs: dict):
+    """Not a paper figure: every late contact of every run (`FallDiagnosis.late_contact_aftermath`), its delay
+    against the capture point at the lift-off that ends its double support, forward and outward of the stance TCP,
+    with flat ground's lift-offs at 0 ms and the distribution's CoP limit (sole minus balance.cop_margin): a capture
+    point beyond the limit is past what the ankle can push back."""
+    from controllers.balance import PARAMS as BALANCE_PARAMS
+    from controllers.contact_model import PadLayout
+
+    pts = [(r, c) for r in runs.values() if r.get("result") for c in r.get("late") or []
+           if c.get("cp_forward") is not None]
+    if not pts:
+        return None
+    flat = [lo for k, r in runs.items() if k.startswith("flat/") for lo in r.get("liftoffs") or []]
+    _, x_max, _, y_max = PadLayout.default().foot_box()
+    margin = next(p.default for p in BALANCE_PARAMS if p.name == "balance.cop_margin")
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.4), sharex=True)
+    for ax, key, lim, name in ((axes[0], "cp_forward", x_max - margin, "forward"),
+                               (axes[1], "cp_outward", y_max - margin, "outward")):
+        if flat:
+            ax.scatter(np.zeros(len(flat)), [100 * lo[key] for lo in flat], marker=".", color="0.6", s=12,
+                       label=f"flat ground lift-offs ({len(flat)})")
+        for variant, color in (("ref", "0.3"), ("new", "C0")):
+            for fell, marker in ((True, "x"), (False, "o")):
+                sel = [(1000 * c["delay_s"], 100 * c[key]) for r, c in pts
+                       if r.get("variant") == variant and (r["result"].get("status") == "fell") == fell]
+                if sel:
+                    ax.scatter(*zip(*sel), marker=marker, color=color, s=28,
+                               label=f"{variant}: {'the run fell' if fell else 'walked on'} ({len(sel)})")
+        ax.axhline(100 * lim, ls="--", color="C3", lw=1,
+                   label=f"CoP limit: sole - balance.cop_margin (forward {100 * (x_max - margin):.1f} cm, "
+                         f"outward {100 * (y_max - margin):.1f} cm)")
+        ax.set_xlabel("late contact: 100 N reached after the planned touchdown [ms]")
+        ax.set_ylabel(f"capture point, {name} of the stance TCP [cm]")
+        ax.grid(alpha=0.3)
+    axes[1].legend(*axes[0].get_legend_handles_labels(), fontsize=7, loc="lower left")
+    fig.suptitle("Late contacts in every run: the delay against the capture point at the lift-off that ends that "
+                 "double support", fontsize=10)
+    return fig
+
+
 FIGURES = {
     "fig04_early_contact_feedforward.png": _fig04,
     "fig05_early_contact_blend_load.png": _fig05,
@@ -934,6 +976,7 @@ FIGURES = {
     "fig14_heel_only_foot_tilt.png": _fig14,
     "fig16_step_down_sagittal.png": _fig16,
     "fig17_toe_only_sagittal.png": _fig17,
+    "fig_late_contacts.png": _fig_late_contacts,
 }
 
 

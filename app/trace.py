@@ -216,6 +216,14 @@ def _limit_lines(episodes: list[dict]) -> list[str]:
             f"t={e['t_start']:.3f} s for {1000 * e['duration_s']:.0f} ms" for e in episodes]
 
 
+def liftoff_capture(c: dict) -> dict:
+    """A lift-off's capture point (`FallDiagnosis.all_liftoffs`) as offsets from the stance TCP [m]: forward, and
+    outward (away from the other foot: +y for the left stance foot), each measured and in excess of the plan's."""
+    side = 1.0 if c["stance"] == "left" else -1.0
+    return {"cp_forward": c["cp"][0], "cp_outward": side * c["cp"][1],
+            "cp_excess_forward": c["cp"][0] - c["cp_plan"][0], "cp_excess_outward": side * (c["cp"][1] - c["cp_plan"][1])}
+
+
 def _estimator_lines(closures: list[dict]) -> list[str]:
     return [f"contact estimator: {c['foot']} foot {' and '.join(c['pads'])} pad{'s' if len(c['pads']) > 1 else ''} "
             f"closed by the CoP rule (iii) at t={c['t']:.3f} s without touching within "
@@ -397,6 +405,24 @@ class FallDiagnosis:
     def all_liftoffs(self) -> list[dict]:
         """The lift-offs so far, those whose push-off window is still open included."""
         return [*self.liftoffs, *self._pending]
+
+    def late_contact_aftermath(self) -> list[dict]:
+        """Each late contact (`late_contacts`) with the first lift-off after its planned touchdown, the one that
+        ends that double support: there, the capture point's offset from the stance TCP (forward, and outward:
+        away from the other foot) and its excess over the plan's [m], the CoM speed's excess [m/s] and the pitch
+        angular momentum's growth over the double support [N m s]. The lift-off keys are None if the run ended
+        first. `reproduce` plots these against the delay for every run (fig_late_contacts.png)."""
+        lifts = self.all_liftoffs()
+        out = []
+        for c in self.late_contacts():
+            row = {**c, "liftoff_t": None, "cp_forward": None, "cp_outward": None, "cp_excess_forward": None,
+                   "cp_excess_outward": None, "v_excess": None, "dL_pitch_ds": None}
+            nxt = next((lo for lo in lifts if lo["t"] > c["t_planned"]), None)
+            if nxt is not None:
+                row.update(liftoff_t=nxt["t"], v_excess=nxt["v"] - nxt["v_plan"], dL_pitch_ds=nxt["dL_pitch_ds"],
+                           **liftoff_capture(nxt))
+            out.append(row)
+        return out
 
     def late_contacts(self) -> list[dict]:
         """Planned touchdowns whose foot carried LATE_CONTACT_FORCE_N only more than LATE_CONTACT_MIN_S later.

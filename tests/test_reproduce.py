@@ -58,8 +58,13 @@ def fake_run(key: str, fall: float | None = None, t_imp: float = 7.9, amp: float
 
 def paper_like_runs(with_sweep: bool = True) -> dict:
     """Synthetic results that reproduce every claim of the paper."""
+    late = [{"foot": "left", "t_planned": 8.84, "delay_s": 0.25, "loaded": True, "liftoff_t": 9.0,
+             "cp_forward": 0.15, "cp_outward": 0.02, "cp_excess_forward": 0.11, "cp_excess_outward": 0.036,
+             "v_excess": 0.2, "dL_pitch_ds": 3.0}]
+    flat_lifts = [{"t": 1.8 + 0.8 * i, "cp_forward": 0.027, "cp_outward": -0.02, "cp_excess_forward": -0.014,
+                   "cp_excess_outward": -0.004} for i in range(5)]
     runs = [
-        fake_run("flat/ref", series=False),
+        dict(fake_run("flat/ref", series=False), liftoffs=flat_lifts),
         fake_run("flat/ref_as_heel_only", series=False),
         fake_run("flat/ref_as_toe_only", series=False),
         fake_run("early_contact/ref", amp=3.1, ec_delta_sagittal_deg=3.1, ec_delta_frontal_deg=3.7,
@@ -68,7 +73,7 @@ def paper_like_runs(with_sweep: bool = True) -> dict:
                  force_peaks_after_impact=1, impact_velocity_mps=0.6),
         fake_run("heel_only/ref", fall=8.253, amp=15.0),
         fake_run("heel_only/new", amp=4.0),
-        fake_run("step_down_6cm/ref", fall=9.5, amp=20.0),
+        dict(fake_run("step_down_6cm/ref", fall=9.5, amp=20.0), late=late),
         fake_run("step_down_6cm/new", amp=5.0),
         fake_run("step_down_4cm/ref", amp=8.0, max_forward_incl_deg=8.0, max_left_incl_deg=2.0),
         fake_run("step_down_4cm/new", amp=4.2, max_forward_incl_deg=4.24, max_left_incl_deg=1.6),
@@ -196,6 +201,16 @@ def test_outputs_table_json_and_figures(tmp_path):
     for name in names:
         data = (tmp_path / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
+
+
+def test_the_late_contact_figure_needs_a_late_contact_with_its_liftoff(tmp_path):
+    runs = paper_like_runs()
+    assert rp._fig_late_contacts(rp.pyplot(), {k: dict(r, late=[]) for k, r in runs.items()}) is None
+    no_liftoff = [dict(runs["step_down_6cm/ref"]["late"][0], liftoff_t=None, cp_forward=None, cp_outward=None)]
+    assert rp._fig_late_contacts(rp.pyplot(), {"step_down_6cm/ref": dict(runs["step_down_6cm/ref"],
+                                                                          late=no_liftoff)}) is None
+    written = rp.write_figures({"step_down_6cm/ref": runs["step_down_6cm/ref"]}, tmp_path)
+    assert [p.name for p in written] == ["fig16_step_down_sagittal.png", "fig_late_contacts.png"]
 
 
 def test_figures_skip_missing_runs(tmp_path):

@@ -288,3 +288,21 @@ def test_trace_names_the_heel_only_false_closure_of_a_too_small_margin():
         ("right", pytest.approx(8.122, abs=2e-3), ["front left", "front right"])]
     assert any(line.startswith("contact estimator: right foot front left and front right pads") for line in
                tr.diagnosis())
+
+
+def test_a_late_contact_is_paired_with_the_liftoff_that_ends_its_double_support():
+    """late_contact_aftermath: the first lift-off after the planned touchdown, its capture point outward of the
+    stance foot (+y for a left stance foot, -y for a right one) and its excess over the plan's."""
+    d = FallDiagnosis.__new__(FallDiagnosis)
+    d.late_contacts = lambda: [{"foot": "right", "t_planned": 8.04, "delay_s": 0.136, "loaded": True},
+                               {"foot": "left", "t_planned": 8.84, "delay_s": 0.2, "loaded": False}]
+    lift = {"t": 8.2, "f": 0, "foot": "left", "stance": "right", "v": 0.78, "v_plan": 0.61, "cp": [0.098, -0.011],
+            "cp_plan": [0.041, 0.016], "dL_pitch_ds": 3.1}
+    d.liftoffs, d._pending = [dict(lift, t=7.4, stance="left"), lift], []
+    first, second = d.late_contact_aftermath()
+    assert first["liftoff_t"] == 8.2 and first["delay_s"] == 0.136
+    assert first["cp_forward"] == 0.098 and first["cp_outward"] == pytest.approx(0.011)  # right foot: -y is out
+    assert first["cp_excess_forward"] == pytest.approx(0.057) and first["cp_excess_outward"] == pytest.approx(0.027)
+    assert first["v_excess"] == pytest.approx(0.17) and first["dL_pitch_ds"] == 3.1
+    assert second["liftoff_t"] is None and second["cp_forward"] is None  # the run ended before the next lift-off
+    assert trace.liftoff_capture(dict(lift, stance="left"))["cp_outward"] == -0.011
