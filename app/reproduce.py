@@ -4,7 +4,9 @@ Runs every LOLA paper scenario (Sygulla & Rixen 2020) in both variants, plus `fl
 that cannot walk is no reference), in 2 worker processes with a tqdm progress bar on stderr. Then it prints
 and writes `DIR/table.md` (one row per paper claim: the paper's ref and new values, ours, whether the
 direction matches, and the bar of issue 3 with pass/miss), `DIR/results.json` (every raw run result) and
-PNG figures in the spirit of the paper's Figs 4, 5, 7, 8, 12, 13, 14, 16 and 17, ref and new on the same axes.
+PNG figures in the spirit of the paper's Figs 4, 5, 7, 8, 12, 13, 14, 16 and 17, ref and new on the same axes,
+and one of ours, fig_late_contacts.png: every late contact of every run against the capture point at the lift-off
+that ends its double support.
 
 Runs (job key: scenario, variant, --set):
     flat/ref                     flat ground, all methods off (the reference of early_contact and uneven)
@@ -23,7 +25,9 @@ Runs (job key: scenario, variant, --set):
     impact_sweep/{ref,new}       "up to 1.08 m/s", only if the scenario is registered (its custom_run)
 
 Every run carries an `app.trace.FallDiagnosis` observer; the Runs table gives, for a run that fell, its last
-late contact and its last foot modification at a kinematic limit (`footlab trace` has the whole story).
+late contact and its last foot modification at a kinematic limit (`footlab trace` has the whole story), and
+results.json keeps each run's late contacts with their lift-off's capture point (`late`) and every lift-off's
+(`liftoffs`).
 
 Only the public session API is used: `LolaSession(...)`, `.run()`, `.tracker.series()`, `.observers`, and
 `controller.signals` / `pattern` read by an observer for the series the tracker does not keep (Figs 4, 5).
