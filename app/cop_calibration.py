@@ -8,9 +8,10 @@ the estimator reports contacts that do not exist.
 
 For each run this compares, on every tick with the CoP calculator active, the FT CoP with the ground-truth CoP
 of MuJoCo's contact forces on that foot's pads (both in the TCP frame), and checks every pad that rule (iii)
-closes against the pad's touch sensor: a closure is false when that pad carried no force (> `TOUCH_N`) within
-`FALSE_WINDOW_S` after it. It also counts missed pad-ticks: a pad carrying more than the switch threshold while
-its foot's CoP calculator is active, yet open in the enhanced state.
+closes against the pad's touch sensor, with `app.trace.FallDiagnosis`'s check (`footlab trace` reports the same
+closures): a closure is false when that pad carried no force (> `trace.ESTIMATOR_TOUCH_N`) within
+`trace.ESTIMATOR_CHECK_S` after it, or had not yet when the run ended. It also counts missed pad-ticks: a pad
+carrying more than the switch threshold while its foot's CoP calculator is active, yet open in the enhanced state.
 
     python -m app.cop_calibration [--d 0.01 0.02] [--runs heel_only:new flat:new ...]
 
@@ -27,13 +28,12 @@ no closure was false in these runs. The missed pad-ticks changed by -5 to +23 % 
 from __future__ import annotations
 
 import argparse
+import math
 from concurrent.futures import ProcessPoolExecutor
 
 import mujoco
 import numpy as np
 
-TOUCH_N = 5.0  # a pad "carries" above this touch-sensor force [N]
-FALSE_WINDOW_S = 0.1  # a rule-(iii) closure is false if its pad carried nothing within this time [s]
 SWITCH_N = 30.0  # the pad switch threshold (paper "System overview"), for the missed count [N]
 DEFAULT_RUNS = ("flat:new", "early_contact:new", "heel_only:new", "toe_only:ref", "toe_only:new",
                 "step_down:new", "step_off:new", "uneven:new")
@@ -78,48 +78,43 @@ def measure(scenario: str, variant: str, margin_d: float, t_end: float | None = 
     """One run with `partial.margin_d` = margin_d (see the module docstring for what is measured), from t_start
     (earlier ticks are only stepped) to t_end (default: the run's end) [s]."""
     from app.runner import LolaSession
+    from app.trace import FallDiagnosis
 
     sess = LolaSession(scenario, variant, {"partial.margin_d": margin_d})
+    diag = FallDiagnosis(sess)  # its rule-(iii) check against the touch sensors
+    sess.observers.append(diag)
     m, d = sess.sim.model, sess.sim.data
     pads, tcp = _pad_geoms(m), (m.site("l_tcp").id, m.site("r_tcp").id)
-    errs, closures, pending = [], [], []
-    prev, missed, loaded = [0, 0], 0, 0
+    errs, missed, loaded = [], 0, 0
     while sess.tick():
         sg = sess.controller.signals
         t = sg["t"]
         if t_end is not None and t > t_end:
             break
         if t < t_start:
-            prev = [int(c) for c in sg["code_enh"]]
             continue
         touch = sess.sim.pad_forces()
         truth = true_cops(m, d, pads, tcp)
         for f in range(2):
             cop = np.asarray(sg["cop_foot"][f])
-            enh, raw = int(sg["code_enh"][f]), int(sg["code_raw"][f])
             if np.isfinite(cop[0]):
                 if np.isfinite(truth[f][0][0]):
                     errs.append(np.abs(cop - truth[f][0]))
-                if raw:
+                if int(sg["code_raw"][f]):
+                    enh = int(sg["code_enh"][f])
                     loaded += 1
                     missed += sum(1 for k in range(4) if touch[f, k] > SWITCH_N and not enh >> k & 1)
-            new = enh & ~prev[f] & ~raw  # closed this tick by neither a switch nor the delayed first contact
-            pending += [[t, f, k, None] for k in range(4) if new >> k & 1]
-            prev[f] = enh
-        for ev in pending:
-            if ev[3] is None and touch[ev[1], ev[2]] > TOUCH_N:
-                ev[3] = t - ev[0]
-        done = [ev for ev in pending if ev[3] is not None or t - ev[0] > FALSE_WINDOW_S]
-        closures += done
-        pending = [ev for ev in pending if ev not in done]
-    closures += pending  # still unconfirmed at the end
     e = np.array(errs) if errs else np.full((1, 2), np.nan)
-    false = [(round(t, 3), "lr"[f], k) for t, f, k, lag in closures if lag is None]
+    foot, t_last = ("left", "right"), math.inf if t_end is None else t_end
+    false = [(round(c["t"], 3), c["foot"], pad) for c in diag.false_closures if t_start <= c["t"] <= t_last
+             for pad in c["pads"]]
+    false += [(round(t0, 3), foot[f], diag.pad_name(k)) for t0, f, k in diag.unconfirmed_closures()
+              if t_start <= t0 <= t_last]
     return {"run": f"{scenario}/{variant}", "margin_d": margin_d, "status": sess.status,
             "cop_err_mm": {q: (np.percentile(e, p, axis=0) * 1e3).round(2).tolist()
                            for q, p in (("p50", 50), ("p99", 99), ("max", 100))},
-            "rule_closures": len(closures), "false_closures": false,
-            "missed_pad_ticks": missed, "loaded_ticks": loaded}
+            "rule_closures": sum(1 for c in diag.rule_closures if t_start <= c[0] <= t_last),
+            "false_closures": sorted(false), "missed_pad_ticks": missed, "loaded_ticks": loaded}
 
 
 def parse_jobs(runs: list[str], margins: list[float]) -> list[tuple[str, str, float]]:

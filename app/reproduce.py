@@ -421,6 +421,8 @@ def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, ba
 
 def build_rows(runs: dict) -> list[dict]:
     """One row per paper claim (issue 3, "Done when"). `runs`: job key -> run_job output (or a result dict)."""
+    from app import scenarios
+
     P = PAPER
     rows = []
     ec_r, ec_n = _res(runs, "early_contact/ref"), _res(runs, "early_contact/new")
@@ -551,8 +553,6 @@ def build_rows(runs: dict) -> list[dict]:
                          shown(sw_n, m_n, c_n), direction, "report per variant (new > ref expected)", None, note,
                          {"ref": m_r, "new": m_n, "ref_contiguous": c_r, "new_contiguous": c_n}))
     else:
-        from app import scenarios
-
         why = "not run" if "impact_sweep" in scenarios.SCENARIOS else "scenario impact_sweep is not registered"
         rows.append(_row("impact_sweep", "impact_sweep: largest compensated impact velocity", "not reported",
                          f"{P['impact_v_max']:.2f} m/s (simulation)", "not run", "not run", None,
@@ -566,8 +566,6 @@ def build_rows(runs: dict) -> list[dict]:
                          "step-down alone, the late contact behind the step_down and heel_only rows", "—", "—",
                          _outcome(r), _outcome(n), None, "info: both should walk on (the paper's ref walks 4 cm)",
                          None, "", {"ref_fell": _fell(r), "new_fell": _fell(n)}))
-
-    from app import scenarios
 
     sets = reference_switch_sets(scenarios.SCENARIOS)
     fl = _res(runs, "flat/ref")

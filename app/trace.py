@@ -41,7 +41,7 @@ PUSH_OFF_WINDOW_S = 0.06  # the lifting foot's largest F_z within this time afte
 LIFTOFFS_SHOWN = 3  # the diagnosis lists the last this many lift-offs
 CAUSE_WINDOW_STEPS = 2  # `causes` names what happened within this many step times (pattern.T_step) before a fall
 ESTIMATOR_CHECK_S = 0.1  # a pad that the CoP rule (iii) closes must carry force within this time [s] ...
-ESTIMATOR_TOUCH_N = 5.0  # ... above this touch-sensor force [N] (app/cop_calibration.py uses the same)
+ESTIMATOR_TOUCH_N = 5.0  # ... above this touch-sensor force [N] (app/cop_calibration.py counts with this check)
 GRAVITY = 9.81
 
 
@@ -199,10 +199,15 @@ class TraceResult:
                 *_liftoff_lines(self.liftoffs[-LIFTOFFS_SHOWN:])]
 
 
+def _capture_text(c: dict) -> str:
+    """A lift-off's capture point against the plan's, as the diagnosis lines write it."""
+    return (f"{100 * c['cp'][0]:+.1f} cm forward, {100 * c['cp'][1]:+.1f} cm left of the {c['stance']} TCP "
+            f"(plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f})")
+
+
 def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
     return [f"lift-off of the {c['foot']} foot at t={c['t']:.3f} s: CoM {c['v']:.2f} m/s (plan {c['v_plan']:.2f}), "
-            f"capture point {100 * c['cp'][0]:+.1f} cm forward, {100 * c['cp'][1]:+.1f} cm left of the {c['stance']} "
-            f"TCP (plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f}); torso pitching "
+            f"capture point {_capture_text(c)}; torso pitching "
             f"{c['pitch_rate_dps']:+.0f} deg/s (+ forward), rolling {c['roll_rate_dps']:+.0f} deg/s (+ right); "
             f"angular momentum about the CoM {c['L_pitch']:+.1f} N m s pitch ("
             + (f"{c['dL_pitch_ds']:+.1f} in the double support" if math.isfinite(c['dL_pitch_ds'])
@@ -281,6 +286,7 @@ class FallDiagnosis:
         # The contact estimator's CoP rule (iii) against the pads' touch sensors (ground truth, cheap: only the
         # ticks on which a closure waits for its check read them).
         self.false_closures: list[dict] = []
+        self.rule_closures: list[tuple[float, int, int]] = []  # (t, foot, pad) of every rule-(iii) closure
         self._closing: list[list] = []  # [t, foot, pad] closed by rule (iii), not yet seen touching
         self._enh_prev = [0, 0]
         self._pad_names = _pad_names(c.layout) if hasattr(c, "layout") else []
@@ -312,7 +318,7 @@ class FallDiagnosis:
             lim_y = min(lx * fz, self.sole[0] * abs(fz_d)) if cap else lx * abs(fz_d)
             sx = abs(float(lam_d[f][0])) >= SATURATION_FRAC * lim_x
             sy = abs(float(lam_d[f][1])) >= SATURATION_FRAC * lim_y
-            self.sat.append((t, sx, sy, int(sum(bool(p) for p in g["pads_raw"][f]))))
+            self.sat.append((t, sx, sy, int(sum(bool(p) for p in pads[f]))))
         if self.truth is not None:
             self._liftoff_figures(s, t, int(g["k"]), lam, g["incl_rate"])
             if "code_enh" in g:
@@ -334,7 +340,10 @@ class FallDiagnosis:
             e = int(g["code_enh"][f])
             new = e & ~self._enh_prev[f] & ~int(g["code_raw"][f])
             self._enh_prev[f] = e
-            self._closing += [[t, f, k] for k in range(4) if new >> k & 1]
+            for k in range(4):
+                if new >> k & 1:
+                    self.rule_closures.append((t, f, k))
+                    self._closing.append([t, f, k])
         if not self._closing:
             return
         touch = s.sim.pad_forces()
@@ -347,13 +356,22 @@ class FallDiagnosis:
                 continue
             t0, f, k = ev
             last = self.false_closures[-1] if self.false_closures else None
-            name = self._pad_names[k] if k < len(self._pad_names) else f"pad {k}"
             if last is not None and last["t"] == t0 and last["foot_index"] == f:
-                last["pads"].append(name)
+                last["pads"].append(self.pad_name(k))
             else:
                 self.false_closures.append({"foot": "left" if f == 0 else "right", "foot_index": f, "t": t0,
-                                            "pads": [name], "margin_d": float(s.params["partial.margin_d"])})
+                                            "pads": [self.pad_name(k)],
+                                            "margin_d": float(s.params["partial.margin_d"])})
         self._closing = keep
+
+    def pad_name(self, k: int) -> str:
+        """'front left' ... for pad k of the controller's layout."""
+        return self._pad_names[k] if k < len(self._pad_names) else f"pad {k}"
+
+    def unconfirmed_closures(self) -> list[tuple[float, int, int]]:
+        """(t, foot, pad) of the rule-(iii) closures still within ESTIMATOR_CHECK_S of their tick, untouched so far
+        (a run that ends cannot judge them)."""
+        return [(t, f, k) for t, f, k in self._closing]
 
     def _track_limits(self, p, t: float, dw) -> None:
         """Episodes of a foot's force-control modification Δw (2), (3) clipped at hybrid.max_tilt (|sin γ| of
@@ -490,9 +508,7 @@ class FallDiagnosis:
             return [head]
         c = lifts[-1]
         return [f"{head}; at the last lift-off ({c['foot']} foot, t={c['t']:.3f} s) the capture point was "
-                f"{100 * c['cp'][0]:+.1f} cm forward, {100 * c['cp'][1]:+.1f} cm left of the {c['stance']} TCP "
-                f"(plan {100 * c['cp_plan'][0]:+.1f}, {100 * c['cp_plan'][1]:+.1f}), CoM {c['v']:.2f} m/s "
-                f"(plan {c['v_plan']:.2f})"]
+                f"{_capture_text(c)}, CoM {c['v']:.2f} m/s (plan {c['v_plan']:.2f})"]
 
     def summary(self, t_end: float, fell: bool, last: int | None = None) -> list[str]:
         """Diagnosis lines: late contacts, early contacts and (after a fall) the saturation figures and the last

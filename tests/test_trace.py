@@ -262,7 +262,7 @@ def test_the_estimator_check_flags_a_cop_rule_closure_whose_pad_never_touches():
         sim, params = _Sim(), {"partial.margin_d": 0.02}
 
     d = FallDiagnosis.__new__(FallDiagnosis)
-    d.false_closures, d._closing, d._enh_prev = [], [], [0, 0]
+    d.false_closures, d.rule_closures, d._closing, d._enh_prev = [], [], [], [0, 0]
     d._pad_names = ["front left", "front right", "rear left", "rear right"]
     s = _S()
     g = lambda enh, raw: {"code_enh": enh, "code_raw": raw}  # noqa: E731
@@ -273,6 +273,7 @@ def test_the_estimator_check_flags_a_cop_rule_closure_whose_pad_never_touches():
         if k == 40:
             s.sim.touch[0, 1] = 50.0  # the front right pad touches 39 ms later
         d._check_estimator(s, 1.0 + k * 1e-3, g((15, 0), (12, 0)))
+    assert d.rule_closures == [(1.001, 0, 0), (1.001, 0, 1)] and d.unconfirmed_closures() == []
     assert d.false_closures == [{"foot": "left", "foot_index": 0, "t": 1.001, "pads": ["front left"],
                                  "margin_d": 0.02}]
     assert trace._estimator_lines(d.false_closures) == [
