@@ -942,7 +942,9 @@ def _fig_late_contacts(plt, runs: dict):
         return None
     flat = [lo for k, r in runs.items() if k.startswith("flat/") for lo in r.get("liftoffs") or []]
     _, x_max, _, y_max = PadLayout.default().foot_box()
-    margin = next(p.default for p in BALANCE_PARAMS if p.name == "balance.cop_margin")
+    margin = next((float(r["sets"]["balance.cop_margin"]) for r in runs.values()  # a reproduce --set, else the default
+                   if "balance.cop_margin" in (r.get("sets") or {})),
+                  next(p.default for p in BALANCE_PARAMS if p.name == "balance.cop_margin"))
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.4), sharex=True)
     for ax, key, lim, name in ((axes[0], "cp_forward", x_max - margin, "forward"),
                                (axes[1], "cp_outward", y_max - margin, "outward")):

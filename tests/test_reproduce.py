@@ -211,6 +211,12 @@ def test_the_late_contact_figure_needs_a_late_contact_with_its_liftoff(tmp_path)
                                                                           late=no_liftoff)}) is None
     written = rp.write_figures({"step_down_6cm/ref": runs["step_down_6cm/ref"]}, tmp_path)
     assert [p.name for p in written] == ["fig16_step_down_sagittal.png", "fig_late_contacts.png"]
+    # The CoP limit line: sole half length 11 cm minus balance.cop_margin, the runs' --set value when there is one.
+    fig = rp._fig_late_contacts(rp.pyplot(), {"step_down_6cm/ref": runs["step_down_6cm/ref"]})
+    assert fig.axes[0].lines[0].get_ydata()[0] == pytest.approx(9.0)
+    fig = rp._fig_late_contacts(rp.pyplot(), {"step_down_6cm/ref": dict(runs["step_down_6cm/ref"],
+                                                                          sets={"balance.cop_margin": "0.01"})})
+    assert fig.axes[0].lines[0].get_ydata()[0] == pytest.approx(10.0)
 
 
 def test_figures_skip_missing_runs(tmp_path):
