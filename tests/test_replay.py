@@ -116,3 +116,40 @@ def test_replay_serves_both_pages_on_loopback(good):
             p.kill()
             raise
     assert p.returncode == 0, p.stderr.read()
+
+
+def _bindable(port: int) -> bool:
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", port))
+            return True
+        except OSError:
+            return False
+
+
+def test_serve_stops_its_rerun_viewer_on_sigterm():
+    """`footlab serve` ends on SIGTERM as on Ctrl-C (as replay above does): exit 0, and its rerun viewer child is
+    stopped, so the viewer's ports (port + 1, port + 2) are free again for the next serve or replay. Without the
+    handler SIGTERM killed serve past its cleanup and the orphaned viewer kept both ports."""
+    port = _free_ports()
+    p = subprocess.Popen([sys.executable, "-m", "app.cli", "serve", "--port", str(port), "--no-record"], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    try:
+        t_end, out = time.monotonic() + 90, ""
+        while "footlab workbench:" not in out and time.monotonic() < t_end and p.poll() is None:
+            out += p.stdout.readline()
+        assert "rerun viewer at http://127.0.0.1:" in out and "footlab workbench:" in out, \
+            out + (p.stderr.read() if p.poll() is not None else "")
+        assert not _bindable(port + 1) and not _bindable(port + 2)  # the viewer holds them while serving
+    finally:
+        p.send_signal(signal.SIGTERM)
+        try:
+            p.wait(30)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            raise
+    assert p.returncode == 0, p.stderr.read()
+    t_end = time.monotonic() + 10
+    while not (_bindable(port + 1) and _bindable(port + 2)) and time.monotonic() < t_end:
+        time.sleep(0.2)
+    assert _bindable(port + 1) and _bindable(port + 2)

@@ -1,8 +1,9 @@
-"""`footlab serve`: start the workbench and the live rerun viewer, print the URLs, serve until Ctrl-C."""
+"""`footlab serve`: start the workbench and the live rerun viewer, print the URLs, serve until Ctrl-C or SIGTERM."""
 from __future__ import annotations
 
 import logging
-import time
+import signal
+import threading
 from typing import Any
 
 from app.workbench.server import Workbench
@@ -31,12 +32,17 @@ def main(cmd: Any) -> int:
     print(f"footlab workbench: {wb.url}  ({wb.robot} · {wb.scenario}; Ctrl-C to stop)", flush=True)
     if wb.host not in ("127.0.0.1", "localhost", "::1"):
         print(f"footlab: listening on {wb.host}, reachable from other machines", flush=True)
+    # SIGTERM as Ctrl-C (as `footlab replay` does): without a handler it killed the process without this cleanup,
+    # and the rerun viewer child kept ports port+1 / port+2, so the next serve or replay could not start its viewer
+    # ("the rerun web viewer exited at start (ports 8082/8081 in use?)", found checking the README commands).
+    stop = threading.Event()
+    old = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        while True:
-            time.sleep(3600)
-    except KeyboardInterrupt:
-        pass
+        while not stop.wait(0.5):
+            pass
     finally:
+        for s, h in old.items():
+            signal.signal(s, h)
         wb.stop()
         if live is not None:
             live.close()
