@@ -75,6 +75,13 @@ class GroundTruth:
 
         self._mj, self.sim, self._site_pose = mujoco, sim, site_pose
         self._ids = PerModel(lambda m: (m.body("torso").id, [m.site("l_tcp").id, m.site("r_tcp").id]))
+        # Per foot: its body id and its pad geoms (id, half height), for `foot_gap`.
+        self._pads = PerModel(lambda m: [(m.body(side + "_foot").id,
+                                          [(m.geom(f"{side}_pad{k}").id, float(m.geom(f"{side}_pad{k}").size[2]))
+                                           for k in range(4)]) for side in ("l", "r")])
+        self._ray_groups = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)  # group 0: floor, boards, plates
+        self._ray_dir = np.array([0.0, 0.0, -1.0])
+        self._ray_hit = np.zeros(1, dtype=np.int32)
 
     def _lookup(self) -> tuple[int, list[int]]:
         """Torso body and TCP site ids of the current model (the workbench swaps it when boards are added)."""
@@ -97,6 +104,25 @@ class GroundTruth:
     def foot(self, f: int) -> tuple[np.ndarray, float]:
         """TCP position and heading (yaw) of foot f (`app.sim.site_pose`)."""
         return self._site_pose(self.sim.data, self._lookup()[1][f])
+
+    def foot_gap(self, f: int) -> tuple[float, float]:
+        """(gap, vertical speed) of foot f: the distance [m] from its lowest pad's sole straight down to the
+        terrain under it (a ray against the group-0 geoms: floor, boards, plates; the foot's own body excluded;
+        negative: the pad is pressed in), and the foot's vertical speed [m/s] (+ up). NaN gap if no terrain lies
+        below (off the edge of the world)."""
+        m, d = self.sim.model, self.sim.data
+        body, pads = self._pads.get(m)[f]
+        gap = math.inf
+        for gid, half_h in pads:
+            R = d.geom_xmat[gid]
+            bottom = d.geom_xpos[gid] - half_h * np.array([R[2], R[5], R[8]])  # the sole face's centre
+            dist = self._mj.mj_ray(m, d, bottom + [0.0, 0.0, 0.02], self._ray_dir, self._ray_groups, 1, body,
+                                   self._ray_hit)
+            if dist >= 0.0:
+                gap = min(gap, dist - 0.02)
+        v = np.zeros(6)
+        self._mj.mj_objectVelocity(m, d, self._mj.mjtObj.mjOBJ_BODY, body, v, 0)  # [rot, lin], world axes
+        return (gap if math.isfinite(gap) else math.nan), float(v[5])
 
     def angular_momentum(self, f: int) -> tuple[float, float]:
         """The robot's angular momentum about its CoM [N m s] in foot f's heading frame: (pitch, + forward; roll,
@@ -241,11 +267,22 @@ def _pad_names(layout) -> list[str]:
     return [("front" if x > 0 else "rear") + " " + ("left" if y > 0 else "right") for x, y in layout.centres.tolist()]
 
 
+def _gap_text(c: dict) -> str:
+    """', 3.6 cm above the ground and rising 1 cm/s then' for a late contact with its ground-truth gap."""
+    gap, vz = c.get("gap_m"), c.get("foot_vz")
+    if gap is None or not math.isfinite(gap):
+        return ""
+    move = "rising" if vz > 0.005 else "descending" if vz < -0.005 else "still"
+    speed = f" {100 * abs(vz):.0f} cm/s" if move != "still" else ""
+    return f" ({100 * gap:.1f} cm above the ground and {move}{speed} then)"
+
+
 def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
-    lines = [f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s, carried "
+    lines = [f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s{_gap_text(c)}, carried "
              f"{LATE_CONTACT_FORCE_N:.0f} N only {1000 * c['delay_s']:.0f} ms later" if c.get("loaded", True) else
-             f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s, had not carried "
-             f"{LATE_CONTACT_FORCE_N:.0f} N when the run ended {1000 * c['delay_s']:.0f} ms later" for c in late]
+             f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s{_gap_text(c)}, had not "
+             f"carried {LATE_CONTACT_FORCE_N:.0f} N when the run ended {1000 * c['delay_s']:.0f} ms later"
+             for c in late]
     lines += [f"early contact detected: {c['foot']} foot at t={c['t']:.3f} s, F_z {c['fz']:.0f} N" for c in early]
     if sat:
         lines.append(f"last {DIAG_WINDOW_S:.1f} s before the fall: stance-foot torque demand at the sole limit "
@@ -275,6 +312,9 @@ class FallDiagnosis:
         self._summary: tuple[tuple, list[str]] | None = None  # (arguments and history length, lines)
         self.truth = GroundTruth(session.sim) if hasattr(session, "sim") and hasattr(session.sim, "model") else None
         self.liftoffs: list[dict] = []
+        # Every planned touchdown reached: {t, f, gap_m, foot_vz}, the foot's height over the terrain under it and its
+        # vertical speed at that instant (ground truth): how far a late contact had to go, and whether it was going.
+        self.touchdowns: list[dict] = []
         self.cp_now = (np.full(2, np.nan), math.nan, np.full(2, np.nan))  # (cp offset, speed, plan's offset)
         self.L_now = math.nan  # pitch angular momentum about the CoM at the latest table row [N m s]
         self._pending: list[dict] = []  # lift-offs whose push-off window is still open
@@ -408,6 +448,8 @@ class FallDiagnosis:
         for f in range(2):
             if not pat.contact[k - 1, f] and pat.contact[k, f]:  # a planned touchdown: double support begins
                 self._L_touchdown = self.truth.angular_momentum(f)[0]
+                gap, vz = self.truth.foot_gap(f)
+                self.touchdowns.append({"t": t, "f": f, "gap_m": gap, "foot_vz": vz})
             if pat.contact[k - 1, f] and not pat.contact[k, f]:
                 stance = 1 - f
                 cp, v, L_pitch, L_roll = self.truth.capture_and_momentum(stance)
@@ -481,7 +523,10 @@ class FallDiagnosis:
             loaded = np.flatnonzero(after[:, 1 + f] > LATE_CONTACT_FORCE_N)
             delay = float(after[loaded[0], 0] - t_td) if len(loaded) else float(h[-1, 0] - t_td)
             if delay > LATE_CONTACT_MIN_S:
-                out.append({"foot": name, "t_planned": t_td, "delay_s": delay, "loaded": bool(len(loaded))})
+                gt = next((r for r in self.touchdowns if r["f"] == f and abs(r["t"] - t_td) < 1.5 * pat.dt), None)
+                out.append({"foot": name, "t_planned": t_td, "delay_s": delay, "loaded": bool(len(loaded)),
+                            "gap_m": None if gt is None else gt["gap_m"],
+                            "foot_vz": None if gt is None else gt["foot_vz"]})
         return out
 
     def saturation(self, t_end: float) -> dict:

@@ -307,3 +307,34 @@ def test_a_late_contact_is_paired_with_the_liftoff_that_ends_its_double_support(
     assert first["v_excess"] == pytest.approx(0.17) and first["dL_pitch_ds"] == 3.1
     assert second["liftoff_t"] is None and second["cp_forward"] is None  # the run ended before the next lift-off
     assert trace.liftoff_capture(dict(lift, stance="left"))["cp_outward"] == -0.011
+
+
+def test_foot_gap_is_the_sole_height_over_the_terrain_under_it():
+    """GroundTruth.foot_gap against the scene: standing on the step_off platform both soles sit at its surface
+    (pressed in by the static sink, < 2 mm); lifted 5 cm, the gap is 5 cm more; carried past the platform's
+    edge, the platform's 3 cm are added; the foot's own pads and the robot's legs never stop the ray."""
+    import mujoco
+
+    s = LolaSession("step_off", "ref", {"platform.height": 0.03})
+    g = trace.GroundTruth(s.sim)
+    m, d = s.sim.model, s.sim.data
+    mujoco.mj_forward(m, d)
+    g0 = [g.foot_gap(f)[0] for f in range(2)]
+    assert all(-0.002 < x < 0.0005 for x in g0), g0
+    d.qpos[2] += 0.05
+    mujoco.mj_forward(m, d)
+    assert [g.foot_gap(f)[0] for f in range(2)] == pytest.approx([x + 0.05 for x in g0], abs=2e-4)
+    edge = min(b.x + b.length / 2 for b in s.terrain.boards)  # the platform's front edge
+    d.qpos[0] += edge + 0.3 - float(d.site_xpos[m.site("l_tcp").id][0])
+    mujoco.mj_forward(m, d)
+    assert [g.foot_gap(f)[0] for f in range(2)] == pytest.approx([x + 0.08 for x in g0], abs=2e-4)
+
+
+def test_a_late_contact_line_gives_the_foot_height_at_the_planned_touchdown():
+    """step_off 4 cm, ref: the first floor touchdown is reported with the sole's height over the floor then."""
+    s = LolaSession("step_off", "ref", {"platform.height": 0.04})
+    tr = trace.trace(s)
+    first = tr.late_contacts[0]
+    assert 0.02 < first["gap_m"] < 0.08  # the platform's 4 cm, give or take the force control's modifications
+    line = next(x for x in tr.diagnosis() if x.startswith(f"late contact: {first['foot']}"))
+    assert f"({100 * first['gap_m']:.1f} cm above the ground and " in line
