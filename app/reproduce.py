@@ -929,8 +929,9 @@ def _fig17(plt, runs):
 
 
 def _fig_late_contacts(plt, runs: dict):
-    """Not a paper figure: every late contact of every run (`FallDiagnosis.late_contact_aftermath`), its delay
-    against the capture point at the lift-off that ends its double support, forward and outward of the stance TCP,
+    """Not a paper figure: every late contact of every run (`FallDiagnosis.late_contact_aftermath`): the foot's height
+    over the ground at the planned touchdown against the delay to 100 N; the delay against the capture point at
+    the lift-off that ends its double support, forward and outward of the stance TCP,
     with flat ground's lift-offs at 0 ms and the distribution's CoP limit (sole minus balance.cop_margin): a capture
     point beyond the limit is past what the ankle can push back."""
     from controllers.balance import PARAMS as BALANCE_PARAMS
@@ -945,7 +946,21 @@ def _fig_late_contacts(plt, runs: dict):
     margin = next((float(r["sets"]["balance.cop_margin"]) for r in runs.values()  # a reproduce --set, else the default
                    if "balance.cop_margin" in (r.get("sets") or {})),
                   next(p.default for p in BALANCE_PARAMS if p.name == "balance.cop_margin"))
-    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.4), sharex=True)
+    fig, all_axes = plt.subplots(1, 3, figsize=(15.5, 4.4))
+    gap_ax, axes = all_axes[0], all_axes[1:]
+    axes[1].sharex(axes[0])
+    # The gap the controller had to close: the sole's height over the ground under it at the planned touchdown
+    # (ground truth, `GroundTruth.foot_gap`), against the delay it took.
+    for variant, color in (("ref", "0.3"), ("new", "C0")):
+        for fell, marker in ((True, "x"), (False, "o")):
+            sel = [(100 * c["gap_m"], 1000 * c["delay_s"]) for r, c in pts
+                   if c.get("gap_m") is not None and np.isfinite(c["gap_m"]) and r.get("variant") == variant
+                   and (r["result"].get("status") == "fell") == fell]
+            if sel:
+                gap_ax.scatter(*zip(*sel), marker=marker, color=color, s=28)
+    gap_ax.set_xlabel("foot over the ground at the planned touchdown [cm]")
+    gap_ax.set_ylabel("100 N reached after the planned touchdown [ms]")
+    gap_ax.grid(alpha=0.3)
     for ax, key, lim, name in ((axes[0], "cp_forward", x_max - margin, "forward"),
                                (axes[1], "cp_outward", y_max - margin, "outward")):
         if flat:
@@ -965,8 +980,8 @@ def _fig_late_contacts(plt, runs: dict):
         ax.set_ylabel(f"capture point, {name} of the stance TCP [cm]")
         ax.grid(alpha=0.3)
     axes[1].legend(*axes[0].get_legend_handles_labels(), fontsize=7, loc="lower left")
-    fig.suptitle("Late contacts in every run: the delay against the capture point at the lift-off that ends that "
-                 "double support", fontsize=10)
+    fig.suptitle("Late contacts in every run: the gap at the planned touchdown, the delay to load, and the capture "
+                 "point at the lift-off that ends that double support", fontsize=10)
     return fig
 
 

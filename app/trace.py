@@ -108,20 +108,20 @@ class GroundTruth:
     def foot_gap(self, f: int) -> tuple[float, float]:
         """(gap, vertical speed) of foot f: the distance [m] from its lowest pad's sole straight down to the
         terrain under it (a ray against the group-0 geoms: floor, boards, plates; the foot's own body excluded;
-        negative: the pad is pressed in), and the foot's vertical speed [m/s] (+ up). NaN gap if no terrain lies
+        negative: the pad is pressed in), and that pad's vertical speed [m/s] (+ up). NaN gap if no terrain lies
         below (off the edge of the world)."""
         m, d = self.sim.model, self.sim.data
         body, pads = self._pads.get(m)[f]
-        gap = math.inf
+        gap, lowest = math.inf, pads[0][0]
         for gid, half_h in pads:
             R = d.geom_xmat[gid]
             bottom = d.geom_xpos[gid] - half_h * np.array([R[2], R[5], R[8]])  # the sole face's centre
             dist = self._mj.mj_ray(m, d, bottom + [0.0, 0.0, 0.02], self._ray_dir, self._ray_groups, 1, body,
                                    self._ray_hit)
-            if dist >= 0.0:
-                gap = min(gap, dist - 0.02)
+            if dist >= 0.0 and dist - 0.02 < gap:
+                gap, lowest = dist - 0.02, gid
         v = np.zeros(6)
-        self._mj.mj_objectVelocity(m, d, self._mj.mjtObj.mjOBJ_BODY, body, v, 0)  # [rot, lin], world axes
+        self._mj.mj_objectVelocity(m, d, self._mj.mjtObj.mjOBJ_GEOM, lowest, v, 0)  # [rot, lin], world axes
         return (gap if math.isfinite(gap) else math.nan), float(v[5])
 
     def angular_momentum(self, f: int) -> tuple[float, float]:

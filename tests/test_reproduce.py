@@ -60,7 +60,7 @@ def paper_like_runs(with_sweep: bool = True) -> dict:
     """Synthetic results that reproduce every claim of the paper."""
     late = [{"foot": "left", "t_planned": 8.84, "delay_s": 0.25, "loaded": True, "liftoff_t": 9.0,
              "cp_forward": 0.15, "cp_outward": 0.02, "cp_excess_forward": 0.11, "cp_excess_outward": 0.036,
-             "v_excess": 0.2, "dL_pitch_ds": 3.0}]
+             "v_excess": 0.2, "dL_pitch_ds": 3.0, "gap_m": 0.036, "foot_vz": 0.03}]
     flat_lifts = [{"t": 1.8 + 0.8 * i, "cp_forward": 0.027, "cp_outward": -0.02, "cp_excess_forward": -0.014,
                    "cp_excess_outward": -0.004} for i in range(5)]
     runs = [
@@ -213,10 +213,16 @@ def test_the_late_contact_figure_needs_a_late_contact_with_its_liftoff(tmp_path)
     assert [p.name for p in written] == ["fig16_step_down_sagittal.png", "fig_late_contacts.png"]
     # The CoP limit line: sole half length 11 cm minus balance.cop_margin, the runs' --set value when there is one.
     fig = rp._fig_late_contacts(rp.pyplot(), {"step_down_6cm/ref": runs["step_down_6cm/ref"]})
-    assert fig.axes[0].lines[0].get_ydata()[0] == pytest.approx(9.0)
+    assert fig.axes[1].lines[0].get_ydata()[0] == pytest.approx(9.0)
+    # The first panel: the gap at the planned touchdown [cm] against the delay [ms].
+    assert fig.axes[0].collections[0].get_offsets().tolist() == [[pytest.approx(3.6), pytest.approx(250.0)]]
     fig = rp._fig_late_contacts(rp.pyplot(), {"step_down_6cm/ref": dict(runs["step_down_6cm/ref"],
                                                                           sets={"balance.cop_margin": "0.01"})})
-    assert fig.axes[0].lines[0].get_ydata()[0] == pytest.approx(10.0)
+    assert fig.axes[1].lines[0].get_ydata()[0] == pytest.approx(10.0)
+    # results.json of an older reproduce has no gap: the panel stays empty, the others are drawn
+    old = [{k: v for k, v in c.items() if k not in ("gap_m", "foot_vz")} for c in runs["step_down_6cm/ref"]["late"]]
+    fig = rp._fig_late_contacts(rp.pyplot(), {"step_down_6cm/ref": dict(runs["step_down_6cm/ref"], late=old)})
+    assert not fig.axes[0].collections and fig.axes[1].collections
 
 
 def test_figures_skip_missing_runs(tmp_path):
