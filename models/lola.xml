@@ -14,8 +14,20 @@
      (measured). Boards therefore reach 5 cm into the floor (models/terrain.py) so the foot cannot tunnel.
      A hard-stop solimp (0.62 -> 0.999 past 3 mm, same stance stiffness) halved the sink but made every flat
      step register as an early contact (>100 N before the planned double support), so it was not adopted.
+     A lower impedance d makes the contact nearly mass-independent (MuJoCo's regulariser, set by the constant
+     invweight0, then dominates the foot's current inverse inertia). Measured at 327 kN/m standing (solref -k -b,
+     B/K ~ 0.01 s): d 0.8 (k 1177), 0.7 (1765), 0.5 (2940), 0.3 (4118), 0.1 (5290). The early_contact impact
+     sinks 8.5 mm at 122 N at d 0.8 (10 mm at 96 N at 0.9), 6.7 mm at 250 N at 0.5, 4.8 mm at 601 N at 0.2. But
+     from d 0.7 down every flat touchdown of the new variant raises an early contact, 10 ms (d 0.7) to 36-49 ms
+     (d 0.5-0.3) before the planned double support: the swing foot is set at the stance foot's compressed height
+     by (10), and a stiffer swing contact carries > 100 N within that interference. The paper's 100 N threshold
+     exists so that ordinary touchdowns do not trigger ("otherwise every real-world contact would trigger this
+     logic"), so d stays at 0.9 (no early contact on flat ground at 0.9 or 0.8). For the record, the whole
+     reproduce at d 0.1: 4 pass / 6 miss (F_z peaks ref 2 / new 1 pass; step_off 1 cm walks in both variants;
+     toe_only -74 % but both fall). Measured with /tmp scripts of 2026-12-14, not kept.
      A mass-independent compliant-pad model (sole pads on spring slide joints) is on branch
-     proto/compliant-pads; the present gains do not walk on it yet.
+     proto/compliant-pads; the present gains do not walk on it yet (it shares the early-contact-every-step
+     consequence).
      Joint servos: kp = 2e4 N m/rad, kv = 110 N m s/rad, armature 0.1: the servo mode (~430 rad/s) is resolved
      by the 1 kHz target updates; with kp = 5e5 each 1 ms target step rang the servo and shook the feet. -->
 <mujoco model="lola">
