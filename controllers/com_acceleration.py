@@ -26,7 +26,11 @@ Other notes on the PDF text:
   above has ζ = sqrt(g_c) D / (2 sqrt(K m)) = 0.145. On a real contact e_z also carries the CoM's own inertia
   (F_z = m (g + z̈_c), so e_z = -m Δz̈_c at F_z,d = m g): m (1 + g_c) / g_c Δz̈_c + D Δż_c + K Δz_c = 0, ζ = 0.129,
   a 66 % overshoot. Measured (step_down 6 cm, new): stepping onto the board takes the CoM height over the
-  stance foot from 0.857 to 0.956 m against the reference 0.92 within 0.65 s, a 3.6 cm (57 %) overshoot. Where the
+  stance foot from 0.857 to 0.956 m against the reference 0.92 within 0.65 s, a 3.6 cm (57 %) overshoot. The
+  overshoot meets the step off the board: at the planned touchdown of the next (left) foot, t = 8.84 s, the loop's
+  integrator still commands -0.12 m/s (legs extending, the CoM rising), and by (10) that foot follows the raised
+  stance foot, so it is 7.4 cm over the floor then against 3.6 cm in ref (`footlab trace --scenario step_down`,
+  ground truth: app/trace.py GroundTruth.foot_gap); it carries 100 N 295 ms later (ref: 232 ms). Where the
   paper's (27) sets z_c,ref = 0, z_c could also be read as the method's own CoM offset (∫∫ of its output)
   instead of the measured height over the loaded feet used here (`LolaController._com_height_error`, the
   reading of "the actual vertical CoM position"); tried on step_down: 6 cm and 4 cm still fall (9.47 / 9.64 s,
