@@ -492,9 +492,21 @@ class FallDiagnosis:
         at F_z,ec = 30 N on purpose. One that bounced off after its early contact (no pad closed at the planned
         touchdown) is timed like any other: step_down/ref's right foot, caught at 7.863 s, was in the air from
         7.97 to 8.14 s and carried 100 N 113 ms after its planned touchdown, and went unreported (found in
-        review). `loaded` is False for a foot that had not carried the load when the run ended."""
+        review). `loaded` is False for a foot that had not carried the load when the run ended.
+
+        Remembered until the run goes on (reproduce asks twice per run: the why lines and the late-contact figure)."""
         if not self.fz_hist:
             return []
+        key = (len(self.fz_hist), len(self.early), len(self.touchdowns))
+        cached = getattr(self, "_late_cache", None)
+        if cached is not None and cached[0] == key:
+            return [dict(c) for c in cached[1]]
+        out = self._late_contacts()
+        self._late_cache = (key, out)
+        return [dict(c) for c in out]
+
+    def _late_contacts(self) -> list[dict]:
+        """`late_contacts`, computed."""
         from app.scenarios_lola import planned_on_sensor_clock
 
         h = np.array(self.fz_hist)  # (n, 4): t, Fz_l, Fz_r, the controller's plan sample k
