@@ -13,14 +13,16 @@ from app.runner import LolaSession
 from controllers.contact_model import PadLayout, full_contact
 
 
-def measure_foot_stiffness(push_n: float = 200.0, settle_s: float = 1.5, average_s: float = 0.5) -> dict:
-    """Returns {"k_foot_n_per_m", "c_z", "area_m2", "settled_force_n"} for the standing robot.
+def measure_foot_stiffness(push_n: float = 200.0, settle_s: float = 1.5, average_s: float = 0.5,
+                           sets: dict | None = None) -> dict:
+    """Returns {"k_foot_n_per_m", "c_z", "area_m2", "settled_force_n"} for the standing robot; `sets`: parameter
+    overrides of the run (e.g. {"contact.solimp_d": 0.1}, models/contact.py).
 
     The joints hold the initial standing pose (no controller). The torso is pushed down with +F and pulled
     with -F; k = ΔF_total / Σ_f Δz_f (robust to load moving between the feet), each reading averaged over
     `average_s` after `settle_s`.
     """
-    sess = LolaSession("flat", "ref", {})
+    sess = LolaSession("flat", "ref", dict(sets or {}))
     m, d = sess.sim.model, sess.sim.data
     torso = m.body("torso").id
     tcp = [m.site("l_tcp").id, m.site("r_tcp").id]
@@ -44,4 +46,9 @@ def measure_foot_stiffness(push_n: float = 200.0, settle_s: float = 1.5, average
 
 
 if __name__ == "__main__":
-    print(measure_foot_stiffness())
+    import sys
+
+    from app.cli import parse_sets
+
+    # python -m app.calibration [KEY=VALUE ...], e.g. contact.solimp_d=0.1
+    print(measure_foot_stiffness(sets=parse_sets(sys.argv[1:])))

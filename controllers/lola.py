@@ -44,13 +44,15 @@ CORE_PARAMS = [
 
 
 def lola_param_decls() -> list[Param]:
-    """Every LOLA parameter, in slider order."""
+    """Every LOLA parameter, in slider order; last the simulated contact's (models/contact.py), which the
+    session applies to the scene and the controller never reads."""
     from controllers import com_acceleration, early_contact, partial_footholds
+    from models import contact
 
     decls: list[Param] = []
     for mod in (walking_pattern, balance, hybrid_control, early_contact, partial_footholds, com_acceleration):
         decls += mod.PARAMS
-    return decls + CORE_PARAMS
+    return decls + CORE_PARAMS + contact.PARAMS
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:

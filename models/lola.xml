@@ -24,7 +24,8 @@
      exists so that ordinary touchdowns do not trigger ("otherwise every real-world contact would trigger this
      logic"), so d stays at 0.9 (no early contact on flat ground at 0.9 or 0.8). For the record, the whole
      reproduce at d 0.1: 4 pass / 6 miss (F_z peaks ref 2 / new 1 pass; step_off 1 cm walks in both variants;
-     toe_only -74 % but both fall). Measured with /tmp scripts of 2026-12-14, not kept.
+     toe_only -74 % but both fall). The impedance is the parameter contact.solimp_d (models/contact.py, k = 5880 (1 - d)):
+     `footlab reproduce --set contact.solimp_d=0.1` reruns that comparison.
      A mass-independent compliant-pad model (sole pads on spring slide joints) is on branch
      proto/compliant-pads; the present gains do not walk on it yet (it shares the early-contact-every-step
      consequence).

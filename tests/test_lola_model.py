@@ -65,3 +65,41 @@ def test_ground_stiffness_matches_paper_and_cz_default():
     cz_default = next(p.default for p in HYBRID_PARAMS if p.name == "hybrid.c_z")
     assert cz_default == pytest.approx(r["c_z"], rel=0.05)
     assert FOOT_STIFFNESS_N_PER_M == pytest.approx(r["k_foot_n_per_m"], rel=0.02)  # the start pose's sink uses it
+
+
+def test_contact_impedance_keeps_the_standing_stiffness_and_stiffens_the_swing_foot():
+    """models/contact.py: at contact.solimp_d = 0.1 the standing robot meets the same 327 kN/m per foot (k (1 - d)
+    held constant), while the early_contact swing foot, which at the model's d = 0.9 sinks ~10 mm into the board at
+    ~100 N, sinks far less and carries far more: the contact is closer to a spring in force units."""
+    from app.runner import LolaSession
+    from app.trace import GroundTruth
+
+    k_low = measure_foot_stiffness(sets={"contact.solimp_d": 0.1})["k_foot_n_per_m"]
+    assert k_low == pytest.approx(FOOT_STIFFNESS_N_PER_M, rel=0.02)
+
+    def impact(d: float) -> tuple[float, float]:
+        s = LolaSession("early_contact", "new", {"contact.solimp_d": d}, duration=8.05)
+        g, deepest = GroundTruth(s.sim), (1.0, 0.0)
+        while s.tick():
+            if s.t > 7.85:
+                gap = g.foot_gap(1)[0]
+                if gap < deepest[0]:
+                    deepest = (gap, float(s.controller.signals["lambda"][1][2]))
+        return deepest
+
+    (sink_hi, f_hi), (sink_lo, f_lo) = impact(0.9), impact(0.1)
+    assert sink_hi < -0.008 and f_hi < 200.0, (sink_hi, f_hi)
+    assert sink_lo > -0.006 and f_lo > 3 * f_hi, (sink_lo, f_lo)
+
+
+def test_pad_contact_is_untouched_at_the_model_default_and_refuses_a_bad_impedance():
+    from models.contact import MODEL_D, apply_pad_contact, pad_solref
+
+    spec = mujoco.MjSpec.from_file(str(LOLA_SCENE))
+    assert apply_pad_contact(spec, MODEL_D) == 0
+    assert pad_solref(MODEL_D) == pytest.approx((588.0, 5.6))  # the model file's own values
+    assert apply_pad_contact(spec, 0.5) == 8
+    pads = [g for g in spec.geoms if "_pad" in g.name]
+    assert all(list(g.solref) == pytest.approx([-2940.0, -28.0]) and g.solimp[0] == g.solimp[1] == 0.5 for g in pads)
+    with pytest.raises(ValueError, match="impedance"):
+        pad_solref(1.0)

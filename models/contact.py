@@ -1,0 +1,61 @@
+"""LOLA's simulated pad-ground contact as a parameter: MuJoCo's contact impedance d of the pads (models/lola.xml).
+
+MuJoCo's soft contact works in acceleration space, so a contact's force for a given penetration scales with the
+contacting body's effective mass: with the model's d = 0.9 a light swing foot meets a ground ~20 times softer
+than the standing robot does (on the early_contact impact the foot sinks 10 mm while carrying 96 N). A lower d
+lets MuJoCo's regulariser (set by the constant invweight0) dominate the body's current inverse inertia, so the
+contact approaches a spring in force units. Measured: the standing robot's stiffness stays 327 kN/m per foot
+(the paper's 652 kN/m total, `python -m app.calibration`) for every d when the pads' direct-form stiffness is
+k = 5880 (1 - d) [1/s^2] (d 0.9: 588, the model's; 0.8: 1177; 0.5: 2940; 0.1: 5290; within 0.1 %), with the
+model's damping ratio b / k = 5.6 / 588. tests/test_lola_model.py checks both ends.
+
+Why the default stays 0.9: from d 0.7 down, every flat touchdown of a variant with the early-contact method
+raises an early contact (10 ms before the planned double support at 0.7, 36-49 ms at 0.5-0.3): (10) sets the
+swing foot at the stance foot's compressed height, and a stiff swing contact carries more than F_ec,th = 100 N
+within that interference. The paper's threshold exists so that ordinary touchdowns do not trigger the method
+("otherwise every real-world contact would trigger this logic"). The parameter is here to measure how much of a
+result is the simulator's contact: `footlab reproduce --set contact.solimp_d=0.1`.
+
+Read when the scene is built (a run's start, the workbench's Reset); a live edit applies at the next Reset.
+"""
+from __future__ import annotations
+
+import mujoco
+
+from controllers.params import Param
+
+SECTION = "Simulated ground contact (models/lola.xml, not the controller)"
+MODEL_D = 0.9  # the impedance models/lola.xml carries
+K_TIMES_ONE_MINUS_D = 5880.0  # [1/s^2]: k (1 - d) measured constant at 327 kN/m standing
+B_OVER_K = 5.6 / 588.0  # [s]: the model's damping over stiffness
+
+PARAMS: list[Param] = [
+    Param("contact.solimp_d", MODEL_D, 0.1, 0.9, "1", "d", "models/lola.xml", SECTION,
+          "MuJoCo impedance of the pad contacts (stiffness recalibrated to keep 327 kN/m per foot standing); lower: "
+          "a swing foot's contact nearly as stiff as the stance foot's; applies at the next Reset"),
+]
+
+
+def pad_solref(d: float) -> tuple[float, float]:
+    """Direct-form (stiffness, damping) [1/s^2, 1/s] of the pads for impedance d: 327 kN/m per foot standing."""
+    if not 0.0 < d < 1.0:
+        raise ValueError(f"contact impedance d must lie in (0, 1), got {d}")
+    k = K_TIMES_ONE_MINUS_D * (1.0 - d)
+    return k, B_OVER_K * k
+
+
+def apply_pad_contact(spec: mujoco.MjSpec, d: float) -> int:
+    """Set the pads' solref/solimp in `spec` for impedance d (before compile); returns the number of pads set.
+    At the model's own d nothing is touched, so default runs compile the model file exactly as written."""
+    if d == MODEL_D:
+        return 0
+    k, b = pad_solref(d)
+    n = 0
+    for g in spec.geoms:
+        if "_pad" in g.name:
+            g.solref = [-k, -b]
+            g.solimp = [d, d, g.solimp[2], g.solimp[3], g.solimp[4]]
+            n += 1
+    if n == 0:
+        raise ValueError("the scene has no pad geoms (*_pad*) to set the contact of")
+    return n
