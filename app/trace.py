@@ -536,9 +536,9 @@ class FallDiagnosis:
             delay = float(after[loaded[0], 0] - t_td) if len(loaded) else float(h[-1, 0] - t_td)
             if delay > LATE_CONTACT_MIN_S:
                 gt = next((r for r in self.touchdowns if r["f"] == f and abs(r["t"] - t_td) < 1.5 * pat.dt), None)
+                known = gt is not None and math.isfinite(gt["gap_m"])  # NaN: no terrain under the foot
                 out.append({"foot": name, "t_planned": t_td, "delay_s": delay, "loaded": bool(len(loaded)),
-                            "gap_m": None if gt is None else gt["gap_m"],
-                            "foot_vz": None if gt is None else gt["foot_vz"]})
+                            "gap_m": gt["gap_m"] if known else None, "foot_vz": gt["foot_vz"] if known else None})
         return out
 
     def saturation(self, t_end: float) -> dict:
