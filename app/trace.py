@@ -268,13 +268,18 @@ def _pad_names(layout) -> list[str]:
 
 
 def _gap_text(c: dict) -> str:
-    """', 3.6 cm above the ground and rising 1 cm/s then' for a late contact with its ground-truth gap."""
+    """' (3.6 cm above the ground and rising 3 cm/s then, the CoM rising 2 cm/s)' for a late contact with its
+    ground-truth gap, the foot's vertical speed and the CoM's (named when over 0.5 cm/s)."""
     gap, vz = c.get("gap_m"), c.get("foot_vz")
     if gap is None or not math.isfinite(gap):
         return ""
-    move = "rising" if vz > 0.005 else "descending" if vz < -0.005 else "still"
-    speed = f" {100 * abs(vz):.0f} cm/s" if move != "still" else ""
-    return f" ({100 * gap:.1f} cm above the ground and {move}{speed} then)"
+    def motion(v: float) -> str:
+        return f"rising {100 * v:.0f} cm/s" if v > 0.005 else f"descending {-100 * v:.0f} cm/s" if v < -0.005 \
+            else "still"
+
+    com = c.get("com_vz")
+    com_text = f", the CoM {motion(com)}" if com is not None and abs(com) > 0.005 else ""
+    return f" ({100 * gap:.1f} cm above the ground and {motion(vz)} then{com_text})"
 
 
 def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
@@ -312,8 +317,9 @@ class FallDiagnosis:
         self._summary: tuple[tuple, list[str]] | None = None  # (arguments and history length, lines)
         self.truth = GroundTruth(session.sim) if hasattr(session, "sim") and hasattr(session.sim, "model") else None
         self.liftoffs: list[dict] = []
-        # Every planned touchdown reached: {t, f, gap_m, foot_vz}, the foot's height over the terrain under it and its
-        # vertical speed at that instant (ground truth): how far a late contact had to go, and whether it was going.
+        # Every planned touchdown reached: {t, f, gap_m, foot_vz, com_vz}, the foot's height over the terrain under it,
+        # its vertical speed and the CoM's at that instant (ground truth): how far a late contact had to go, and
+        # whether it was going.
         self.touchdowns: list[dict] = []
         self.cp_now = (np.full(2, np.nan), math.nan, np.full(2, np.nan))  # (cp offset, speed, plan's offset)
         self.L_now = math.nan  # pitch angular momentum about the CoM at the latest table row [N m s]
@@ -449,7 +455,8 @@ class FallDiagnosis:
             if not pat.contact[k - 1, f] and pat.contact[k, f]:  # a planned touchdown: double support begins
                 self._L_touchdown = self.truth.angular_momentum(f)[0]
                 gap, vz = self.truth.foot_gap(f)
-                self.touchdowns.append({"t": t, "f": f, "gap_m": gap, "foot_vz": vz})
+                self.touchdowns.append({"t": t, "f": f, "gap_m": gap, "foot_vz": vz,
+                                        "com_vz": float(self.truth.com()[1][2])})
             if pat.contact[k - 1, f] and not pat.contact[k, f]:
                 stance = 1 - f
                 cp, v, L_pitch, L_roll = self.truth.capture_and_momentum(stance)
@@ -538,7 +545,8 @@ class FallDiagnosis:
                 gt = next((r for r in self.touchdowns if r["f"] == f and abs(r["t"] - t_td) < 1.5 * pat.dt), None)
                 known = gt is not None and math.isfinite(gt["gap_m"])  # NaN: no terrain under the foot
                 out.append({"foot": name, "t_planned": t_td, "delay_s": delay, "loaded": bool(len(loaded)),
-                            "gap_m": gt["gap_m"] if known else None, "foot_vz": gt["foot_vz"] if known else None})
+                            "gap_m": gt["gap_m"] if known else None, "foot_vz": gt["foot_vz"] if known else None,
+                            "com_vz": gt["com_vz"] if gt is not None else None})
         return out
 
     def saturation(self, t_end: float) -> dict:

@@ -338,3 +338,13 @@ def test_a_late_contact_line_gives_the_foot_height_at_the_planned_touchdown():
     assert 0.02 < first["gap_m"] < 0.08  # the platform's 4 cm, give or take the force control's modifications
     line = next(x for x in tr.diagnosis() if x.startswith(f"late contact: {first['foot']}"))
     assert f"({100 * first['gap_m']:.1f} cm above the ground and " in line
+
+
+def test_the_gap_text_names_the_foot_and_the_com_motion():
+    assert trace._gap_text({"gap_m": 0.036, "foot_vz": 0.03, "com_vz": 0.02}) == \
+        " (3.6 cm above the ground and rising 3 cm/s then, the CoM rising 2 cm/s)"
+    assert trace._gap_text({"gap_m": 0.012, "foot_vz": -0.002, "com_vz": 0.001}) == \
+        " (1.2 cm above the ground and still then)"
+    assert trace._gap_text({"gap_m": 0.012, "foot_vz": -0.08, "com_vz": -0.01}) == \
+        " (1.2 cm above the ground and descending 8 cm/s then, the CoM descending 1 cm/s)"
+    assert trace._gap_text({"gap_m": None, "foot_vz": None}) == "" and trace._gap_text({}) == ""
