@@ -273,6 +273,7 @@ def _gap_text(c: dict) -> str:
     gap, vz = c.get("gap_m"), c.get("foot_vz")
     if gap is None or not math.isfinite(gap):
         return ""
+
     def motion(v: float) -> str:
         return f"rising {100 * v:.0f} cm/s" if v > 0.005 else f"descending {-100 * v:.0f} cm/s" if v < -0.005 \
             else "still"
@@ -321,6 +322,7 @@ class FallDiagnosis:
         # its vertical speed and the CoM's at that instant (ground truth): how far a late contact had to go, and
         # whether it was going.
         self.touchdowns: list[dict] = []
+        self._late_cache: tuple[tuple, list[dict]] | None = None  # (history lengths, late_contacts' result)
         self.cp_now = (np.full(2, np.nan), math.nan, np.full(2, np.nan))  # (cp offset, speed, plan's offset)
         self.L_now = math.nan  # pitch angular momentum about the CoM at the latest table row [N m s]
         self._pending: list[dict] = []  # lift-offs whose push-off window is still open
