@@ -20,9 +20,12 @@ Read when the scene is built (a run's start, the workbench's Reset); a live edit
 """
 from __future__ import annotations
 
-import mujoco
+from typing import TYPE_CHECKING
 
 from controllers.params import Param
+
+if TYPE_CHECKING:  # no mujoco import at run time: controllers/lola.py lists these parameters (numpy + pinocchio only)
+    import mujoco
 
 SECTION = "Simulated ground contact (models/lola.xml, not the controller)"
 MODEL_D = 0.9  # the impedance models/lola.xml carries

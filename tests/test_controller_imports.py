@@ -20,3 +20,16 @@ def test_controllers_import_no_sim_gui_or_logging():
             offenders += [(f.name, n) for n in names if n.split(".")[0] in FORBIDDEN]
     assert not offenders, offenders
     assert len(list(root.glob("*.py"))) > 5
+
+
+def test_building_the_lola_controller_loads_none_of_them_either():
+    """At run time too: the registry lists models/contact.py's parameter (a lazy import inside lola_param_decls),
+    which must not pull mujoco in. A fresh interpreter, so modules other tests loaded do not hide an import."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import controllers.lola as l; l.lola_param_decls(); "
+            f"print(sorted(m for m in {sorted(FORBIDDEN)!r} if m in sys.modules))")
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr
