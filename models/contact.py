@@ -13,7 +13,9 @@ Why the default stays 0.9: from d 0.7 down, every flat touchdown of a variant wi
 raises an early contact (10 ms before the planned double support at 0.7, 36-49 ms at 0.5-0.3): (10) sets the
 swing foot at the stance foot's compressed height, and a stiff swing contact carries more than F_ec,th = 100 N
 within that interference. The paper's threshold exists so that ordinary touchdowns do not trigger the method
-("otherwise every real-world contact would trigger this logic"). The parameter is here to measure how much of a
+("otherwise every real-world contact would trigger this logic"). At 0.8 flat touchdowns do not trigger yet, but
+the swing foot already carries 38-50 N in the 100 ms before its planned touchdown (median 38 N; at 0.9: 1 N), half
+the threshold, so 0.9 keeps the margin. The parameter is here to measure how much of a
 result is the simulator's contact: `footlab reproduce --set contact.solimp_d=0.1`.
 
 Read when the scene is built (a run's start, the workbench's Reset); a live edit applies at the next Reset.
