@@ -172,6 +172,7 @@ def _foot_cols(f: int, tag: str) -> list[Column]:
         Column(f"dwx{tag}", "{:6.3f}", lambda s, g: g["dw"][f][0]),
         Column(f"dwy{tag}", "{:6.3f}", lambda s, g: g["dw"][f][1]),
         Column(f"b{tag}", "{:4.2f}", lambda s, g: g["b"][f]),
+        Column(f"gap{tag}", "{:6.1f}", lambda o, g: 1000.0 * o.gap_now[f]),
     ]
 
 
@@ -196,7 +197,8 @@ zc: CoM height over the loaded feet [m], ddzc: Δz̈_c of (23) [m/s^2], vca: the
 contact moves at −a_f · vca relative to the CoM, + up). From the simulator's ground truth: vx, the
 CoM's forward speed [m/s]; cpx, cpy: the capture point ahead of / left of the stance foot's TCP [m] (the stance
 foot: the planned contact foot, in double support the leading one); cpxp: the plan's cpx; Lpit: the robot's
-angular momentum about its CoM, pitch (+ forward) in the stance foot's heading frame [N m s]."""
+angular momentum about its CoM, pitch (+ forward) in the stance foot's heading frame [N m s]; gapL, gapR: each
+foot's lowest sole over the terrain under it [mm] (`GroundTruth.foot_gap`; negative: pressed in)."""
 
 
 @dataclass
@@ -325,6 +327,7 @@ class FallDiagnosis:
         self._late_cache: tuple[tuple, list[dict]] | None = None  # (history lengths, late_contacts' result)
         self.cp_now = (np.full(2, np.nan), math.nan, np.full(2, np.nan))  # (cp offset, speed, plan's offset)
         self.L_now = math.nan  # pitch angular momentum about the CoM at the latest table row [N m s]
+        self.gap_now = [math.nan, math.nan]  # each foot's gap over the terrain at the latest table row [m]
         self._pending: list[dict] = []  # lift-offs whose push-off window is still open
         self._k_prev = -1
         self._L_touchdown = math.nan  # pitch angular momentum at the latest planned touchdown [N m s]
@@ -377,6 +380,7 @@ class FallDiagnosis:
                 f = _stance_foot(self.pattern, k)
                 cp, v, self.L_now, _ = self.truth.capture_and_momentum(f)
                 self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
+                self.gap_now = [self.truth.foot_gap(0)[0], self.truth.foot_gap(1)[0]]
             self.rows.append([col.get(self, g) for col in COLUMNS])
 
     def _check_estimator(self, s, t: float, g) -> None:

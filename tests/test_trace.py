@@ -27,6 +27,7 @@ def test_rows_are_the_controllers_signals():
         assert row[names.index("FzL")] == lam[0, 2] and row[names.index("TyR")] == lam[1, 1]
         assert row[names.index("vca")] == integral
         assert abs(row[names.index("Lpit")]) < 6.0  # N m s, ground truth: finite and walking-sized on flat ground
+        assert all(-3.0 < row[names.index(c)] < 1.0 for c in ("gapL", "gapR"))  # mm: standing in the first second
     assert not tr.late_contacts and not tr.early_contacts and tr.saturation == {}
 
 
