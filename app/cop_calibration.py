@@ -41,11 +41,9 @@ DEFAULT_RUNS = ("flat:new", "early_contact:new", "heel_only:new", "toe_only:ref"
 
 def _pad_geoms(model) -> dict[int, tuple[int, int]]:
     """geom id -> (foot, pad) for the eight pad geoms."""
-    out = {}
-    for f, side in enumerate("lr"):
-        for i in range(4):
-            out[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{side}_pad{i}")] = (f, i)
-    return out
+    from app.sim import pad_geom_ids
+
+    return {g: (f, i) for f, ids in enumerate(pad_geom_ids(model)) for i, g in enumerate(ids)}
 
 
 def true_cops(model, data, pad_geoms: dict, tcp_sites: tuple[int, int]) -> list[tuple[np.ndarray, float]]:

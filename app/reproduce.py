@@ -946,18 +946,23 @@ def _fig_late_contacts(plt, runs: dict):
     margin = next((float(r["sets"]["balance.cop_margin"]) for r in runs.values()  # a reproduce --set, else the default
                    if "balance.cop_margin" in (r.get("sets") or {})),
                   next(p.default for p in BALANCE_PARAMS if p.name == "balance.cop_margin"))
+    def groups():
+        """(variant, colour, fell, marker, its late contacts) for each marker group of every panel."""
+        for variant, color in (("ref", "0.3"), ("new", "C0")):
+            for fell, marker in ((True, "x"), (False, "o")):
+                yield variant, color, fell, marker, [c for r, c in pts if r.get("variant") == variant
+                                                     and (r["result"].get("status") == "fell") == fell]
+
     fig, all_axes = plt.subplots(1, 3, figsize=(15.5, 4.4))
     gap_ax, axes = all_axes[0], all_axes[1:]
     axes[1].sharex(axes[0])
     # The gap the controller had to close: the sole's height over the ground under it at the planned touchdown
     # (ground truth, `GroundTruth.foot_gap`), against the delay it took.
-    for variant, color in (("ref", "0.3"), ("new", "C0")):
-        for fell, marker in ((True, "x"), (False, "o")):
-            sel = [(100 * c["gap_m"], 1000 * c["delay_s"]) for r, c in pts
-                   if c.get("gap_m") is not None and np.isfinite(c["gap_m"]) and r.get("variant") == variant
-                   and (r["result"].get("status") == "fell") == fell]
-            if sel:
-                gap_ax.scatter(*zip(*sel), marker=marker, color=color, s=28)
+    for _, color, _, marker, cs in groups():
+        sel = [(100 * c["gap_m"], 1000 * c["delay_s"]) for c in cs
+               if c.get("gap_m") is not None and np.isfinite(c["gap_m"])]
+        if sel:
+            gap_ax.scatter(*zip(*sel), marker=marker, color=color, s=28)
     gap_ax.set_xlabel("foot over the ground at the planned touchdown [cm]")
     gap_ax.set_ylabel("100 N reached after the planned touchdown [ms]")
     gap_ax.grid(alpha=0.3)
@@ -966,13 +971,10 @@ def _fig_late_contacts(plt, runs: dict):
         if flat:
             ax.scatter(np.zeros(len(flat)), [100 * lo[key] for lo in flat], marker=".", color="0.6", s=12,
                        label=f"flat ground lift-offs ({len(flat)})")
-        for variant, color in (("ref", "0.3"), ("new", "C0")):
-            for fell, marker in ((True, "x"), (False, "o")):
-                sel = [(1000 * c["delay_s"], 100 * c[key]) for r, c in pts
-                       if r.get("variant") == variant and (r["result"].get("status") == "fell") == fell]
-                if sel:
-                    ax.scatter(*zip(*sel), marker=marker, color=color, s=28,
-                               label=f"{variant}: {'the run fell' if fell else 'walked on'} ({len(sel)})")
+        for variant, color, fell, marker, cs in groups():
+            if cs:
+                ax.scatter([1000 * c["delay_s"] for c in cs], [100 * c[key] for c in cs], marker=marker,
+                           color=color, s=28, label=f"{variant}: {'the run fell' if fell else 'walked on'} ({len(cs)})")
         ax.axhline(100 * lim, ls="--", color="C3", lw=1,
                    label=f"CoP limit: sole - balance.cop_margin (forward {100 * (x_max - margin):.1f} cm, "
                          f"outward {100 * (y_max - margin):.1f} cm)")

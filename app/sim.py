@@ -59,6 +59,11 @@ def site_pose(data: mujoco.MjData, site: int) -> tuple[np.ndarray, float]:
     return data.site_xpos[site].copy(), math.atan2(float(R[3]), float(R[0]))
 
 
+def pad_geom_ids(model: mujoco.MjModel) -> list[list[int]]:
+    """Geom ids of the pads, [left pads 0-3, right pads 0-3] (models/lola.xml: l_pad0 .. r_pad3)."""
+    return [[model.geom(f"{side}_pad{k}").id for k in range(4)] for side in ("l", "r")]
+
+
 def inclination_from_quat(quat_wxyz: np.ndarray) -> np.ndarray:
     """Torso inclination [φx, φy] in [rad] from its world orientation: the tilt of the torso z axis.
 

@@ -71,14 +71,13 @@ class GroundTruth:
     def __init__(self, sim):
         import mujoco
 
-        from app.sim import PerModel, site_pose
+        from app.sim import PerModel, pad_geom_ids, site_pose
 
         self._mj, self.sim, self._site_pose = mujoco, sim, site_pose
         self._ids = PerModel(lambda m: (m.body("torso").id, [m.site("l_tcp").id, m.site("r_tcp").id]))
         # Per foot: its body id and its pad geoms (id, half height), for `foot_gap`.
-        self._pads = PerModel(lambda m: [(m.body(side + "_foot").id,
-                                          [(m.geom(f"{side}_pad{k}").id, float(m.geom(f"{side}_pad{k}").size[2]))
-                                           for k in range(4)]) for side in ("l", "r")])
+        self._pads = PerModel(lambda m: [(m.body(side + "_foot").id, [(g, float(m.geom_size[g][2])) for g in ids])
+                                         for side, ids in zip(("l", "r"), pad_geom_ids(m))])
         self._ray_groups = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)  # group 0: floor, boards, plates
         self._ray_dir = np.array([0.0, 0.0, -1.0])
         self._ray_hit = np.zeros(1, dtype=np.int32)
@@ -254,7 +253,8 @@ def liftoff_capture(c: dict) -> dict:
     outward (away from the other foot: +y for the left stance foot), each measured and in excess of the plan's."""
     side = 1.0 if c["stance"] == "left" else -1.0
     return {"cp_forward": c["cp"][0], "cp_outward": side * c["cp"][1],
-            "cp_excess_forward": c["cp"][0] - c["cp_plan"][0], "cp_excess_outward": side * (c["cp"][1] - c["cp_plan"][1])}
+            "cp_excess_forward": c["cp"][0] - c["cp_plan"][0],
+            "cp_excess_outward": side * (c["cp"][1] - c["cp_plan"][1])}
 
 
 def _estimator_lines(closures: list[dict]) -> list[str]:
@@ -511,12 +511,9 @@ class FallDiagnosis:
         if not self.fz_hist:
             return []
         key = (len(self.fz_hist), len(self.early), len(self.touchdowns))
-        cached = getattr(self, "_late_cache", None)
-        if cached is not None and cached[0] == key:
-            return [dict(c) for c in cached[1]]
-        out = self._late_contacts()
-        self._late_cache = (key, out)
-        return [dict(c) for c in out]
+        if self._late_cache is None or self._late_cache[0] != key:
+            self._late_cache = (key, self._late_contacts())
+        return [dict(c) for c in self._late_cache[1]]
 
     def _late_contacts(self) -> list[dict]:
         """`late_contacts`, computed."""

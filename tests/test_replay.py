@@ -96,25 +96,37 @@ def _free_ports(k: int = 3) -> int:
     raise RuntimeError("no free ports")
 
 
+def _start_cli(args: list[str], ready: str, timeout_s: float) -> tuple[subprocess.Popen, str]:
+    """`python -m app.cli ARGS`, read until its stdout has printed `ready` (or it exited, or timeout_s passed);
+    returns the process and what it printed (with its stderr once it exited)."""
+    p = subprocess.Popen([sys.executable, "-m", "app.cli", *args], cwd=ROOT, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=ENV)
+    t_end, out = time.monotonic() + timeout_s, ""
+    while ready not in out and time.monotonic() < t_end and p.poll() is None:
+        out += p.stdout.readline()
+    return p, out + (p.stderr.read() if p.poll() is not None else "")
+
+
+def _sigterm(p: subprocess.Popen) -> None:
+    """SIGTERM, then wait up to 30 s (killed and raised if it does not end)."""
+    p.send_signal(signal.SIGTERM)
+    try:
+        p.wait(30)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        raise
+
+
 def test_replay_serves_both_pages_on_loopback(good):
     port = _free_ports()
-    p = subprocess.Popen([sys.executable, "-m", "app.cli", "replay", str(good), "--port", str(port)],
-                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    p, out = _start_cli(["replay", str(good), "--port", str(port)], "rerun viewer:", 60)
     try:
-        t_end, out = time.monotonic() + 60, ""
-        while "rerun viewer:" not in out and time.monotonic() < t_end and p.poll() is None:
-            out += p.stdout.readline()
-        assert "rerun viewer: http://127.0.0.1:" in out, out + (p.stderr.read() if p.poll() is not None else "")
+        assert "rerun viewer: http://127.0.0.1:" in out, out
         for url in (f"http://127.0.0.1:{port}/", f"http://127.0.0.1:{port + 1}/"):
             with urllib.request.urlopen(url, timeout=10) as r:
                 assert r.status == 200
     finally:
-        p.send_signal(signal.SIGTERM)
-        try:
-            p.wait(30)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            raise
+        _sigterm(p)
     assert p.returncode == 0, p.stderr.read()
 
 
@@ -132,22 +144,12 @@ def test_serve_stops_its_rerun_viewer_on_sigterm():
     stopped, so the viewer's ports (port + 1, port + 2) are free again for the next serve or replay. Without the
     handler SIGTERM killed serve past its cleanup and the orphaned viewer kept both ports."""
     port = _free_ports()
-    p = subprocess.Popen([sys.executable, "-m", "app.cli", "serve", "--port", str(port), "--no-record"], cwd=ROOT,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    p, out = _start_cli(["serve", "--port", str(port), "--no-record"], "footlab workbench:", 90)
     try:
-        t_end, out = time.monotonic() + 90, ""
-        while "footlab workbench:" not in out and time.monotonic() < t_end and p.poll() is None:
-            out += p.stdout.readline()
-        assert "rerun viewer at http://127.0.0.1:" in out and "footlab workbench:" in out, \
-            out + (p.stderr.read() if p.poll() is not None else "")
+        assert "rerun viewer at http://127.0.0.1:" in out and "footlab workbench:" in out, out
         assert not _bindable(port + 1) and not _bindable(port + 2)  # the viewer holds them while serving
     finally:
-        p.send_signal(signal.SIGTERM)
-        try:
-            p.wait(30)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            raise
+        _sigterm(p)
     assert p.returncode == 0, p.stderr.read()
     t_end = time.monotonic() + 10
     while not (_bindable(port + 1) and _bindable(port + 2)) and time.monotonic() < t_end:
