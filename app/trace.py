@@ -11,7 +11,10 @@ limit (ankle saturation) and how few pads carried it, and every episode of a foo
 modification Δw clipped at its kinematic limit (hybrid.max_tilt, hybrid.max_dz: a wound-up tilt loop), and every
 pad the contact estimator closed by its CoP rule (iii) that did not touch within 0.1 s (the pads' touch sensors:
 the partial-foothold model then has a contact area the foot does not have; `python -m app.cop_calibration`
-measures this per run and margin d). For the
+measures this per run and margin d). From the simulator's ground truth it also gives every loaded foot that
+stood on an edge of its sole (tilted more than TIP_DEG against the ground for TIP_MIN_S or longer: toe, heel,
+outer or inner edge, and how far), and, for each early contact, whether the foot met an obstacle or ground no
+higher than planned (then the robot brought the foot down itself: its Δw_z by (10), a tilted torso). For the
 last lift-offs before the end it compares the measured CoM speed and capture point with the plan's, and gives
 the torso's pitch and roll rates (the IMU's, as the controller sees them) and the push-off force of the lifting
 foot. A late contact shows there as a capture point centimetres ahead of the plan's and a forward pitch rate:
@@ -42,6 +45,9 @@ LIFTOFFS_SHOWN = 3  # the diagnosis lists the last this many lift-offs
 CAUSE_WINDOW_STEPS = 2  # `causes` names what happened within this many step times (pattern.T_step) before a fall
 ESTIMATOR_CHECK_S = 0.1  # a pad that the CoP rule (iii) closes must carry force within this time [s] ...
 ESTIMATOR_TOUCH_N = 5.0  # ... above this touch-sensor force [N] (app/cop_calibration.py counts with this check)
+TIP_DEG = 2.0  # a loaded foot tilted more than this against the ground plane stands on an edge of its sole
+TIP_MIN_S = 0.03  # shorter tilts are touchdown and lift-off transients
+OBSTACLE_M = 0.005  # an early contact on ground this much above the plan's ground counts as on an obstacle
 GRAVITY = 9.81
 
 
@@ -110,18 +116,38 @@ class GroundTruth:
         negative: the pad is pressed in), and that pad's vertical speed [m/s] (+ up). NaN gap if no terrain lies
         below (off the edge of the world)."""
         m, d = self.sim.model, self.sim.data
+        gap, lowest, _ = self._lowest_pad(f)
+        v = np.zeros(6)
+        self._mj.mj_objectVelocity(m, d, self._mj.mjtObj.mjOBJ_GEOM, lowest, v, 0)  # [rot, lin], world axes
+        return (gap if math.isfinite(gap) else math.nan), float(v[5])
+
+    def _lowest_pad(self, f: int) -> tuple[float, int, float]:
+        """(gap [m], geom id, sole height [m]) of foot f's pad nearest the terrain under it (`foot_gap`); the gap
+        is inf with no terrain below."""
+        m, d = self.sim.model, self.sim.data
         body, pads = self._pads.get(m)[f]
-        gap, lowest = math.inf, pads[0][0]
+        gap, lowest, sole_z = math.inf, pads[0][0], math.nan
         for gid, half_h in pads:
             R = d.geom_xmat[gid]
             bottom = d.geom_xpos[gid] - half_h * np.array([R[2], R[5], R[8]])  # the sole face's centre
             dist = self._mj.mj_ray(m, d, bottom + [0.0, 0.0, 0.02], self._ray_dir, self._ray_groups, 1, body,
                                    self._ray_hit)
             if dist >= 0.0 and dist - 0.02 < gap:
-                gap, lowest = dist - 0.02, gid
-        v = np.zeros(6)
-        self._mj.mj_objectVelocity(m, d, self._mj.mjtObj.mjOBJ_GEOM, lowest, v, 0)  # [rot, lin], world axes
-        return (gap if math.isfinite(gap) else math.nan), float(v[5])
+                gap, lowest, sole_z = dist - 0.02, gid, float(bottom[2])
+        return gap, lowest, sole_z
+
+    def ground_height(self, f: int) -> float:
+        """World height [m] of the terrain under foot f's lowest pad (its sole height minus its gap); NaN with no
+        terrain below."""
+        gap, _, sole_z = self._lowest_pad(f)
+        return sole_z - gap if math.isfinite(gap) else math.nan
+
+    def foot_tilt(self, f: int) -> tuple[float, float]:
+        """Foot f's sole against the horizontal (every terrain here is flat-topped: floor, boards, plate tiles),
+        in its own frame: (roll, + right edge down; pitch, + toe down) [rad]. From the world's up axis in the foot
+        body's frame, u = Rᵀ e_z: roll = atan2(u_y, u_z), pitch = atan2(-u_x, u_z)."""
+        R = self.sim.data.xmat[self._pads.get(self.sim.model)[f][0]]
+        return math.atan2(float(R[7]), float(R[8])), math.atan2(-float(R[6]), float(R[8]))
 
     def angular_momentum(self, f: int) -> tuple[float, float]:
         """The robot's angular momentum about its CoM [N m s] in foot f's heading frame: (pitch, + forward; roll,
@@ -215,6 +241,8 @@ class TraceResult:
     """episodes of a foot's Δw at its kinematic limit (`FallDiagnosis.limits`)"""
     false_closures: list[dict] = field(default_factory=list)
     """pads the contact estimator closed by its CoP rule that did not touch (`FallDiagnosis.false_closures`)"""
+    tips: list[dict] = field(default_factory=list)
+    """episodes of a loaded foot standing on an edge of its sole (`FallDiagnosis.all_tips`)"""
 
     def diagnosis(self) -> list[str]:
         r = self.result
@@ -222,7 +250,7 @@ class TraceResult:
                 + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else "")
                 + (f" up to t={r['sim_time_s']:.3f} s (stopped at the window end)" if self.stopped_early else ""))
         return [head, *_summary_lines(self.late_contacts, self.early_contacts, self.saturation),
-                *_limit_lines(self.limits), *_estimator_lines(self.false_closures),
+                *_limit_lines(self.limits), *_tip_lines(self.tips), *_estimator_lines(self.false_closures),
                 *_liftoff_lines(self.liftoffs[-LIFTOFFS_SHOWN:])]
 
 
@@ -246,6 +274,40 @@ def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
 def _limit_lines(episodes: list[dict]) -> list[str]:
     return [f"{e['foot']} foot {e['what']} modification at its limit ({e['param']} {e['limit']:g}) from "
             f"t={e['t_start']:.3f} s for {1000 * e['duration_s']:.0f} ms" for e in episodes]
+
+
+def edge_names(foot: str, roll_deg: float, pitch_deg: float) -> tuple[str, str]:
+    """The sole edges a foot tilted by (roll + right edge down, pitch + toe down) stands on: ("toe" | "heel",
+    "outer edge" | "inner edge"; the right foot's outer edge is its right one)."""
+    return ("toe" if pitch_deg > 0 else "heel",
+            "outer edge" if (roll_deg > 0) == (foot == "right") else "inner edge")
+
+
+def _tip_lines(episodes: list[dict]) -> list[str]:
+    lines = []
+    for e in episodes:
+        along, across = edge_names(e["foot"], e["roll_deg"], e["pitch_deg"])
+        parts = [f"{abs(e[a + '_deg']):.1f} deg onto its {name} (t={e['t_' + a]:.3f} s)"
+                 for a, name in (("pitch", along), ("roll", across)) if abs(e[a + "_deg"]) > TIP_DEG]
+        lines.append(f"{e['foot']} foot on an edge of its sole from t={e['t_start']:.3f} s for "
+                     f"{1000 * e['duration_s']:.0f} ms, carrying {e['fz_min']:.0f}-{e['fz_max']:.0f} N: tilted "
+                     + " and ".join(parts) + " against the ground")
+    return lines
+
+
+def _early_text(c: dict) -> str:
+    """'; on an obstacle 4.0 cm above the planned ground, ...' for an early contact with its ground truth
+    (`FallDiagnosis._early_contact_truth`); '' without."""
+    if c.get("foot_dz_m") is None or not math.isfinite(c["foot_dz_m"]):
+        return ""
+    g = c.get("ground_dz_m")
+    where = ("" if g is None else f"on an obstacle {100 * g:.1f} cm above the planned ground" if g > OBSTACLE_M
+             else f"no obstacle: the ground there {100 * abs(g):.1f} cm {'below' if g < 0 else 'above'} the planned "
+                  f"ground")
+    roll, pitch = c["incl_deg"]
+    return (f"; {where + ', ' if where else ''}the foot {100 * abs(c['foot_dz_m']):.1f} cm "
+            f"{'below' if c['foot_dz_m'] < 0 else 'above'} its planned height (its Δz {100 * c['dwz_m']:+.1f} cm; "
+            f"torso {pitch:+.1f} deg forward, {roll:+.1f} deg right)")
 
 
 def liftoff_capture(c: dict) -> dict:
@@ -291,7 +353,8 @@ def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
              f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s{_gap_text(c)}, had not "
              f"carried {LATE_CONTACT_FORCE_N:.0f} N when the run ended {1000 * c['delay_s']:.0f} ms later"
              for c in late]
-    lines += [f"early contact detected: {c['foot']} foot at t={c['t']:.3f} s, F_z {c['fz']:.0f} N" for c in early]
+    lines += [f"early contact detected: {c['foot']} foot at t={c['t']:.3f} s, F_z {c['fz']:.0f} N{_early_text(c)}"
+              for c in early]
     if sat:
         lines.append(f"last {DIAG_WINDOW_S:.1f} s before the fall: stance-foot torque demand at the sole limit "
                      f"{100 * sat['tx']:.0f} % (roll) / {100 * sat['ty']:.0f} % (pitch) of ticks; fewest "
@@ -341,6 +404,16 @@ class FallDiagnosis:
         self._closing: list[list] = []  # [t, foot, pad] closed by rule (iii), not yet seen touching
         self._enh_prev = [0, 0]
         self._pad_names = _pad_names(c.layout) if hasattr(c, "layout") else []
+        # Feet standing on an edge of their sole (ground truth): loaded (F_z > LATE_CONTACT_FORCE_N) and tilted
+        # more than TIP_DEG against the ground plane, for at least TIP_MIN_S; closed episodes in start order.
+        self.tips: list[dict] = []
+        self._tip_open: list[dict | None] = [None, None]
+        # The plan's ground in the world: the start ground, with the whole robot lowered by the static sink (the
+        # start pose, app/runner.py); an early contact's foot height is measured against it.
+        terrain = getattr(session, "terrain", None)
+        self._plan_ground_z = float(getattr(terrain, "start_height", 0.0))
+        self._plan_tcp_offset = (self._plan_ground_z - session.sim.static_sink()
+                                 if self.truth is not None and hasattr(session.sim, "static_sink") else math.nan)
 
     def __call__(self, s) -> None:
         g = s.controller.signals
@@ -354,8 +427,13 @@ class FallDiagnosis:
         ec = tuple(bool(x) for x in g["ec_detected"])
         for f in range(2):
             if ec[f] and not self.ec_prev[f]:
-                self.early.append({"foot": "left" if f == 0 else "right", "t": t, "fz": float(lam[f][2])})
+                e = {"foot": "left" if f == 0 else "right", "t": t, "fz": float(lam[f][2])}
+                if self.truth is not None:
+                    e.update(self._early_contact_truth(f, int(g["k"]), g))
+                self.early.append(e)
         self.ec_prev = ec
+        if self.truth is not None:
+            self._track_tips(t, lam)
         self._track_limits(s.params, t, g["dw"])
         margin = float(s.params["balance.cop_margin"])
         lx, ly = self.sole[0] - margin, self.sole[1] - margin
@@ -382,6 +460,60 @@ class FallDiagnosis:
                 self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
                 self.gap_now = [self.truth.foot_gap(0)[0], self.truth.foot_gap(1)[0]]
             self.rows.append([col.get(self, g) for col in COLUMNS])
+
+    def _early_contact_truth(self, f: int, k: int, g) -> dict:
+        """Where an early contact happened (ground truth): the terrain under the foot against the plan's ground
+        (`ground_dz_m`, + higher: an obstacle), the foot's TCP against its planned height (`foot_dz_m`, + higher),
+        its own force-control height modification Δw_z (`dwz_m`, (10) in the swing: the stance foot's) and the
+        torso inclination (`incl_deg`: roll + right, pitch + forward). A foot that meets ground no higher than
+        planned was brought down by the robot itself: its Δw_z, a tilted robot, a sunk CoM."""
+        ground = self.truth.ground_height(f)
+        tcp, _ = self.truth.foot(f)
+        return {"ground_dz_m": ground - self._plan_ground_z if math.isfinite(ground) else None,
+                "foot_dz_m": float(tcp[2]) - (float(self.pattern.foot_pos[k, f, 2]) + self._plan_tcp_offset),
+                "dwz_m": float(g["dw"][f][2]),
+                "incl_deg": [math.degrees(float(x)) for x in g["incl"]]}
+
+    def _track_tips(self, t: float, lam) -> None:
+        """Open, extend and close the feet's tip episodes (`tips`): per loaded foot, its sole's tilt against the
+        ground plane (`GroundTruth.foot_tilt`), the largest one and the edge it stood on."""
+        for f in range(2):
+            ep = self._tip_open[f]
+            fz = float(lam[f][2])
+            tilt = None
+            if fz > LATE_CONTACT_FORCE_N:
+                roll, pitch = self.truth.foot_tilt(f)
+                if max(abs(roll), abs(pitch)) > math.radians(TIP_DEG):
+                    tilt = (roll, pitch)
+            if tilt is None:
+                if ep is not None:
+                    self._tip_open[f] = None
+                    if ep["duration_s"] >= TIP_MIN_S:
+                        self.tips.append(ep)
+                continue
+            if ep is None:
+                ep = self._tip_open[f] = {"foot": "left" if f == 0 else "right", "t_start": t, "duration_s": 0.0,
+                                          "fz_min": fz, "fz_max": fz, "max_deg": 0.0,
+                                          "pitch_deg": 0.0, "t_pitch": t, "roll_deg": 0.0, "t_roll": t}
+            ep["duration_s"] = t - ep["t_start"]
+            ep["fz_min"], ep["fz_max"] = min(ep["fz_min"], fz), max(ep["fz_max"], fz)
+            for axis, a in (("pitch", tilt[1]), ("roll", tilt[0])):  # the extreme of each axis, signed
+                deg = math.degrees(a)
+                if abs(deg) > abs(ep[axis + "_deg"]):
+                    ep[axis + "_deg"], ep["t_" + axis] = deg, t
+            ep["max_deg"] = max(abs(ep["pitch_deg"]), abs(ep["roll_deg"]))
+
+    def all_tips(self) -> list[dict]:
+        """The tip episodes so far, in start order, with the ones still open that already last TIP_MIN_S."""
+        open_ = [dict(e) for e in self._tip_open if e is not None and e["duration_s"] >= TIP_MIN_S]
+        return sorted([*self.tips, *open_], key=lambda e: e["t_start"])
+
+    def longest_tip(self, t0: float, t1: float) -> list[dict]:
+        """[the longest tip episode that overlaps [t0, t1]] or []: the foot that stood longest on an edge, not the
+        last one, which in a fall is often the foot rolling over as the robot goes down (step_off 1 cm, ref: the
+        right foot on its outer edge for 750 ms from 8.285 s, then the left one for 124 ms at 9.571 s)."""
+        tips = [e for e in self.all_tips() if e["t_start"] + e["duration_s"] >= t0 and e["t_start"] <= t1]
+        return [max(tips, key=lambda e: e["duration_s"])] if tips else []
 
     def _check_estimator(self, s, t: float, g) -> None:
         """Pads that rule (iii) closed (in the enhanced state, not switched, not closed the tick before) must carry
@@ -560,18 +692,20 @@ class FallDiagnosis:
                 "min_pads": int(min(x[3] for x in recent))}
 
     def causes(self, t_fall: float) -> list[str]:
-        """The lines that say why a run fell at a glance: its latest late contact and its latest foot modification
-        at a kinematic limit, each only if it falls within the last `cause_window_s` before `t_fall` [s] (two step
-        times: a late contact seconds before the fall, walked off since, is no cause). With neither in the window,
+        """The lines that say why a run fell at a glance: its latest late contact, its latest foot modification at a
+        kinematic limit and its longest foot-on-an-edge episode (`longest_tip`), each only if it falls within the
+        last `cause_window_s` before `t_fall` [s] (two step times: a late contact seconds before the fall, walked
+        off since, is no cause). With neither in the window,
         the last lift-off before the fall: the capture point and CoM speed against the plan's."""
         lo = t_fall - self.cause_window_s
         late = [c for c in self.late_contacts() if c["t_planned"] >= lo]
         lim = [e for e in self.limits if e["t_start"] + e["duration_s"] >= lo]
-        lines = _summary_lines(late[-1:], [], {}) + _limit_lines(lim[-1:])
+        lines = _summary_lines(late[-1:], [], {}) + _limit_lines(lim[-1:]) + _tip_lines(self.longest_tip(lo, t_fall))
         if lines:
             return lines
         lifts = [c for c in self.all_liftoffs() if c["t"] <= t_fall]
-        head = f"no late contact and no foot modification at a limit in the last {self.cause_window_s:.1f} s"
+        head = (f"no late contact, no foot modification at a limit and no foot on an edge in the last "
+                f"{self.cause_window_s:.1f} s")
         if not lifts:
             return [head]
         c = lifts[-1]
@@ -591,8 +725,9 @@ class FallDiagnosis:
         if last is not None:
             late, early = late[-last:], early[-1:]
         lines = _summary_lines(late, early, self.saturation(t_end) if fell else {})
-        if fell:  # the latest limit episode and false estimator closure; the last lift-off's capture point
+        if fell:  # the latest limit and tip episodes and false estimator closure; the last lift-off's capture point
             lines += _limit_lines(self.limits[-1:])
+            lines += _tip_lines(self.longest_tip(t_end - self.cause_window_s, t_end))
             lines += _estimator_lines(self.false_closures[-1:])
             lines += _liftoff_lines(self.all_liftoffs()[-1:])
         self._summary = (key, lines)
@@ -617,7 +752,7 @@ def trace(session, start: float | None = None, end: float | None = None, every_m
     rows = [r for r in obs.rows if lo - 1e-9 <= r[0] <= hi + 1e-9]
     sat = obs.saturation(t_end) if res["status"] == "fell" else {}
     return TraceResult(res, rows, (lo, hi), obs.late_contacts(), obs.early, sat, stopped, obs.all_liftoffs(),
-                       obs.limits, obs.false_closures)
+                       obs.limits, obs.false_closures, obs.all_tips())
 
 
 def format_table(rows: list[list]) -> str:
@@ -667,6 +802,6 @@ def main(cmd) -> int:
 
         print(json.dumps({"result": tr.result, "window_s": list(tr.window), "late_contacts": tr.late_contacts,
                           "early_contacts": tr.early_contacts, "saturation": tr.saturation,
-                          "liftoffs": tr.liftoffs, "limits": tr.limits, "false_closures": tr.false_closures,
+                          "liftoffs": tr.liftoffs, "limits": tr.limits, "false_closures": tr.false_closures, "tips": tr.tips,
                           "columns": [c.name for c in COLUMNS], "n_rows": len(tr.rows)}, default=float))
     return 0

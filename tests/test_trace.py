@@ -71,10 +71,11 @@ def test_workbench_sessions_carry_the_fall_diagnosis():
     assert r["status"] == "fell"
     lines = s.diagnosis.summary(s.t, True, last=1)
     assert lines[0].startswith("late contact:") and any("sole limit" in ln for ln in lines[1:-1])
-    # causes(): the summary's late-contact and limit lines only (what reproduce's Runs table shows); this fall
-    # follows its late contact within two steps
-    assert s.diagnosis.causes(s.t) == [ln for ln in lines
-                                    if ln.startswith("late contact") or " modification at its limit " in ln]
+    # causes(): the summary's late-contact, limit and foot-on-an-edge lines only (what reproduce's Runs table
+    # shows); this fall follows its late contact within two steps
+    assert s.diagnosis.causes(s.t) == [ln for ln in lines if ln.startswith("late contact")
+                                    or " modification at its limit " in ln or " on an edge of its sole " in ln]
+    assert any(" on an edge of its sole " in ln for ln in lines)
     assert lines[-1].startswith("lift-off of the") and "capture point" in lines[-1]
     assert len([x for x in lines if x.startswith("late contact")]) == 1
     n_late = len(s.diagnosis.late_contacts())
@@ -102,12 +103,27 @@ def test_causes_name_only_what_happened_within_two_steps_of_the_fall():
     assert d.causes(9.5) == ["late contact: left foot, planned touchdown t=8.840 s, carried 100 N only 190 ms later"]
     late.pop()
     why = d.causes(9.5)  # the late contact at 3.24 s and the limit episode at 5.0 s are outside the window
-    assert why == ["no late contact and no foot modification at a limit in the last 1.6 s; at the last lift-off "
+    assert why == ["no late contact, no foot modification at a limit and no foot on an edge in the last 1.6 s; at "
+                   "the last lift-off "
                    "(right foot, t=9.000 s) the capture point was -0.4 cm forward, -18.1 cm left of the left TCP "
                    "(plan +3.8, -1.7), CoM 0.46 m/s (plan 0.61)"]
     assert d.causes(6.0) == ["right foot tilt modification at its limit (hybrid.max_tilt 0.25) from t=5.000 s for "
                              "100 ms"]  # the late contact at 3.24 s is 2.8 s before this fall: no cause
     assert d.causes(4.5)[0] == "late contact: right foot, planned touchdown t=3.240 s, carried 100 N only 70 ms later"
+    # a foot on an edge counts within the window too (here alone: the late contact at 3.24 s is outside it)
+    d.tips = [{"foot": "right", "t_start": 5.6, "duration_s": 0.5, "fz_min": 120.0, "fz_max": 640.0,
+               "max_deg": 5.7, "pitch_deg": 4.3, "t_pitch": 5.9, "roll_deg": 5.7, "t_roll": 6.0}]
+    assert d.causes(7.0) == ["right foot on an edge of its sole from t=5.600 s for 500 ms, carrying 120-640 N: "
+                             "tilted 4.3 deg onto its toe (t=5.900 s) and 5.7 deg onto its outer edge (t=6.000 s) "
+                             "against the ground"]
+    assert not any("edge of its sole" in ln for ln in d.causes(9.5))  # ended 3.4 s before this one
+    # of two in the window, the longest is named, not the latest (the foot rolling over as the robot goes down)
+    d.tips.append({"foot": "left", "t_start": 6.8, "duration_s": 0.12, "fz_min": 105.0, "fz_max": 640.0,
+                   "max_deg": 10.2, "pitch_deg": 3.9, "t_pitch": 6.8, "roll_deg": -10.2, "t_roll": 6.9})
+    assert d.causes(7.0)[0].startswith("right foot on an edge of its sole from t=5.600 s")
+    d.tips[0]["duration_s"] = 0.1
+    assert d.causes(7.0)[0].startswith("left foot on an edge of its sole from t=6.800 s for 120 ms")
+    assert "10.2 deg onto its outer edge" in d.causes(7.0)[0]  # roll - : the left foot's left (outer) edge down
 
 
 def test_an_early_contact_is_not_reported_late_unless_the_foot_bounced_off():
@@ -349,3 +365,61 @@ def test_the_gap_text_names_the_foot_and_the_com_motion():
     assert trace._gap_text({"gap_m": 0.012, "foot_vz": -0.08, "com_vz": -0.01}) == \
         " (1.2 cm above the ground and descending 8 cm/s then, the CoM descending 1 cm/s)"
     assert trace._gap_text({"gap_m": None, "foot_vz": None}) == "" and trace._gap_text({}) == ""
+
+
+def test_foot_tilt_signs_against_a_known_rotation():
+    """GroundTruth.foot_tilt on the start pose turned about the world axes by a known angle: pitching the whole
+    robot +3 deg about y (x toward -z) puts the toes down, +3 deg about x (y toward +z) the right edges down; the
+    start pose itself stands flat."""
+    s = LolaSession("flat", "ref", duration=0.01)
+    g = trace.GroundTruth(s.sim)
+    bp, bq, j = s.controller.initial_configuration()
+    for f in range(2):
+        assert np.degrees(np.abs(g.foot_tilt(f))).max() < 0.2
+    a = np.radians(3.0)
+    for axis, expect in ((1, (0.0, 3.0)), (0, (3.0, 0.0))):
+        q = np.zeros(4)
+        q[0], q[1 + axis] = np.cos(a / 2), np.sin(a / 2)  # w-x-y-z; the start pose's own quaternion is identity
+        assert np.allclose(bq, [1, 0, 0, 0], atol=1e-9)
+        s.sim.set_configuration(bp, q, j)
+        for f in range(2):
+            assert np.degrees(g.foot_tilt(f)) == pytest.approx(expect, abs=0.05)
+    assert trace.edge_names("right", 3.0, -1.0) == ("heel", "outer edge")
+    assert trace.edge_names("left", 3.0, 1.0) == ("toe", "inner edge")
+
+
+def test_step_off_names_the_edge_the_stance_foot_stood_on_and_the_early_contact_without_obstacle():
+    """step_off 1 cm (ref): after the late contact the right stance foot rolls onto its outer edge; the diagnosis's
+    episode is checked against the pads' touch sensors at its most tilted instant (the outer pads carry the foot,
+    the inner ones do not). The next (left) foot meets the floor early, below a 1 cm step-down: no obstacle, the
+    ground 1 cm under the planned ground and the foot below its planned height."""
+    s = LolaSession("step_off", "ref", {"platform.height": 0.01}, duration=9.0)
+    touch = {}
+    s.observers.append(lambda se: touch.__setitem__(round(se.sim.data.time, 3), se.sim.pad_forces()))
+    tr = trace.trace(s, every_ms=100.0)
+    right = [e for e in tr.tips if e["foot"] == "right" and 8.2 < e["t_start"] < 8.5]
+    assert right, tr.tips
+    ep = right[0]
+    assert ep["roll_deg"] > 3.0 and ep["duration_s"] > 0.3  # + right edge down: the right foot's outer edge
+    pads = touch[round(ep["t_roll"], 3)][1]  # right foot's pads: front left, front right, rear left, rear right
+    centres = s.controller.layout.centres
+    outer, inner = centres[:, 1] < 0, centres[:, 1] > 0
+    assert pads[outer].sum() > 200.0 and pads[inner].sum() < 0.05 * pads[outer].sum()
+    assert any("right foot on an edge of its sole" in ln and "onto its outer edge" in ln for ln in tr.diagnosis())
+    (ec,) = [e for e in tr.early_contacts if e["foot"] == "left"]
+    assert ec["ground_dz_m"] == pytest.approx(-0.01, abs=0.002)
+    assert ec["foot_dz_m"] < -0.01  # the foot came down lower than its plan by more than the step-down
+    line = next(ln for ln in tr.diagnosis() if ln.startswith("early contact detected: left"))
+    assert "no obstacle: the ground there 1.0 cm below the planned ground" in line
+
+
+def test_early_contact_on_the_board_is_an_obstacle():
+    """early_contact (new): the right foot meets the undetected 4 cm board: the ground under it is 4 cm above the
+    planned ground (the board's height, read from the scene)."""
+    s = LolaSession("early_contact", "new", {}, duration=8.1)
+    tr = trace.trace(s, every_ms=100.0)
+    (ec,) = [e for e in tr.early_contacts if e["foot"] == "right"]
+    board = max(b.height for b in s.terrain.boards)
+    assert ec["ground_dz_m"] == pytest.approx(board, abs=0.002)
+    line = next(ln for ln in tr.diagnosis() if ln.startswith("early contact detected: right"))
+    assert f"on an obstacle {100 * board:.1f} cm above the planned ground" in line
