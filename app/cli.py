@@ -108,6 +108,9 @@ class Reproduce:
     only: list[str] = field(default_factory=list)
     """run only the runs whose key starts with one of these (e.g. step_down_6cm early_contact/new); the rows of
     runs left out read "not run" / n/a, and the table says so."""
+    vary: str | None = None
+    """KEY=a,b,c or KEY=start:stop:n: rerun everything at each value of one robot parameter (ref and new alike)
+    and write DIR/sensitivity.md, every claim at every value (app/reproduce_vary.py)."""
 
 
 @dataclass

@@ -29,6 +29,9 @@ late contact and its last foot modification at a kinematic limit (`footlab trace
 results.json keeps each run's late contacts with their lift-off's capture point (`late`) and every lift-off's
 (`liftoffs`).
 
+`--vary KEY=a,b,c` reruns all of it at each value of one robot parameter (app/reproduce_vary.py): each value's
+outputs in DIR/KEY=VALUE/, and DIR/sensitivity.md with every claim at every value.
+
 Only the public session API is used: `LolaSession(...)`, `.run()`, `.tracker.series()`, `.observers`, and
 `controller.signals` / `pattern` read by an observer for the series the tracker does not keep (Figs 4, 5).
 Exit code 0 when every run finished (a missed bar is a result, not an error), 1 when a run raised.
@@ -1051,9 +1054,9 @@ def main(cmd) -> int:
             print("footlab: error: reproduce --robot hume is not available yet (no app/hume_reproduce.py)",
                   file=sys.stderr)
             return 2
-        if getattr(cmd, "only", None):
-            print("footlab: error: reproduce --only selects LOLA runs; --robot hume runs its experiments whole",
-                  file=sys.stderr)
+        if getattr(cmd, "only", None) or getattr(cmd, "vary", None):
+            print("footlab: error: reproduce --only and --vary are for LOLA's runs; --robot hume runs its "
+                  "experiments whole", file=sys.stderr)
             return 2
         from app import hume_reproduce
 
@@ -1064,6 +1067,10 @@ def main(cmd) -> int:
     try:
         sets = robot_sets(getattr(cmd, "set", []) or [])
         only = list(getattr(cmd, "only", []) or [])
+        if getattr(cmd, "vary", None):
+            from app import reproduce_vary
+
+            return reproduce_vary.main(cmd, sets, only)
         jobs = select_jobs(plan_jobs(cmd.quick, sets=sets), only)
     except ValueError as e:
         print(f"footlab: error: reproduce: {e}", file=sys.stderr)

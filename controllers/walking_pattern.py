@@ -11,7 +11,12 @@ Gait (paper "Validation setup"): T_step = 0.8 s, h_step = 0.07 m, d_step = 0.4 m
 foot travels"), v = d_step / T_step = 0.5 m/s. The first step is a half step, the last one closes the feet.
 Choices the paper leaves open: double support 20 % of T_step, the swing height profile (quintic rise, flat top,
 quintic descent of 35 % of single support each, which gives ~0.6 m/s foot speed 4 cm above ground, the impact
-speed of the paper's Fig. 6 experiment), a 1.0 s start and a 1.0 s stop.
+speed of the paper's Fig. 6 experiment), a 1.0 s start and a 1.0 s stop. The single-support ZMP stays at the stance TCP by default; `pattern.zmp_shift`
+= a rolls it from a behind to a ahead of the TCP (heel to toe), which shortens the double support's ZMP transfer
+from d_step to d_step − 2a. Measured with `footlab reproduce --vary pattern.zmp_shift=0:0.05:6` (162 runs): the
+same 3 of 15 claims pass at every a; the step_down and toe_only comparisons change sign from one a to the next,
+and at 0.05 new drifts 28 cm sideways on step_down (its right foot misses the board). So the default stays 0,
+and the option is there to test a claim's robustness to this choice.
 
 Λ_id is the cart-table wrench: F_id = m (c̈ + g), T_id = (p_zmp − c) × F_id about the CoM. It ignores the swing
 leg's angular momentum (up to ±40 N m of L̇_y on our model). We tried adding L̇ of the IK's planned motion
@@ -40,6 +45,9 @@ PARAMS = [
           "share of single support for the swing descent (sets the impact speed)"),
     Param("pattern.z_com", 0.92, 0.88, 0.95, "m", "z_c", "cart-table", SECTION, "planned CoM height"),
     Param("pattern.step_width", 0.18, 0.16, 0.24, "m", "", "our choice", SECTION, "lateral foot distance"),
+    Param("pattern.zmp_shift", 0.0, 0.0, 0.08, "m", "", "our choice", SECTION,
+          "single-support ZMP rolls from this far behind the stance TCP to this far ahead of it (heel to toe); "
+          "0: it stays at the TCP"),
     Param("pattern.n_steps", 20, 1, 400, "1", "", "our choice", SECTION, "walking steps before the closing step",
           kind="int"),
     Param("pattern.t_start", 1.0, 0.6, 3.0, "s", "", "our choice", SECTION, "standing time before the first step"),
@@ -231,10 +239,15 @@ def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> Walki
     zmp[:, 0] = x0
     pos = np.array([[x0, half_w], [x0, -half_w]])  # current xy of each foot
     mid = pos.mean(axis=0)
+    # Single-support ZMP offsets along x from the stance TCP: heel (-a) to toe (+a) on walking steps, none on the
+    # closing step (its swing foot lands beside the stance foot).
+    a = p["pattern.zmp_shift"]
+    a_ss = [a if i < n_steps else 0.0 for i in range(n_steps + 1)]
     # Start: ZMP from the midpoint to the first stance foot (left) over the last 0.5 s of the start phase.
     k_s = t < t_start
     s, _ = _quintic((t[k_s] - (t_start - 0.5)) / 0.5)
-    zmp[k_s] = mid + s[:, None] * (pos[0] - mid)
+    first = pos[0] - np.array([a_ss[0], 0.0])
+    zmp[k_s] = mid + s[:, None] * (first - mid)
     footsteps, footstep_foot = [], []
     n_step, n_ss = int(round(T_step / dt)), int(round(T_ss / dt))
     k_start = int(round(t_start / dt))
@@ -260,14 +273,16 @@ def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> Walki
         swing_s[k_ss] = s
         step[k0:] = i
         zmp[k_ss] = pos[st]
+        zmp[k_ss, 0] += a_ss[i] * (2.0 * s - 1.0)  # heel to toe, linear in time
         feet[k0 + n_ss:, sw, :2] = target
         pos[sw] = target
         footsteps.append([target[0], target[1], 0.0])
         footstep_foot.append(sw)
         k_ds = slice(k0 + n_ss, k0 + n_step)
         s_ds, _ = _quintic(np.arange(n_step - n_ss) / (n_step - n_ss))
-        goal = pos[sw] if i < n_steps else pos.mean(axis=0)
-        zmp[k_ds] = pos[st] + s_ds[:, None] * (goal - pos[st])
+        goal = pos[sw] - np.array([a_ss[i + 1], 0.0]) if i < n_steps else pos.mean(axis=0)
+        src = pos[st] + np.array([a_ss[i], 0.0])
+        zmp[k_ds] = src + s_ds[:, None] * (goal - src)
     k_end = k_start + (n_steps + 1) * n_step
     zmp[k_end:] = pos.mean(axis=0)
 

@@ -493,3 +493,49 @@ def test_the_runs_table_says_why_a_run_fell():
     runs["step_off_2cm/ref"] = out
     md = rp.format_table(rp.build_rows(runs), runs)
     assert "| why |" in md and "late contact: right foot" in md
+
+
+def test_vary_tables_every_claim_at_every_value(tmp_path, monkeypatch, capsys):
+    """`footlab reproduce --vary KEY=a,b`: the whole job list once per value, the value in every job next to the
+    --set ones, each value's outputs in DIR/KEY=VALUE/, and sensitivity.md counting passes and directions over
+    the values. The runs are synthetic (run_all replaced): at 0.02 heel_only's new falls too."""
+    from app import reproduce_vary
+    from app.cli import main
+
+    seen = []
+
+    def fake_run_all(jobs, workers=2, show_progress=True):
+        seen.append(jobs)
+        runs = paper_like_runs()
+        if jobs[0].sets["pattern.zmp_shift"] == "0.02":
+            runs["heel_only/new"]["result"].update(status="fell", fall_time_s=9.0)
+        return runs
+
+    monkeypatch.setattr(rp, "run_all", fake_run_all)
+    assert main(["reproduce", "--vary", "pattern.zmp_shift=0,0.02", "--set", "balance.kp_x=1600",
+                 "--out", str(tmp_path)]) == 0
+    assert [{j.sets["pattern.zmp_shift"] for j in jobs} for jobs in seen] == [{"0"}, {"0.02"}]
+    assert all(j.sets["balance.kp_x"] == "1600" for jobs in seen for j in jobs)
+    for v in ("0", "0.02"):
+        assert (tmp_path / f"pattern.zmp_shift={v}" / "table.md").exists()
+        assert f"--set pattern.zmp_shift={v}" in (tmp_path / f"pattern.zmp_shift={v}" / "table.md").read_text()
+    md = (tmp_path / "sensitivity.md").read_text()
+    assert "pattern.zmp_shift=0 (default)" in md and "pattern.zmp_shift=0.02 |" in md
+    row = next(ln for ln in md.splitlines() if ln.startswith("| 5 |"))
+    assert "pass: falls 8.25 / walks" in row and "miss: falls 8.25 / falls 9.00" in row
+    assert row.endswith("| 1/2 | 1/2 |")
+    data = json.loads((tmp_path / "sensitivity.json").read_text())
+    heel = next(r for r in data["rows"] if r["id"] == "heel_only")
+    assert (heel["passes"], heel["misses"], data["default"]) == (1, 1, "0")
+    assert "Passes per value: pattern.zmp_shift=0: 10/15, pattern.zmp_shift=0.02: 9/15" in md  # heel_only
+    capsys.readouterr()
+    for bad, why in (("board.height=0,1", "--vary board.height: not a LOLA robot parameter"),
+                     ("pattern.zmp_shift=0,0.5", "out of range"), ("pattern.zmp_shift=0,0", "given twice"),
+                     ("pattern.zmp_shift", "KEY=a,b,c")):
+        assert main(["reproduce", "--vary", bad, "--out", str(tmp_path / "never")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and why in err[0], err
+    assert main(["reproduce", "--vary", "balance.kp_x=1500,1600", "--set", "balance.kp_x=1600"]) == 2
+    assert "vary it or hold it" in capsys.readouterr().err
+    assert len(seen) == 2 and not (tmp_path / "never").exists()  # nothing ran for a refused --vary
+    assert reproduce_vary.short("falls at t = 9.351 s") == "falls 9.35"

@@ -143,3 +143,27 @@ def test_preview_gains_unchanged_by_the_riccati_solver() -> None:
     P = scipy_linalg.solve_discrete_are(A, B, np.diag([1.0, 0.0, 0.0, 0.0]), np.array([[r]]))
     K = (B.T @ P @ A) / (r + (B.T @ P @ B).item())
     np.testing.assert_allclose([Ki, *Kx], K[0], rtol=1e-7)
+
+
+def test_zmp_shift_rolls_the_single_support_zmp_from_heel_to_toe():
+    """pattern.zmp_shift = a: in every walking step's single support the ZMP runs from a behind the stance TCP to
+    a ahead of it (linear in time), the double support joins toe to the next heel without a jump, the closing
+    step keeps it at the TCP, and the cart-table CoM still realises it. a = 0 is the TCP-centred plan."""
+    p = {q.name: q.default for q in PARAMS}
+    p["pattern.n_steps"], a = 6, 0.04
+    base = plan_walk(p, 60.0)
+    w = plan_walk({**p, "pattern.zmp_shift": a}, 60.0)
+    ss = ~w.ds & (w.swing >= 0)
+    for i in range(6):  # walking steps: stance foot = the one not swinging
+        k = np.flatnonzero(ss & (w.step == i))
+        st = 1 - w.swing[k[0]]
+        rel = w.zmp[k, 0] - w.foot_pos[k, st, 0]
+        assert rel[0] == pytest.approx(-a, abs=1e-9) and rel[-1] == pytest.approx(a - 2 * a / len(k), abs=1e-9)
+        np.testing.assert_allclose(w.zmp[k, 1], w.foot_pos[k, st, 1])
+    k = np.flatnonzero(ss & (w.step == 6))  # the closing step
+    np.testing.assert_allclose(w.zmp[k, 0], w.foot_pos[k, 1 - w.swing[k[0]], 0])
+    # no jump anywhere: no 1 ms step larger than the TCP-centred plan's largest (its double-support transfer)
+    assert np.abs(np.diff(w.zmp[:, 0])).max() <= np.abs(np.diff(base.zmp[:, 0])).max()
+    zmp_cart = w.com[:, :2] - w.com_acc[:, :2] * p["pattern.z_com"] / GRAVITY
+    assert np.abs(zmp_cart - w.zmp).max() < 1e-3
+    assert np.array_equal(plan_walk({**p, "pattern.zmp_shift": 0.0}, 60.0).zmp, base.zmp)
