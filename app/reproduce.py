@@ -397,16 +397,24 @@ def _board_missed(runs_by_variant: dict) -> str:
 
 
 def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, bar_text=None, note="",
-                   must_walk: tuple = (), board_runs: dict | None = None, void: str = "") -> dict:
+                   must_walk: tuple = (), board_runs: dict | None = None, void: str = "",
+                   pair: tuple = ()) -> dict:
     """A 'new is lower than ref' row; with bar_frac the bar is a reduction of at least bar_frac.
 
     must_walk: the runs (result dicts) that walk on in the paper's experiment. If one of them fell here, the
     maxima are taken up to different falls and do not compare: the row is a miss whatever the numbers say.
+    pair: (ref, new) result dicts of a maximum-inclination row. If both fell, both maxima are the fall threshold
+    (20.02 against 20.03 deg), so the row has no direction: `reproduce --vary` counted such ties as going the
+    paper's way or not by a few hundredths of a degree (found in review).
     void: a reason the values do not measure the claim (a miss, with the reason in the note)."""
     pct = _pct(ref, new)
-    direction = None if ref is None or new is None else new < ref
+    lower = None if ref is None or new is None else new < ref
+    direction = lower
+    if lower is not None and len(pair) == 2 and all(r is not None and r.get("status") == "fell" for r in pair):
+        direction = None  # the bar is still judged below (and must_walk makes it a miss)
+        note = _add_note(note, "both fell: their maxima are the fall threshold, no direction")
     if bar_frac is None:
-        ok, bar = direction, bar_text or "new < ref"
+        ok, bar = lower, bar_text or "new < ref"
     else:
         ok = None if pct is None else pct <= -100.0 * bar_frac
         bar = bar_text or f">= {100 * bar_frac:.0f} % reduction"
@@ -494,12 +502,12 @@ def build_rows(runs: dict) -> list[dict]:
         "step_down_4cm_forward", "step_down 4 cm: maximum forward inclination (Fig. 16)",
         _num(s4_r, "max_forward_incl_deg"), _num(s4_n, "max_forward_incl_deg"), "ref (100 %)",
         f"{P['step4_forward_pct']:+.0f} %", bar_frac=STEP4_FORWARD_BAR, note=s4_note, must_walk=(s4_r, s4_n),
-        board_runs={"ref": s4_r, "new": s4_n}))
+        board_runs={"ref": s4_r, "new": s4_n}, pair=(s4_r, s4_n)))
     rows.append(_reduction_row(
         "step_down_4cm_left", "step_down 4 cm: maximum left inclination",
         _num(s4_r, "max_left_incl_deg"), _num(s4_n, "max_left_incl_deg"), "ref (100 %)",
         f"{P['step4_left_pct']:+.0f} %", bar_text="new < ref", note=s4_note, must_walk=(s4_r, s4_n),
-        board_runs={"ref": s4_r, "new": s4_n}))
+        board_runs={"ref": s4_r, "new": s4_n}, pair=(s4_r, s4_n)))
 
     to_r, to_n = _res(runs, "toe_only/ref"), _res(runs, "toe_only/new")
     to_note = "; ".join(n for n in (_fall_note(to_r, "ref", "; its maximum is taken up to the fall"),
@@ -508,7 +516,7 @@ def build_rows(runs: dict) -> list[dict]:
         "toe_only_sagittal", "toe_only: max sagittal inclination, dynamic contact only (ref) vs combined (Fig. 17)",
         _num(to_r, "max_abs_sagittal_incl_deg"), _num(to_n, "max_abs_sagittal_incl_deg"), "ref (100 %)",
         f"{P['toe_sagittal_pct']:+.0f} %", bar_text="new < ref", note=to_note, must_walk=(to_n,),
-        board_runs={"ref": to_r, "new": to_n}))
+        board_runs={"ref": to_r, "new": to_n}, pair=(to_r, to_n)))
 
     un_r, un_n = _res(runs, "uneven/ref"), _res(runs, "uneven/new")
 

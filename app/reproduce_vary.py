@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-from app.reproduce_io import jsonable
+from app.reproduce_io import jsonable, pyplot, save_figure
 
 
 def parse_vary(spec: str, sets: dict[str, str]) -> tuple[str, list[str]]:
@@ -105,6 +105,33 @@ def format_sensitivity(key: str, values: list[str], default: str, srows: list[di
     return "\n".join(lines) + "\n"
 
 
+RESULT_COLOR = {"pass": "#4caf50", "miss": "#e57373", "n/a": "#d9d9d9"}
+DIRECTION_MARK = {True: "yes", False: "no", None: ""}
+
+
+def plot_sensitivity(key: str, values: list[str], srows: list[dict], path: Path) -> Path:
+    """fig_sensitivity.png: claims (rows) by values (columns), each cell coloured by its result (pass green,
+    miss red, n/a grey) and marked with whether our change goes the paper's way (yes / no)."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(1.6 + 1.1 * len(values), 0.8 + 0.42 * len(srows)))
+    for i, r in enumerate(srows):
+        for j, v in enumerate(values):
+            c = r["cells"][v]
+            ax.add_patch(plt.Rectangle((j, i), 1, 1, facecolor=RESULT_COLOR.get(c["result"], "#ffffff"),
+                                       edgecolor="white", lw=2))
+            ax.text(j + 0.5, i + 0.5, DIRECTION_MARK[c["direction_match"]], ha="center", va="center", fontsize=8)
+    ax.set_xlim(0, len(values))
+    ax.set_ylim(len(srows), 0)
+    ax.set_xticks([j + 0.5 for j in range(len(values))], values)
+    ax.set_yticks([i + 0.5 for i in range(len(srows))], [f"{r['n']} {r['id']}" for r in srows], fontsize=8)
+    ax.set_xlabel(key)
+    ax.set_title("claims by value: green pass, red miss, grey n/a; yes/no: the paper's direction", fontsize=9)
+    ax.tick_params(length=0)
+    for side in ax.spines.values():
+        side.set_visible(False)
+    return save_figure(plt, fig, path)
+
+
 def main(cmd, sets: dict[str, str], only: list[str]) -> int:
     """Run the reproduction once per value of `cmd.vary`; write DIR/KEY=VALUE/ and DIR/sensitivity.{md,json}."""
     from app import reproduce as rp
@@ -133,8 +160,9 @@ def main(cmd, sets: dict[str, str], only: list[str]) -> int:
     (out / "sensitivity.json").write_text(json.dumps(jsonable(
         {"robot": "lola", "vary": key, "values": values, "default": default, "quick": cmd.quick, "sets": sets,
          "only": only, "rows": srows, "errors": errors}), indent=1))
+    fig = plot_sensitivity(key, values, srows, out / "fig_sensitivity.png")
     summary = (f"\n{sum(len(p) for p in plans.values())} runs at {len(values)} values of {key} in "
-               f"{time.perf_counter() - t0:.0f} s; wrote {out / 'sensitivity.md'}, {out / 'sensitivity.json'} and "
+               f"{time.perf_counter() - t0:.0f} s; wrote {out / 'sensitivity.md'}, {out / 'sensitivity.json'}, {fig.name} and "
                f"{len(values)} folders {out}/{key}=VALUE/")
     if errors:
         summary += f"\nruns that raised: {', '.join(errors)} (see each folder's notes)"

@@ -301,6 +301,15 @@ def test_a_reduction_measured_up_to_a_fall_is_a_miss():
     runs["step_down_4cm/ref"]["result"].update(status="fell", fall_time_s=10.0)
     rows = {r["id"]: r for r in rp.build_rows(runs)}
     assert rows["step_down_4cm_forward"]["result"] == "miss" and rows["step_down_4cm_left"]["result"] == "miss"
+    assert rows["step_down_4cm_forward"]["direction_match"] is True  # ref fell, new walked lower: a direction
+    # both fell: both maxima are the fall threshold; a few hundredths of a degree decide nothing
+    for key, name, rid in (("step_down_4cm", "max_forward_incl_deg", "step_down_4cm_forward"),
+                           ("toe_only", "max_abs_sagittal_incl_deg", "toe_only_sagittal")):
+        runs[f"{key}/ref"]["result"].update(status="fell", fall_time_s=9.6, **{name: 20.02})
+        runs[f"{key}/new"]["result"].update(status="fell", fall_time_s=9.7, **{name: 20.01})
+        row = {r["id"]: r for r in rp.build_rows(runs)}[rid]
+        assert row["result"] == "miss" and row["direction_match"] is None
+        assert "both fell: their maxima are the fall threshold, no direction" in row["note"]
 
 
 def test_a_run_that_walked_past_its_board_is_a_miss():
