@@ -42,6 +42,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import re
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -396,6 +397,18 @@ def _board_missed(runs_by_variant: dict) -> str:
             + " foot (walked past it): miss") if missed else ""
 
 
+_FALL_LIMIT = re.compile(r"torso inclination [0-9.]+ deg > ([0-9.]+) deg")
+
+
+def _fell_at_max(r: dict | None, value: float | None) -> bool:
+    """The run fell on its torso inclination and `value` (its maximum inclination [deg]) is that fall's threshold
+    (safety.max_incl_deg, read from the fall reason): the maximum measures the fall, not the method."""
+    if r is None or value is None or r.get("status") != "fell":
+        return False
+    m = _FALL_LIMIT.search(str(r.get("fall_reason", "")))
+    return m is not None and value >= float(m.group(1)) - 1e-6
+
+
 def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, bar_text=None, note="",
                    must_walk: tuple = (), board_runs: dict | None = None, void: str = "",
                    pair: tuple = ()) -> dict:
@@ -410,7 +423,7 @@ def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, ba
     pct = _pct(ref, new)
     lower = None if ref is None or new is None else new < ref
     direction = lower
-    if lower is not None and len(pair) == 2 and all(r is not None and r.get("status") == "fell" for r in pair):
+    if lower is not None and len(pair) == 2 and all(_fell_at_max(r, v) for r, v in zip(pair, (ref, new))):
         direction = None  # the bar is still judged below (and must_walk makes it a miss)
         note = _add_note(note, "both fell: their maxima are the fall threshold, no direction")
     if bar_frac is None:

@@ -305,11 +305,16 @@ def test_a_reduction_measured_up_to_a_fall_is_a_miss():
     # both fell: both maxima are the fall threshold; a few hundredths of a degree decide nothing
     for key, name, rid in (("step_down_4cm", "max_forward_incl_deg", "step_down_4cm_forward"),
                            ("toe_only", "max_abs_sagittal_incl_deg", "toe_only_sagittal")):
-        runs[f"{key}/ref"]["result"].update(status="fell", fall_time_s=9.6, **{name: 20.02})
-        runs[f"{key}/new"]["result"].update(status="fell", fall_time_s=9.7, **{name: 20.01})
+        why = "torso inclination 20.0 deg > 20 deg"
+        runs[f"{key}/ref"]["result"].update(status="fell", fall_time_s=9.6, fall_reason=why, **{name: 20.02})
+        runs[f"{key}/new"]["result"].update(status="fell", fall_time_s=9.7, fall_reason=why, **{name: 20.01})
         row = {r["id"]: r for r in rp.build_rows(runs)}[rid]
         assert row["result"] == "miss" and row["direction_match"] is None
         assert "both fell: their maxima are the fall threshold, no direction" in row["note"]
+        # a ref that fell only after its maximum was taken (3.5 deg, below the threshold) still compares
+        runs[f"{key}/ref"]["result"][name] = 3.54
+        row = {r["id"]: r for r in rp.build_rows(runs)}[rid]
+        assert row["direction_match"] is False and "no direction" not in row["note"]
 
 
 def test_a_run_that_walked_past_its_board_is_a_miss():
@@ -537,6 +542,7 @@ def test_vary_tables_every_claim_at_every_value(tmp_path, monkeypatch, capsys):
     heel = next(r for r in data["rows"] if r["id"] == "heel_only")
     assert (heel["passes"], heel["misses"], data["default"]) == (1, 1, "0")
     assert "Passes per value: pattern.zmp_shift=0: 10/15, pattern.zmp_shift=0.02: 9/15" in md  # heel_only
+    assert (tmp_path / "fig_sensitivity.png").stat().st_size > 10_000
     capsys.readouterr()
     for bad, why in (("board.height=0,1", "--vary board.height: not a LOLA robot parameter"),
                      ("pattern.zmp_shift=0,0.5", "out of range"), ("pattern.zmp_shift=0,0", "given twice"),
