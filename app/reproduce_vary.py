@@ -26,7 +26,7 @@ def parse_vary(spec: str, sets: dict[str, str]) -> tuple[str, list[str]]:
     """`KEY=a,b,c` or `KEY=start:stop:n` -> (KEY, values as the registry reads them). Raises ValueError with a
     one-line reason: not KEY=..., not numbers, not a robot parameter, a value out of range, KEY also in --set."""
     from app.reproduce import robot_sets
-    from app.sweep import SweepError, _fmt, parse_axis
+    from app.sweep import SweepError, format_value, parse_axis
 
     try:
         key, values = parse_axis(spec)
@@ -34,7 +34,7 @@ def parse_vary(spec: str, sets: dict[str, str]) -> tuple[str, list[str]]:
         raise ValueError(str(e).replace("--grid", "--vary")) from None
     if key in sets:
         raise ValueError(f"--vary {key}: also given with --set; vary it or hold it, not both")
-    texts = [_fmt(v) for v in values]
+    texts = [format_value(v) for v in values]
     if len(set(texts)) != len(texts):
         raise ValueError(f"--vary {key}: a value is given twice ({spec.split('=', 1)[1]})")
     for v in texts:

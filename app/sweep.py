@@ -55,10 +55,11 @@ class Point:
     values: tuple[tuple[str, float], ...]
 
     def sets(self, base: dict[str, str]) -> dict[str, str]:
-        return {**base, **{k: _fmt(v) for k, v in self.values}}
+        return {**base, **{k: format_value(v) for k, v in self.values}}
 
 
-def _fmt(v: float) -> str:
+def format_value(v: float) -> str:
+    """A grid value as --set reads it: 3.0 -> '3', 0.05 -> '0.05' (also the names of reproduce --vary's folders)."""
     return repr(int(v)) if float(v).is_integer() and abs(v) < 1e15 else repr(float(v))
 
 
