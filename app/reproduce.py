@@ -25,9 +25,10 @@ Runs (job key: scenario, variant, --set):
     impact_sweep/{ref,new}       "up to 1.08 m/s", only if the scenario is registered (its custom_run)
 
 Every run carries an `app.trace.FallDiagnosis` observer; the Runs table gives, for a run that fell, its last
-late contact and its last foot modification at a kinematic limit (`footlab trace` has the whole story), and
-results.json keeps each run's late contacts with their lift-off's capture point (`late`) and every lift-off's
-(`liftoffs`).
+late contact, its last foot modification at a kinematic limit and its longest foot-on-an-edge episode
+(`footlab trace` has the whole story), and results.json keeps each run's late contacts with their lift-off's
+capture point (`late`), every lift-off's (`liftoffs`), the feet on an edge (`tips`) and the early contacts
+with their ground truth (`early`).
 
 `--vary KEY=a,b,c` reruns all of it at each value of one robot parameter (app/reproduce_vary.py): each value's
 outputs in DIR/KEY=VALUE/, and DIR/sensitivity.md with every claim at every value.
@@ -212,7 +213,7 @@ def run_job(job: Job, queue=None) -> dict:
     """Run one job (in a worker process); never raises: errors come back in "error"."""
     t0 = time.perf_counter()
     out = {"key": job.key, "scenario": job.scenario, "variant": job.variant, "sets": dict(job.sets),
-           "result": None, "series": None, "error": None, "wall_s": None, "why": [], "late": [], "liftoffs": []}
+           "result": None, "series": None, "error": None, "wall_s": None, "why": [], "late": [], "liftoffs": [], "tips": [], "early": []}
     try:
         from app import scenarios
 
@@ -238,6 +239,8 @@ def run_job(job: Job, queue=None) -> dict:
             out["why"] = why_lines(diag, out["result"])
             out["late"] = diag.late_contact_aftermath()  # for fig_late_contacts.png
             out["liftoffs"] = [{"t": c["t"], **liftoff_capture(c)} for c in diag.all_liftoffs()]
+            out["tips"] = diag.all_tips()  # feet on an edge of their sole (ground truth)
+            out["early"] = diag.early  # early contacts, each with its obstacle / own-motion ground truth
             if session.tracker is not None:
                 out["series"] = session.tracker.series()
                 if rec is not None:
@@ -249,9 +252,9 @@ def run_job(job: Job, queue=None) -> dict:
 
 
 def why_lines(diag, result: dict) -> list[str]:
-    """For a run that fell: `FallDiagnosis.causes` (the last late contact and the last foot modification at its
-    kinematic limit within two steps of the fall, else the last lift-off's capture point); `footlab trace` gives
-    the whole table. [] otherwise."""
+    """For a run that fell: `FallDiagnosis.causes` (the last late contact, the last foot modification at its
+    kinematic limit and the longest foot-on-an-edge episode within two steps of the fall, else the last
+    lift-off's capture point); `footlab trace` gives the whole table. [] otherwise."""
     if result.get("status") != "fell":
         return []
     t = result.get("fall_time_s")

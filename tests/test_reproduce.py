@@ -288,6 +288,7 @@ def test_one_short_worker_run_returns_the_figure_series():
     assert set(s["ec"]) >= {"t", "a_ec", "w_id_z", "ff_raw_z", "ff_z", "rho_planned", "rho_mod", "foot"}
     assert len(s["ec"]["t"]) == len(s["t"]) and np.all(np.isfinite(s["ec"]["rho_planned"]))
     assert s["touchdowns"].shape[1] == 2 and len(s["touchdowns"]) > 5
+    assert out["tips"] == [] and out["early"] == []  # standing 0.5 s: no foot on an edge, no early contact
 
 
 def test_a_reduction_measured_up_to_a_fall_is_a_miss():
