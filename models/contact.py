@@ -18,6 +18,17 @@ the swing foot already carries 38-50 N in the 100 ms before its planned touchdow
 the threshold, so 0.9 keeps the margin. The parameter is here to measure how much of a
 result is the simulator's contact: `footlab reproduce --set contact.solimp_d=0.1`.
 
+Friction creep, `contact.noslip_iterations`. MuJoCo's soft friction lets a loaded contact creep under any
+tangential load: the standing robot turns 3.4° in 0.5 s under a 10 N m yaw torque on its torso, 10.6° under
+30 N m (tests/test_lola_model.py). Walking, the robot's heading swings ±1.5° every step on flat ground, and on
+step_down (4 cm, ref) the whole robot turns +16° in 0.5 s on its right foot after the early contact on the board
+(its inner front pad then hangs over the board's inner edge). MuJoCo's noslip solver (option noslip_iterations,
+a post-processing of the friction forces) removes the creep: 0.05° under 10 N m, 0.97° under 30 N m, and it slips
+only past the friction limit (44° under 60 N m, with or without it). It costs ~15 % of the run time
+(`footlab reproduce` 75 s against 65 s) and did not change a claim: 3 of 15 pass with 5 iterations too
+(`footlab reproduce --vary contact.noslip_iterations=0,5`). Default 0, the model file as written, so that every
+result so far stands; the parameter is there to take the creep out of a result.
+
 Read when the scene is built (a run's start, the workbench's Reset); a live edit applies at the next Reset.
 """
 from __future__ import annotations
@@ -38,6 +49,9 @@ PARAMS: list[Param] = [
     Param("contact.solimp_d", MODEL_D, 0.1, 0.9, "1", "d", "models/lola.xml", SECTION,
           "MuJoCo impedance of the pad contacts (stiffness recalibrated to keep 327 kN/m per foot standing); lower: "
           "a swing foot's contact nearly as stiff as the stance foot's; applies at the next Reset"),
+    Param("contact.noslip_iterations", 0, 0, 20, "1", "", "MuJoCo option noslip_iterations", SECTION,
+          "iterations of MuJoCo's noslip solver, which removes the soft friction's creep (0: off, the model file's "
+          "setting); applies at the next Reset", kind="int"),
 ]
 
 
@@ -64,3 +78,15 @@ def apply_pad_contact(spec: mujoco.MjSpec, d: float) -> int:
     if n == 0:
         raise ValueError("the scene has no pad geoms (*_pad*) to set the contact of")
     return n
+
+
+def apply_noslip(spec: mujoco.MjSpec, iterations: int) -> bool:
+    """Set MuJoCo's noslip solver iterations in `spec` (before compile); returns whether anything changed. 0, the
+    model file's setting, touches nothing."""
+    n = int(iterations)
+    if n < 0:
+        raise ValueError(f"noslip iterations must be >= 0, got {iterations}")
+    if n == 0:
+        return False
+    spec.option.noslip_iterations = n
+    return True

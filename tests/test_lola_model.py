@@ -103,3 +103,32 @@ def test_pad_contact_is_untouched_at_the_model_default_and_refuses_a_bad_impedan
     assert all(list(g.solref) == pytest.approx([-2940.0, -28.0]) and g.solimp[0] == g.solimp[1] == 0.5 for g in pads)
     with pytest.raises(ValueError, match="impedance"):
         pad_solref(1.0)
+
+
+def _yaw_under_torque(torque: float, sets: dict) -> float:
+    """The standing robot's torso yaw change [deg] after 0.5 s of a yaw torque [N m] on the torso."""
+    from app.runner import LolaSession
+
+    s = LolaSession("flat", "ref", sets, duration=1.0)
+    d, tid = s.sim.data, s.sim.torso_id
+    yaw = []
+    while s.tick() and d.time <= 0.8:
+        d.xfrc_applied[tid, 5] = torque if d.time >= 0.3 else 0.0
+        if d.time >= 0.3:
+            yaw.append(np.degrees(np.arctan2(d.xmat[tid][3], d.xmat[tid][0])))
+    return float(yaw[-1] - yaw[0])
+
+
+def test_noslip_removes_the_soft_frictions_creep():
+    """MuJoCo's soft friction creeps under a small tangential load: the standing robot turns by degrees under a
+    10 N m yaw torque (the friction limit is near 70 N m on two feet). contact.noslip_iterations = 5 holds it to
+    hundredths of a degree; the model file is untouched at 0."""
+    from models.contact import apply_noslip
+
+    creep, held = _yaw_under_torque(10.0, {}), _yaw_under_torque(10.0, {"contact.noslip_iterations": 5})
+    assert creep > 1.5 and abs(held) < 0.2, (creep, held)
+    spec = mujoco.MjSpec.from_file(str(LOLA_SCENE))
+    assert not apply_noslip(spec, 0) and spec.option.noslip_iterations == 0
+    assert apply_noslip(spec, 5) and spec.option.noslip_iterations == 5
+    with pytest.raises(ValueError, match="noslip"):
+        apply_noslip(spec, -1)
