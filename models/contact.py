@@ -20,14 +20,14 @@ result is the simulator's contact: `footlab reproduce --set contact.solimp_d=0.1
 
 Friction creep, `contact.noslip_iterations`. MuJoCo's soft friction lets a loaded contact creep under any
 tangential load: the standing robot turns 3.4° in 0.5 s under a 10 N m yaw torque on its torso, 10.6° under
-30 N m (tests/test_lola_model.py). Walking, the robot's heading swings ±1.5° every step on flat ground, and on
-step_down (4 cm, ref) the whole robot turns +16° in 0.5 s on its right foot after the early contact on the board
-(its inner front pad then hangs over the board's inner edge). MuJoCo's noslip solver (option noslip_iterations,
-a post-processing of the friction forces) removes the creep: 0.05° under 10 N m, 0.97° under 30 N m, and it slips
-only past the friction limit (44° under 60 N m, with or without it). It costs ~15 % of the run time
-(`footlab reproduce` 75 s against 65 s) and did not change a claim: 3 of 15 pass with 5 iterations too
-(`footlab reproduce --vary contact.noslip_iterations=0,5`). Default 0, the model file as written, so that every
-result so far stands; the parameter is there to take the creep out of a result.
+30 N m (tests/test_lola_model.py). MuJoCo's noslip solver (option noslip_iterations, a post-processing of the
+friction forces) removes that: 0.05° under 10 N m, 0.97° under 30 N m, and it slips only past the friction limit
+(44° under 60 N m, with or without it). It costs ~15 % of the run time (`footlab reproduce` 75 s against 65 s)
+and did not change a claim: 3 of 15 pass with 5 iterations too (`footlab reproduce --vary
+contact.noslip_iterations=0,5`). Default 0, the model file as written, so that every result so far stands.
+Not explained: walking, the whole robot still turns about its stance foot with noslip on (flat ground, left single
+support: 1.7-5.3 deg/s mean for pyramidal or elliptic cones, impratio 1 or 10, noslip 0-20, all four pads loaded,
+|T_z| < 15 N m); on step_down (4 cm, ref) it turns 16° in 0.5 s on the board without noslip, 6° with it.
 
 Read when the scene is built (a run's start, the workbench's Reset); a live edit applies at the next Reset.
 """
