@@ -25,9 +25,12 @@ friction forces) removes that: 0.05° under 10 N m, 0.97° under 30 N m, and it 
 (44° under 60 N m, with or without it). It costs ~15 % of the run time (`footlab reproduce` 75 s against 65 s)
 and did not change a claim: 3 of 15 pass with 5 iterations too (`footlab reproduce --vary
 contact.noslip_iterations=0,5`). Default 0, the model file as written, so that every result so far stands.
-Not explained: walking, the whole robot still turns about its stance foot with noslip on (flat ground, left single
-support: 1.7-5.3 deg/s mean for pyramidal or elliptic cones, impratio 1 or 10, noslip 0-20, all four pads loaded,
-|T_z| < 15 N m); on step_down (4 cm, ref) it turns 16° in 0.5 s on the board without noslip, 6° with it.
+Walking, the whole robot still turns about its stance foot with noslip on (flat ground, left single support:
+1.7-5.3 deg/s mean for pyramidal or elliptic cones, impratio 1 or 10, noslip 0-20, all four pads loaded,
+|T_z| < 15 N m); on step_down (4 cm, ref) it turns 16° in 0.5 s on the board without noslip, 6° with it. Probed
+outside the model: the pads' solref damping (5.6 1/s) also sets the friction's, and with an elliptic cone and
+pad-ground pairs of solreffriction damping 100 1/s the turning falls to 0.4 deg/s; the claims stay at 3 of 15,
+and at 200 1/s the flat walk falls. The model is left as it is (every result would change).
 
 Read when the scene is built (a run's start, the workbench's Reset); a live edit applies at the next Reset.
 """
