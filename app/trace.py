@@ -198,7 +198,14 @@ def _foot_cols(f: int, tag: str) -> list[Column]:
         Column(f"dwy{tag}", "{:6.3f}", lambda s, g: g["dw"][f][1]),
         Column(f"b{tag}", "{:4.2f}", lambda s, g: g["b"][f]),
         Column(f"gap{tag}", "{:6.1f}", lambda o, g: 1000.0 * o.gap_now[f]),
+        Column(f"tilt{tag}", "{:>11s}", lambda o, g: _tilt_cell(o.tilt_now[f])),
     ]
+
+
+def _tilt_cell(tilt: tuple[float, float]) -> str:
+    """'+4.3/+5.7': a foot's sole against the ground, pitch (+ toe down) / roll (+ right edge down) [deg]."""
+    pitch, roll = tilt
+    return "" if math.isnan(pitch) else f"{pitch:+.1f}/{roll:+.1f}"
 
 
 COLUMNS: list[Column] = [
@@ -223,7 +230,8 @@ contact moves at −a_f · vca relative to the CoM, + up). From the simulator's 
 CoM's forward speed [m/s]; cpx, cpy: the capture point ahead of / left of the stance foot's TCP [m] (the stance
 foot: the planned contact foot, in double support the leading one); cpxp: the plan's cpx; Lpit: the robot's
 angular momentum about its CoM, pitch (+ forward) in the stance foot's heading frame [N m s]; gapL, gapR: each
-foot's lowest sole over the terrain under it [mm] (`GroundTruth.foot_gap`; negative: pressed in)."""
+foot's lowest sole over the terrain under it [mm] (`GroundTruth.foot_gap`; negative: pressed in); tiltL, tiltR:
+each sole against the ground, pitch (+ toe down) / roll (+ right edge down) [deg] (`GroundTruth.foot_tilt`)."""
 
 
 @dataclass
@@ -391,6 +399,7 @@ class FallDiagnosis:
         self.cp_now = (np.full(2, np.nan), math.nan, np.full(2, np.nan))  # (cp offset, speed, plan's offset)
         self.L_now = math.nan  # pitch angular momentum about the CoM at the latest table row [N m s]
         self.gap_now = [math.nan, math.nan]  # each foot's gap over the terrain at the latest table row [m]
+        self.tilt_now = [(math.nan, math.nan)] * 2  # each foot's (pitch, roll) against the ground there [deg]
         self._pending: list[dict] = []  # lift-offs whose push-off window is still open
         self._k_prev = -1
         self._L_touchdown = math.nan  # pitch angular momentum at the latest planned touchdown [N m s]
@@ -459,6 +468,7 @@ class FallDiagnosis:
                 cp, v, self.L_now, _ = self.truth.capture_and_momentum(f)
                 self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
                 self.gap_now = [self.truth.foot_gap(0)[0], self.truth.foot_gap(1)[0]]
+                self.tilt_now = [tuple(math.degrees(a) for a in reversed(self.truth.foot_tilt(f))) for f in range(2)]
             self.rows.append([col.get(self, g) for col in COLUMNS])
 
     def _early_contact_truth(self, f: int, k: int, g) -> dict:

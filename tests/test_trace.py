@@ -28,6 +28,9 @@ def test_rows_are_the_controllers_signals():
         assert row[names.index("vca")] == integral
         assert abs(row[names.index("Lpit")]) < 6.0  # N m s, ground truth: finite and walking-sized on flat ground
         assert all(-3.0 < row[names.index(c)] < 1.0 for c in ("gapL", "gapR"))  # mm: standing in the first second
+        for c in ("tiltL", "tiltR"):  # deg, pitch/roll: flat on the floor
+            pitch, roll = (float(x) for x in row[names.index(c)].split("/"))
+            assert abs(pitch) < 0.5 and abs(roll) < 0.5, row[names.index(c)]
     assert not tr.late_contacts and not tr.early_contacts and tr.saturation == {}
 
 
