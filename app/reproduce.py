@@ -412,6 +412,23 @@ def _fell_at_max(r: dict | None, value: float | None) -> bool:
     return m is not None and value >= float(m.group(1)) - 1e-6
 
 
+SIDE_OVERHANG_NOTE_S = 0.05  # a step_down board foot standing longer than this over a side edge is named
+
+
+def _overhang_note(runs_by_variant: dict) -> str:
+    """'ref's board foot stood 0.91 s with a pad centre up to 3.1 cm over the board's inner edge ...' for the
+    step_down runs whose board foot stood partly off the side of its board (`ImpactTracker`): the paper's board is
+    under the whole foot, so such a run also had an unplanned partial foothold. Information, not a verdict."""
+    parts = []
+    for v, r in runs_by_variant.items():
+        t = (r or {}).get("board_side_overhang_s") or 0.0
+        if t > SIDE_OVERHANG_NOTE_S:
+            parts.append(f"{v}'s board foot stood {t:.2f} s with a pad centre up to "
+                         f"{100 * (r.get('board_side_overhang_max_m') or 0.0):.1f} cm over the board's "
+                         f"{r.get('board_side_overhang_edge') or 'side'} edge")
+    return "; ".join(parts) + (" (a partial foothold the paper's board does not give)" if parts else "")
+
+
 def _reduction_row(rid, claim, ref, new, paper_ref, paper_new, bar_frac=None, bar_text=None, note="",
                    must_walk: tuple = (), board_runs: dict | None = None, void: str = "",
                    pair: tuple = ()) -> dict:
@@ -509,11 +526,14 @@ def build_rows(runs: dict) -> list[dict]:
     rows.append(walk_row("heel_only", "heel_only: static (ref) vs dynamic (new) contact model (Fig. 13)",
                          "heel_only/ref", "heel_only/new", f"falls (shutdown at t = {P['heel_fall_t']} s)"))
     rows.append(walk_row("step_down_6cm", "step_down 6 cm: CoM dynamics off (ref) vs on (new) (Fig. 16)",
-                         "step_down_6cm/ref", "step_down_6cm/new", "falls"))
+                         "step_down_6cm/ref", "step_down_6cm/new", "falls",
+                         _overhang_note({"ref": _res(runs, "step_down_6cm/ref"),
+                                         "new": _res(runs, "step_down_6cm/new")})))
 
     s4_r, s4_n = _res(runs, "step_down_4cm/ref"), _res(runs, "step_down_4cm/new")
     s4_note = "; ".join(n for n in (_fall_note(s4_r, "ref", "; its maximum is taken up to the fall"),
-                                    _fall_note(s4_n, "new", "; its maximum is taken up to the fall")) if n)
+                                    _fall_note(s4_n, "new", "; its maximum is taken up to the fall"),
+                                    _overhang_note({"ref": s4_r, "new": s4_n})) if n)
     rows.append(_reduction_row(
         "step_down_4cm_forward", "step_down 4 cm: maximum forward inclination (Fig. 16)",
         _num(s4_r, "max_forward_incl_deg"), _num(s4_n, "max_forward_incl_deg"), "ref (100 %)",

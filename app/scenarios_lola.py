@@ -63,6 +63,7 @@ def board_missed(result: dict | None) -> bool:
                 and result["board_foot"] not in (result.get("board_touched_by") or []))
 
 
+SIDE_OVERHANG_LOAD_N = 100.0  # the board foot counts as standing on its board above this F_z
 PEAK_PROMINENCE_BODY_WEIGHT = 0.1  # a force peak counts if it stands out by 10 % of body weight (~59 N)
 PEAK_LEAD_S = 0.005  # the force-peak window opens this long before the foot's first touch (F_z still ~0)
 
@@ -119,6 +120,12 @@ class ImpactTracker:
         self._z_prev = None
         self.board_touch: dict[int, float] = {}  # foot -> first time one of its pads touched a board
         self._geoms = PerModel(self._board_geoms)  # ({geom id: foot} of the pads, board geom ids)
+        # Time the board foot stood loaded on a board with a pad centre beyond the board's side edges (across the
+        # walking direction): a partial foothold the experiment did not ask for (step_down's board is under the
+        # whole foot in the paper); `board_side_overhang_s` and the pads' side at its largest.
+        self.side_overhang_s = 0.0
+        self.side_overhang_max_m = 0.0  # how far the farthest pad centre lay beyond the edge [m]
+        self.side_overhang_edge = ""  # "inner" | "outer": towards the other foot or away from it
 
     def update(self, s) -> None:
         sig = s.controller.signals
@@ -150,6 +157,8 @@ class ImpactTracker:
             self._board_contacts(s.sim.model, d, float(sig["t"]))
             if self.foot in self.board_touch and self._z_prev is not None:
                 self.v_impact = float(-(z[f] - self._z_prev[f]) / s.sim.dt)
+        elif self.fz[i, f] > SIDE_OVERHANG_LOAD_N:
+            self._side_overhang(s.sim.model, d)
         self._z_prev = z
         self.n += 1
 
@@ -174,6 +183,35 @@ class ImpactTracker:
                 if f is not None and f not in self.board_touch:
                     self.board_touch[f] = t
 
+    def _side_overhang(self, m, d) -> None:
+        """One tick of `side_overhang_s`: the board foot, loaded, with a pad touching a board and a pad centre
+        beyond that board's side edge (the board's frame: its width along y)."""
+        pads, boards = self._geoms.get(m)
+        if not d.ncon or not len(boards):
+            return
+        mine = [gid for gid, f in pads.items() if f == self.foot]
+        board_ids = set(boards.tolist())
+        touching = {b for g1, g2 in d.contact.geom[: d.ncon].tolist() if g1 in mine or g2 in mine
+                    for b in (g1, g2) if b in board_ids}
+        if not touching:
+            return
+        worst, edge = 0.0, ""
+        other_side = 1.0 if self.foot == 1 else -1.0  # the other foot lies at +y of the right foot
+        for bid in touching:
+            bx, by = d.geom_xpos[bid][:2]
+            R = d.geom_xmat[bid]
+            half_w = float(m.geom_size[bid][1])
+            for gid in mine:
+                px, py = d.geom_xpos[gid][:2]
+                ly = -R[1] * (px - bx) + R[4] * (py - by)  # the pad centre across the board (board's y axis)
+                out = abs(ly) - half_w
+                if out > worst:
+                    worst, edge = out, "inner" if ly * other_side * R[4] > 0 else "outer"
+        if worst > 0.0:
+            self.side_overhang_s += self.s.sim.dt
+            if worst > self.side_overhang_max_m:
+                self.side_overhang_max_m, self.side_overhang_edge = worst, edge
+
     def window(self, t0: float, dt: float) -> slice:
         i0 = int(np.searchsorted(self.t[: self.n], t0))
         i1 = int(np.searchsorted(self.t[: self.n], t0 + dt))
@@ -191,6 +229,9 @@ class ImpactTracker:
             "board_touch_s": min(self.board_touch.values()) if self.board_touch else None,
             "impact_velocity_mps": self.v_impact if self.v_impact is not None else self.v_switch,
             "ec_delta_sagittal_deg": None, "ec_delta_frontal_deg": None, "force_peaks_after_impact": None,
+            "board_side_overhang_s": self.side_overhang_s,
+            "board_side_overhang_max_m": self.side_overhang_max_m,
+            "board_side_overhang_edge": self.side_overhang_edge or None,
         }
         out["board_missed"] = board_missed(out)
         if self.t_impact is not None:

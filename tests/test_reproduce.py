@@ -555,3 +555,18 @@ def test_vary_tables_every_claim_at_every_value(tmp_path, monkeypatch, capsys):
     assert "vary it or hold it" in capsys.readouterr().err
     assert len(seen) == 2 and not (tmp_path / "never").exists()  # nothing ran for a refused --vary
     assert reproduce_vary.short("falls at t = 9.351 s") == "falls 9.35"
+
+
+def test_a_step_down_foot_over_the_boards_side_edge_is_named():
+    """step_down rows name a board foot that stood partly off the side of its board (information: the result is
+    not changed), and only above 50 ms."""
+    runs = paper_like_runs(with_sweep=False)
+    runs["step_down_4cm/ref"]["result"].update(board_side_overhang_s=0.911, board_side_overhang_max_m=0.031,
+                                                board_side_overhang_edge="inner")
+    runs["step_down_4cm/new"]["result"].update(board_side_overhang_s=0.02, board_side_overhang_max_m=0.004,
+                                                board_side_overhang_edge="inner")
+    rows = {r["id"]: r for r in rp.build_rows(runs)}
+    note = rows["step_down_4cm_forward"]["note"]
+    assert "ref's board foot stood 0.91 s with a pad centre up to 3.1 cm over the board's inner edge" in note
+    assert "new's board foot" not in note and rows["step_down_4cm_forward"]["result"] == "pass"
+    assert "over the board" not in rows["step_down_6cm"]["note"]

@@ -426,3 +426,29 @@ def test_early_contact_on_the_board_is_an_obstacle():
     assert ec["ground_dz_m"] == pytest.approx(board, abs=0.002)
     line = next(ln for ln in tr.diagnosis() if ln.startswith("early contact detected: right"))
     assert f"on an obstacle {100 * board:.1f} cm above the planned ground" in line
+
+
+def test_step_down_board_foot_side_overhang_against_the_pads():
+    """ImpactTracker's board_side_overhang_s (step_down 4 cm, ref): the right foot stands loaded on the board with
+    a pad centre beyond the board's inner edge for a good part of its stance. Checked against an independent
+    count of the ticks on which the board foot carries > 100 N, touches the board, and has a pad centre at
+    y > the board's inner edge (the board is axis-aligned, right of the walk)."""
+    s = LolaSession("step_down", "ref", {"board.height": 0.04}, duration=8.9)
+    (board,) = s.terrain.boards
+    inner = board.y + board.width / 2
+    m = s.sim.model
+    pads = [m.geom(f"r_pad{j}").id for j in range(4)]
+    bid = m.geom(board.name).id
+    count = [0]
+
+    def obs(se):
+        d = se.sim.data
+        on = any(bid in (g1, g2) and (g1 in pads or g2 in pads) for g1, g2 in d.contact.geom[: d.ncon].tolist())
+        if on and se.controller.signals["lambda"][1][2] > 100.0 and max(d.geom_xpos[g][1] for g in pads) > inner:
+            count[0] += 1
+
+    s.observers.append(obs)
+    r = s.run()
+    assert r["board_side_overhang_edge"] == "inner" and r["board_side_overhang_s"] > 0.3
+    assert r["board_side_overhang_s"] == pytest.approx(count[0] * s.sim.dt, abs=0.01)
+    assert 0.0 < r["board_side_overhang_max_m"] < 0.06
