@@ -213,7 +213,8 @@ def run_job(job: Job, queue=None) -> dict:
     """Run one job (in a worker process); never raises: errors come back in "error"."""
     t0 = time.perf_counter()
     out = {"key": job.key, "scenario": job.scenario, "variant": job.variant, "sets": dict(job.sets),
-           "result": None, "series": None, "error": None, "wall_s": None, "why": [], "late": [], "liftoffs": [], "tips": [], "early": []}
+           "result": None, "series": None, "error": None, "wall_s": None, "why": [], "late": [], "liftoffs": [],
+           "tips": [], "early": []}
     try:
         from app import scenarios
 

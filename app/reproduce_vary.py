@@ -143,7 +143,10 @@ def main(cmd, sets: dict[str, str], only: list[str]) -> int:
     except ValueError as e:
         print(f"footlab: error: reproduce: {e}", file=sys.stderr)
         return 2
-    default = next(f"{d.default:g}" for d in lola_param_decls() if d.name == key)
+    from app.sweep import format_value
+
+    # as the values are written (3.0 -> '3'; :g wrote 4.1e7 as '4.1e+07', so hybrid.c_z's default went unmarked)
+    default = next(format_value(d.default) for d in lola_param_decls() if d.name == key)
     out = Path(cmd.out)
     t0 = time.perf_counter()
     rows_by_value, errors = {}, []

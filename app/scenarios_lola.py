@@ -26,7 +26,7 @@ import numpy as np
 from scipy.signal import find_peaks
 
 from app.scenarios import ALL_METHODS_OFF, ALL_METHODS_ON, Scenario, board_under_step, register
-from app.sim import PerModel
+from app.sim import PerModel, pad_geom_ids
 from app.trace import LATE_CONTACT_FORCE_N
 from controllers.params import Param
 from controllers.walking_pattern import GRAVITY
@@ -119,7 +119,8 @@ class ImpactTracker:
         self._site = [session.sim.model.site("l_tcp").id, session.sim.model.site("r_tcp").id]
         self._z_prev = None
         self.board_touch: dict[int, float] = {}  # foot -> first time one of its pads touched a board
-        self._geoms = PerModel(self._board_geoms)  # ({geom id: foot} of the pads, board geom ids)
+        # ({geom id: foot} of the pads, board geom ids, their set, the board foot's pad ids), per model
+        self._geoms = PerModel(self._board_geoms)
         # Time the board foot stood loaded on a board with a pad centre beyond the board's side edges (across the
         # walking direction): a partial foothold the experiment did not ask for (step_down's board is under the
         # whole foot in the paper); `board_side_overhang_s` and the pads' side at its largest.
@@ -162,9 +163,10 @@ class ImpactTracker:
         self._z_prev = z
         self.n += 1
 
-    def _board_geoms(self, m) -> tuple[dict[int, int], np.ndarray]:
-        pads = {m.geom(f"{side}_pad{j}").id: f for f, side in enumerate("lr") for j in range(4)}
-        return pads, np.array([m.geom(b.name).id for b in self.s.terrain.boards], dtype=int)
+    def _board_geoms(self, m) -> tuple[dict[int, int], np.ndarray, set[int], list[int]]:
+        ids = pad_geom_ids(m)
+        boards = np.array([m.geom(b.name).id for b in self.s.terrain.boards], dtype=int)
+        return ({g: f for f, gs in enumerate(ids) for g in gs}, boards, set(boards.tolist()), ids[self.foot])
 
     def _board_contacts(self, m, d, t: float) -> None:
         """Record the first time each foot's pads touch one of the scenario's boards (MuJoCo contacts, checked
@@ -172,7 +174,7 @@ class ImpactTracker:
 
         A board run only tests its method if the board foot met the board: a robot that drifts sideways can
         walk past it and report a walk that proves nothing (see `board_missed` and `app.reproduce`)."""
-        pads, boards = self._geoms.get(m)
+        pads, boards, _, _ = self._geoms.get(m)
         if not d.ncon or not len(boards):
             return
         g = d.contact.geom[: d.ncon]  # (ncon, 2) geom ids, one numpy view
@@ -186,11 +188,9 @@ class ImpactTracker:
     def _side_overhang(self, m, d) -> None:
         """One tick of `side_overhang_s`: the board foot, loaded, with a pad touching a board and a pad centre
         beyond that board's side edge (the board's frame: its width along y)."""
-        pads, boards = self._geoms.get(m)
+        _, boards, board_ids, mine = self._geoms.get(m)
         if not d.ncon or not len(boards):
             return
-        mine = [gid for gid, f in pads.items() if f == self.foot]
-        board_ids = set(boards.tolist())
         touching = {b for g1, g2 in d.contact.geom[: d.ncon].tolist() if g1 in mine or g2 in mine
                     for b in (g1, g2) if b in board_ids}
         if not touching:

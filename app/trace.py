@@ -503,7 +503,7 @@ class FallDiagnosis:
                 continue
             if ep is None:
                 ep = self._tip_open[f] = {"foot": "left" if f == 0 else "right", "t_start": t, "duration_s": 0.0,
-                                          "fz_min": fz, "fz_max": fz, "max_deg": 0.0,
+                                          "fz_min": fz, "fz_max": fz,
                                           "pitch_deg": 0.0, "t_pitch": t, "roll_deg": 0.0, "t_roll": t}
             ep["duration_s"] = t - ep["t_start"]
             ep["fz_min"], ep["fz_max"] = min(ep["fz_min"], fz), max(ep["fz_max"], fz)
@@ -511,7 +511,6 @@ class FallDiagnosis:
                 deg = math.degrees(a)
                 if abs(deg) > abs(ep[axis + "_deg"]):
                     ep[axis + "_deg"], ep["t_" + axis] = deg, t
-            ep["max_deg"] = max(abs(ep["pitch_deg"]), abs(ep["roll_deg"]))
 
     def all_tips(self) -> list[dict]:
         """The tip episodes so far, in start order, with the ones still open that already last TIP_MIN_S."""
@@ -705,8 +704,8 @@ class FallDiagnosis:
         """The lines that say why a run fell at a glance: its latest late contact, its latest foot modification at a
         kinematic limit and its longest foot-on-an-edge episode (`longest_tip`), each only if it falls within the
         last `cause_window_s` before `t_fall` [s] (two step times: a late contact seconds before the fall, walked
-        off since, is no cause). With neither in the window,
-        the last lift-off before the fall: the capture point and CoM speed against the plan's."""
+        off since, is no cause). With none of them in the window, the last lift-off before the fall: the capture
+        point and CoM speed against the plan's."""
         lo = t_fall - self.cause_window_s
         late = [c for c in self.late_contacts() if c["t_planned"] >= lo]
         lim = [e for e in self.limits if e["t_start"] + e["duration_s"] >= lo]
@@ -812,6 +811,7 @@ def main(cmd) -> int:
 
         print(json.dumps({"result": tr.result, "window_s": list(tr.window), "late_contacts": tr.late_contacts,
                           "early_contacts": tr.early_contacts, "saturation": tr.saturation,
-                          "liftoffs": tr.liftoffs, "limits": tr.limits, "false_closures": tr.false_closures, "tips": tr.tips,
+                          "liftoffs": tr.liftoffs, "limits": tr.limits, "false_closures": tr.false_closures,
+                          "tips": tr.tips,
                           "columns": [c.name for c in COLUMNS], "n_rows": len(tr.rows)}, default=float))
     return 0

@@ -11,9 +11,9 @@ Gait (paper "Validation setup"): T_step = 0.8 s, h_step = 0.07 m, d_step = 0.4 m
 foot travels"), v = d_step / T_step = 0.5 m/s. The first step is a half step, the last one closes the feet.
 Choices the paper leaves open: double support 20 % of T_step, the swing height profile (quintic rise, flat top,
 quintic descent of 35 % of single support each, which gives ~0.6 m/s foot speed 4 cm above ground, the impact
-speed of the paper's Fig. 6 experiment), a 1.0 s start and a 1.0 s stop. The single-support ZMP stays at the stance TCP by default; `pattern.zmp_shift`
-= a rolls it from a behind to a ahead of the TCP (heel to toe), which shortens the double support's ZMP transfer
-from d_step to d_step − 2a. Measured with `footlab reproduce --vary pattern.zmp_shift=0:0.05:6` (162 runs): the
+speed of the paper's Fig. 6 experiment), a 1.0 s start and a 1.0 s stop. The single-support ZMP stays at the
+stance TCP by default; `pattern.zmp_shift` = a rolls it from a behind to a ahead of the TCP (heel to toe), which
+shortens the double support's ZMP transfer from d_step to d_step − 2a. Measured with `footlab reproduce --vary pattern.zmp_shift=0:0.05:6` (162 runs): the
 same 3 of 15 claims pass at every a; the step_down and toe_only comparisons change sign from one a to the next,
 and at 0.05 new drifts 28 cm sideways on step_down (its right foot misses the board). So the default stays 0,
 and the option is there to test a claim's robustness to this choice.

@@ -522,7 +522,7 @@ def test_vary_tables_every_claim_at_every_value(tmp_path, monkeypatch, capsys):
     def fake_run_all(jobs, workers=2, show_progress=True):
         seen.append(jobs)
         runs = paper_like_runs()
-        if jobs[0].sets["pattern.zmp_shift"] == "0.02":
+        if jobs[0].sets.get("pattern.zmp_shift") == "0.02":
             runs["heel_only/new"]["result"].update(status="fell", fall_time_s=9.0)
         return runs
 
@@ -554,6 +554,9 @@ def test_vary_tables_every_claim_at_every_value(tmp_path, monkeypatch, capsys):
     assert main(["reproduce", "--vary", "balance.kp_x=1500,1600", "--set", "balance.kp_x=1600"]) == 2
     assert "vary it or hold it" in capsys.readouterr().err
     assert len(seen) == 2 and not (tmp_path / "never").exists()  # nothing ran for a refused --vary
+    # the default is marked however the value is written (4.1e7 is hybrid.c_z's, read back as 41000000)
+    assert main(["reproduce", "--vary", "hybrid.c_z=4.1e7,5e7", "--out", str(tmp_path / "cz")]) == 0
+    assert "hybrid.c_z=41000000 (default)" in (tmp_path / "cz" / "sensitivity.md").read_text()
     assert reproduce_vary.short("falls at t = 9.351 s") == "falls 9.35"
 
 

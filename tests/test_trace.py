@@ -115,14 +115,14 @@ def test_causes_name_only_what_happened_within_two_steps_of_the_fall():
     assert d.causes(4.5)[0] == "late contact: right foot, planned touchdown t=3.240 s, carried 100 N only 70 ms later"
     # a foot on an edge counts within the window too (here alone: the late contact at 3.24 s is outside it)
     d.tips = [{"foot": "right", "t_start": 5.6, "duration_s": 0.5, "fz_min": 120.0, "fz_max": 640.0,
-               "max_deg": 5.7, "pitch_deg": 4.3, "t_pitch": 5.9, "roll_deg": 5.7, "t_roll": 6.0}]
+               "pitch_deg": 4.3, "t_pitch": 5.9, "roll_deg": 5.7, "t_roll": 6.0}]
     assert d.causes(7.0) == ["right foot on an edge of its sole from t=5.600 s for 500 ms, carrying 120-640 N: "
                              "tilted 4.3 deg onto its toe (t=5.900 s) and 5.7 deg onto its outer edge (t=6.000 s) "
                              "against the ground"]
     assert not any("edge of its sole" in ln for ln in d.causes(9.5))  # ended 3.4 s before this one
     # of two in the window, the longest is named, not the latest (the foot rolling over as the robot goes down)
     d.tips.append({"foot": "left", "t_start": 6.8, "duration_s": 0.12, "fz_min": 105.0, "fz_max": 640.0,
-                   "max_deg": 10.2, "pitch_deg": 3.9, "t_pitch": 6.8, "roll_deg": -10.2, "t_roll": 6.9})
+                   "pitch_deg": 3.9, "t_pitch": 6.8, "roll_deg": -10.2, "t_roll": 6.9})
     assert d.causes(7.0)[0].startswith("right foot on an edge of its sole from t=5.600 s")
     d.tips[0]["duration_s"] = 0.1
     assert d.causes(7.0)[0].startswith("left foot on an edge of its sole from t=6.800 s for 120 ms")
