@@ -65,6 +65,11 @@ def run(cmd: cli.Run) -> int:
         session, source = recording.session_from_recording(cmd.from_recording, duration=cmd.duration, sets=sets)
     else:
         session = make_session(cmd.robot, cmd.scenario, cmd.variant, sets, seed=cmd.seed, duration=cmd.duration)
+    diag = None
+    if getattr(session, "robot", "") == "lola":  # the diagnosis, as events in the recording and as `why`
+        from app import diagnosis_events
+
+        diag = diagnosis_events.attach(session)
     rec = None
     if not cmd.no_record:
         rec = recording.Recorder(session, recording.recording_path(session), mcap=cmd.mcap)
@@ -86,6 +91,10 @@ def run(cmd: cli.Run) -> int:
         for s, h in old.items():
             signal.signal(s, h)
         res = session.result()
+        if diag is not None and res["status"] == "fell":
+            from app.reproduce import why_lines
+
+            res["why"] = why_lines(diag, res)
         if stop:
             res["interrupted"] = signal.Signals(stop[0]).name
         if cmd.from_recording:
@@ -102,6 +111,7 @@ def run(cmd: cli.Run) -> int:
             f"max incl sagittal {res['max_abs_sagittal_incl_deg']:.2f} deg / frontal "
             f"{res['max_abs_frontal_incl_deg']:.2f} deg, RTF {res['rtf']:.1f}, controller median "
             f"{res['controller_step_us']['median']:.0f} us p99 {res['controller_step_us']['p99']:.0f} us"
+            + "".join(f"\nwhy: {w}" for w in res.get("why", []))
             + (f"\nrecording: {res['recording']}" if "recording" in res else ""))
     cli.emit(res, cmd.json, text)
     return 128 + stop[0] if stop else 0

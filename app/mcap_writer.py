@@ -24,6 +24,8 @@ import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory, timestamp_pb2
 from mcap.writer import CompressionType, Writer
 
+from app.telemetry.writer import ERROR_KINDS, WARN_KINDS, event_text
+
 FDP = descriptor_pb2.FieldDescriptorProto
 
 
@@ -239,15 +241,16 @@ class McapWriter:
             self.w.add_message(self.ch_tf, log_time=ns, data=msg.SerializeToString(), publish_time=ns)
 
     def _write_events(self, p: dict) -> None:
-        items = [(t, kind, f"{kind}: {text}") for t, kind, text in p["events"] if kind != "param"]
+        items = [(t, kind, event_text(kind, text)) for t, kind, text in p["events"] if kind != "param"]
         items += [(t, "param", f"param {name}: {old:g} -> {new:g}") for t, name, old, new in p["params"]]
         for t, kind, text in items:
             self.log(t, kind, text)
 
     def log(self, t: float, kind: str, text: str) -> None:
-        """One `foxglove.Log` on /events at sim time `t` [s]; falls and divergences at level ERROR."""
+        """One `foxglove.Log` on /events at sim time `t` [s]; levels as the .rrd's (`ERROR_KINDS`, `WARN_KINDS`)."""
         ns = int(round(t * 1e9))
-        m = self.Log(level=4 if kind in ("fall", "sim_diverged") else 2, message=text, name=f"footlab.{kind}")
+        level = 4 if kind in ERROR_KINDS else 3 if kind in WARN_KINDS else 2
+        m = self.Log(level=level, message=text, name=f"footlab.{kind}")
         m.timestamp.FromNanoseconds(ns)
         self.w.add_message(self.ch_log, log_time=ns, data=m.SerializeToString(), publish_time=ns)
 

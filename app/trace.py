@@ -257,8 +257,8 @@ class TraceResult:
         head = (f"{r['scenario']} [{r['variant']}]: {r['status']}"
                 + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else "")
                 + (f" up to t={r['sim_time_s']:.3f} s (stopped at the window end)" if self.stopped_early else ""))
-        return [head, *_summary_lines(self.late_contacts, self.early_contacts, self.saturation),
-                *_limit_lines(self.limits), *_tip_lines(self.tips), *_estimator_lines(self.false_closures),
+        return [head, *summary_lines(self.late_contacts, self.early_contacts, self.saturation),
+                *limit_lines(self.limits), *tip_lines(self.tips), *_estimator_lines(self.false_closures),
                 *_liftoff_lines(self.liftoffs[-LIFTOFFS_SHOWN:])]
 
 
@@ -279,7 +279,7 @@ def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
             for c in liftoffs]
 
 
-def _limit_lines(episodes: list[dict]) -> list[str]:
+def limit_lines(episodes: list[dict]) -> list[str]:
     return [f"{e['foot']} foot {e['what']} modification at its limit ({e['param']} {e['limit']:g}) from "
             f"t={e['t_start']:.3f} s for {1000 * e['duration_s']:.0f} ms" for e in episodes]
 
@@ -291,7 +291,7 @@ def edge_names(foot: str, roll_deg: float, pitch_deg: float) -> tuple[str, str]:
             "outer edge" if (roll_deg > 0) == (foot == "right") else "inner edge")
 
 
-def _tip_lines(episodes: list[dict]) -> list[str]:
+def tip_lines(episodes: list[dict]) -> list[str]:
     lines = []
     for e in episodes:
         along, across = edge_names(e["foot"], e["roll_deg"], e["pitch_deg"])
@@ -355,7 +355,7 @@ def _gap_text(c: dict) -> str:
     return f" ({100 * gap:.1f} cm above the ground and {motion(vz)} then{com_text})"
 
 
-def _summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
+def summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
     lines = [f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s{_gap_text(c)}, carried "
              f"{LATE_CONTACT_FORCE_N:.0f} N only {1000 * c['delay_s']:.0f} ms later" if c.get("loaded", True) else
              f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s{_gap_text(c)}, had not "
@@ -587,6 +587,10 @@ class FallDiagnosis:
                     self._open[key] = ep
                     self.limits.append(ep)
 
+    def open_limits(self) -> list[dict]:
+        """The limit episodes still open (their foot modification is at its limit now), in `limits` too."""
+        return list(self._open.values())
+
     def _liftoff_figures(self, s, t: float, k: int, lam, incl_rate) -> None:
         """At each planned lift-off (k: the controller's plan sample): measured and planned CoM speed and capture
         point relative to the stance foot; then, over PUSH_OFF_WINDOW_S, the lifting foot's largest F_z."""
@@ -709,7 +713,7 @@ class FallDiagnosis:
         lo = t_fall - self.cause_window_s
         late = [c for c in self.late_contacts() if c["t_planned"] >= lo]
         lim = [e for e in self.limits if e["t_start"] + e["duration_s"] >= lo]
-        lines = _summary_lines(late[-1:], [], {}) + _limit_lines(lim[-1:]) + _tip_lines(self.longest_tip(lo, t_fall))
+        lines = summary_lines(late[-1:], [], {}) + limit_lines(lim[-1:]) + tip_lines(self.longest_tip(lo, t_fall))
         if lines:
             return lines
         lifts = [c for c in self.all_liftoffs() if c["t"] <= t_fall]
@@ -733,10 +737,10 @@ class FallDiagnosis:
         late, early = self.late_contacts(), self.early
         if last is not None:
             late, early = late[-last:], early[-1:]
-        lines = _summary_lines(late, early, self.saturation(t_end) if fell else {})
+        lines = summary_lines(late, early, self.saturation(t_end) if fell else {})
         if fell:  # the latest limit and tip episodes and false estimator closure; the last lift-off's capture point
-            lines += _limit_lines(self.limits[-1:])
-            lines += _tip_lines(self.longest_tip(t_end - self.cause_window_s, t_end))
+            lines += limit_lines(self.limits[-1:])
+            lines += tip_lines(self.longest_tip(t_end - self.cause_window_s, t_end))
             lines += _estimator_lines(self.false_closures[-1:])
             lines += _liftoff_lines(self.all_liftoffs()[-1:])
         self._summary = (key, lines)

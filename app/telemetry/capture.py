@@ -102,6 +102,7 @@ class Telemetry:
     def __init__(self, session, sink, table: tuple[Signal, ...] | None = None, flush_period_s: float = 0.1,
                  capacity: int = 256, every3d: int = 10):
         self.sink = sink
+        self._session = session
         self.table = table if table is not None else signal_table(session.robot)
         entities, self.shapes = expand(self.table)
         self.defaults = {s.key: s.default for s in self.table if s.default is not None}
@@ -238,6 +239,8 @@ class Telemetry:
             if self._closed:
                 return
             self._closed = True
+            if self._session is not None:  # events written after this observer's last tick (a fall's `why`)
+                self._capture_events(self._session, self._batch, self._tick)
             if not self._batch.empty:
                 self.sink.submit(self._batch, self)
 
@@ -247,4 +250,7 @@ class Telemetry:
         layout, sole = getattr(ctrl, "layout", None), getattr(ctrl, "sole_half", None)
         return {"table": self.table, "meshes": self.geometry.meshes, "body_paths": self.geometry.body_paths,
                 "pads": None if layout is None else (np.asarray(layout.centres), np.asarray(layout.half_sizes)),
-                "sole_half": None if sole is None else tuple(float(x) for x in sole)}
+                "sole_half": None if sole is None else tuple(float(x) for x in sole),
+                # event kinds the session writes itself (app.diagnosis_events): the writer then logs no rising-edge
+                # event of the same kind from the signals, which would say the same thing twice
+                "session_event_kinds": tuple(getattr(session, "event_kinds", ()))}

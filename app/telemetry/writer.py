@@ -15,6 +15,15 @@ from app.telemetry.geometry import box_mesh
 from app.telemetry.signals import FEET, SCALAR_KINDS, TIMELINE, Entity, expand
 
 
+ERROR_KINDS = ("fall", "sim_diverged", "why")  # event kinds logged at level ERROR (rerun) / 4 (foxglove.Log)
+WARN_KINDS = ("late_contact", "foot_on_edge", "at_limit")  # at WARN / 3; every other kind at INFO / 2
+
+
+def event_text(kind: str, text: str) -> str:
+    """'kind: text', unless the text already opens with the kind's words ('late contact: right foot, ...')."""
+    return text if text.startswith(kind.replace("_", " ")) else f"{kind}: {text}"
+
+
 def thin_flat_runs(data: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
     """Rows to keep of (n, k) `data`: all but the interior of runs of identical rows (NaN equals NaN).
 
@@ -56,7 +65,7 @@ class StreamWriter:
         self.out = ChunkSender(rec)
         self._named: dict[str, tuple] = {}
         self._last: dict[str, np.ndarray] = {}
-        self._session_events: dict[str, bool] = {}
+        self._session_events: dict[str, bool] = dict.fromkeys(static.get("session_event_kinds", ()), True)
         self._boards_logged: dict[str, dict] = {}
         self.log_static(static)
 
@@ -152,8 +161,8 @@ class StreamWriter:
                 continue  # logged from the parameter history, with the old value
             self._session_events[kind] = True
             rec.set_time(TIMELINE, duration=float(t))
-            level = "ERROR" if kind in ("fall", "sim_diverged") else "INFO"
-            rec.log(f"events/{kind}", rr.TextLog(f"{kind}: {text}", level=level))
+            level = "ERROR" if kind in ERROR_KINDS else "WARN" if kind in WARN_KINDS else "INFO"
+            rec.log(f"events/{kind}", rr.TextLog(event_text(kind, text), level=level))
         for t, name, old, new in p["params"]:
             rec.set_time(TIMELINE, duration=float(t))
             rec.log("events/param", rr.TextLog(f"{name}: {old:g} -> {new:g}", level="INFO"))

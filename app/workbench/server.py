@@ -257,10 +257,10 @@ class Workbench(SimLoop, TransportPanel, GainsPanel, BoardsPanel, OverlaysPanel,
 
 
 def _attach_fall_diagnosis(session: Any) -> None:
-    """LOLA sessions carry an `app.trace.FallDiagnosis`, read by the status line once the robot falls."""
+    """LOLA sessions carry an `app.trace.FallDiagnosis`, read by the status line once the robot falls, and its
+    findings as timed events (`app.diagnosis_events`), which the recording and the rerun viewer show."""
     if getattr(session, "robot", "") != "lola":
         return
-    from app.trace import FallDiagnosis
+    from app import diagnosis_events
 
-    session.diagnosis = FallDiagnosis(session)
-    session.observers.append(session.diagnosis)
+    diagnosis_events.attach(session)
