@@ -1,5 +1,5 @@
 """`footlab`: the command line, built with tyro. Subcommands: run, params, scenarios, bench, serve, reproduce,
-replay, trace, sweep. Bad input (unknown key, value out of range, corrupt file) exits non-zero with one line on stderr."""
+replay, trace, sweep, whatif. Bad input (unknown key, value out of range, corrupt file) exits non-zero with one line on stderr."""
 from __future__ import annotations
 
 import json
@@ -161,6 +161,26 @@ class Sweep:
 
 
 @dataclass
+class Whatif:
+    """Would the robot have walked on? Rerun a fall with one rotation (roll, pitch, yaw) taken away at an instant."""
+
+    robot: Robot = "lola"
+    scenario: str = "step_off"
+    variant: str | None = None
+    set: list[str] = field(default_factory=list)
+    """KEY=VALUE overrides of robot or scenario parameters (the baseline's and every probe's)."""
+    at: list[float] = field(default_factory=list)
+    """probe instants [s] (default: the planned lift-offs in the last two step times before the fall)."""
+    remove: list[str] = field(default_factory=lambda: ["roll", "pitch", "yaw", "rotation"])
+    """what to take away at each instant: roll, pitch, yaw (about the stance foot, heading frame) or rotation."""
+    duration: float | None = None
+    seed: int = 0
+    workers: int | None = None
+    """worker processes (default: one per core)."""
+    json: bool = False
+
+
+@dataclass
 class Replay:
     """Open a recording for scrubbing."""
 
@@ -179,13 +199,15 @@ Command = Union[
     Annotated[Replay, tyro.conf.subcommand("replay")],
     Annotated[Trace, tyro.conf.subcommand("trace")],
     Annotated[Sweep, tyro.conf.subcommand("sweep")],
+    Annotated[Whatif, tyro.conf.subcommand("whatif")],
 ]
 
 
 # List options that may also be given once per value, and the subcommands in which they are lists (None: every
 # subcommand that has the option). `--variant` is a list in `sweep` only; `run --variant` takes one value.
 REPEATABLE: dict[str, frozenset[str] | None] = {"--set": None, "--grid": None, "--variant": frozenset({"sweep"}),
-                                                 "--only": frozenset({"reproduce"})}
+                                                 "--only": frozenset({"reproduce"}), "--at": frozenset({"whatif"}),
+                                                 "--remove": frozenset({"whatif"})}
 
 
 def _merge_repeated_sets(argv: list[str]) -> list[str]:

@@ -40,6 +40,10 @@ def dispatch(cmd) -> int:
         from app import sweep
 
         return sweep.main(cmd)
+    if isinstance(cmd, cli.Whatif):
+        from app import whatif
+
+        return whatif.main(cmd)
     raise cli.CliError(f"unknown command {cmd!r}")
 
 

@@ -19,6 +19,9 @@ def make_samples(out: Path = SAMPLES_DIR) -> list[Path]:
     paths = []
     for scenario, (sets, duration) in SAMPLES.items():
         session = make_session("lola", scenario, None, dict(sets), duration=duration)
+        from app import diagnosis_events
+
+        diagnosis_events.attach(session)  # as `footlab run` records: the diagnosis on the time line
         path = out / f"{scenario}-{session.variant}.rrd"
         rec = Recorder(session, path)
         while session.tick():

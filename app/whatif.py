@@ -1,0 +1,202 @@
+"""`footlab whatif`: would the robot have walked on without this rotation? Counterfactual reruns of a LOLA run.
+
+`footlab trace` says what happened before a fall: a late contact, a foot on its edge, a capture point past the toe.
+Several of these come together in every fall here, and a correlation does not say which one is the cause. This
+command asks the simulator instead. It reruns the same run (same scenario, variant, `--set`, seed: the run is
+deterministic) and, at one instant, takes away one part of the robot's motion, then lets the controller go on:
+
+- `roll`, `pitch`, `yaw`: the whole robot's rotation about that axis of the heading frame (z up, x along the
+  torso's heading), about the stance foot;
+- `rotation`: all three at once.
+
+"About the stance foot" means a rigid rotation about the TCP of the foot that carries more load (FT sensor F_z):
+the floating base's angular velocity ω loses the chosen components Δω and its linear velocity loses
+Δω × (p_base − p_pivot). Joint velocities are relative, so every body loses exactly that rigid rotation, and the
+stance foot keeps its velocity (it does not slide: taking ω away alone would move the foot at |Δω| × 0.9 m).
+This is not something a controller could do; it is a probe. If taking the pitch rate away at a lift-off lets the
+robot walk on, the pitch angular momentum gathered before it is sufficient for the fall.
+
+By default the probe instants are the planned lift-offs in the last two step times before the baseline's fall
+(`FallDiagnosis.all_liftoffs`); `--at` gives others. Each (instant, component) is one run, on all cores.
+
+Example (step_off 1 cm, ref): taking the pitch rate (+14 deg/s) away at the 8.200 s lift-off after the late
+contact rescues the run; roll or yaw alone do not (see the README, "Known limit: late contacts").
+
+See also: `app.trace` (the diagnosis), `app.sweep` (the same pool of spawned workers).
+"""
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+COMPONENTS = {"roll": (0,), "pitch": (1,), "yaw": (2,), "rotation": (0, 1, 2)}
+
+
+class WhatifError(ValueError):
+    """A bad request (robot, component, instant): one line, nothing run."""
+
+
+@dataclass(frozen=True)
+class Probe:
+    """Take `component` away at sim time `t` [s] (None: the baseline, nothing taken away)."""
+
+    t: float | None
+    component: str | None
+
+
+def remove_rotation(model, data, axes: tuple[int, ...], pivot: np.ndarray) -> np.ndarray:
+    """Take the rigid rotation about `pivot` (3,) [m, world] out of the free-floating base's velocity, for the
+    heading-frame `axes` (0 roll, 1 pitch, 2 yaw). Returns the removed angular velocity Δω (3,) [rad/s] in the
+    heading frame. Modifies data.qvel in place (the free joint's first six entries: linear velocity of the base
+    origin in the world frame, angular velocity in the base frame, MuJoCo's convention)."""
+    import mujoco
+
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, data.qpos[3:7])
+    R = R.reshape(3, 3)  # base -> world
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    H = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # heading -> world
+    w_world = R @ data.qvel[3:6]
+    w_head = H.T @ w_world
+    dw_head = np.zeros(3)
+    dw_head[list(axes)] = w_head[list(axes)]
+    dw_world = H @ dw_head
+    data.qvel[3:6] = R.T @ (w_world - dw_world)
+    data.qvel[0:3] -= np.cross(dw_world, data.qpos[0:3] - pivot)
+    return dw_head
+
+
+class Intervene:
+    """Session observer: at the first tick at or after `t`, `remove_rotation` about the more loaded foot's TCP."""
+
+    def __init__(self, session, t: float, component: str):
+        self.t, self.axes, self.component = t, COMPONENTS[component], component
+        m = session.sim.model
+        self.tcp = [m.site("l_tcp").id, m.site("r_tcp").id]
+        self.done: dict | None = None
+
+    def __call__(self, s) -> None:
+        if self.done is not None or s.t < self.t - 1e-9:
+            return
+        lam = s.controller.signals.get("lambda")
+        f = 0 if lam is None or float(lam[0][2]) >= float(lam[1][2]) else 1
+        d = s.sim.data
+        dw = remove_rotation(s.sim.model, d, self.axes, d.site_xpos[self.tcp[f]].copy())
+        self.done = {"t": float(s.t), "pivot": "left" if f == 0 else "right",
+                     "removed_dps": [math.degrees(float(x)) for x in dw]}
+
+
+def run_probe(args: tuple) -> dict:
+    """Worker: one run with one probe (or none); never raises. Returns status, fall time, steps and what was
+    removed, in [deg/s] about (roll, pitch, yaw) of the heading frame."""
+    scenario, variant, sets, seed, duration, probe = args
+    out = {"t": probe.t, "component": probe.component, "status": "error", "fall_time_s": None, "steps": None,
+           "removed_dps": None, "pivot": None, "error": None}
+    try:
+        from app.runner import LolaSession
+
+        s = LolaSession(scenario, variant, dict(sets), seed=seed, duration=duration)
+        obs = None
+        if probe.t is not None:
+            obs = Intervene(s, probe.t, probe.component)
+            s.observers.append(obs)
+        res = s.run()
+        out.update(status=res["status"], fall_time_s=res["fall_time_s"], steps=res["steps"],
+                   max_abs_sagittal_incl_deg=res["max_abs_sagittal_incl_deg"],
+                   max_abs_frontal_incl_deg=res["max_abs_frontal_incl_deg"])
+        if obs is not None and obs.done is not None:
+            out.update(removed_dps=obs.done["removed_dps"], pivot=obs.done["pivot"], t=obs.done["t"])
+    except Exception as e:  # a probe that breaks is reported, the others go on
+        out["error"] = f"{type(e).__name__}: {e}"
+    return out
+
+
+def default_instants(scenario: str, variant: str, sets: dict, seed: int, duration: float | None) -> tuple[dict, list]:
+    """The baseline run with its FallDiagnosis: (result, the planned lift-offs in the last two step times before
+    its fall). No instants if it did not fall."""
+    from app.runner import LolaSession
+    from app.trace import FallDiagnosis
+
+    s = LolaSession(scenario, variant, dict(sets), seed=seed, duration=duration)
+    diag = FallDiagnosis(s)
+    s.observers.append(diag)
+    res = s.run()
+    if res["status"] != "fell" or res["fall_time_s"] is None:
+        return res, []
+    t_fall, window = float(res["fall_time_s"]), diag.cause_window_s
+    return res, [round(c["t"], 6) for c in diag.all_liftoffs() if t_fall - window <= c["t"] < t_fall]
+
+
+def run_probes(scenario: str, variant: str, sets: dict, probes: list[Probe], seed: int = 0,
+               duration: float | None = None, workers: int | None = None) -> list[dict]:
+    """Every probe, in order, on `workers` spawned processes (default: one per core)."""
+    jobs = [(scenario, variant, tuple(sorted(sets.items())), seed, duration, p) for p in probes]
+    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
+    if workers == 1:
+        return [run_probe(j) for j in jobs]
+    with mp.get_context("spawn").Pool(workers) as pool:
+        return pool.map(run_probe, jobs)
+
+
+def validate(robot: str, components: list[str], at: list[float]) -> None:
+    if robot != "lola":
+        raise WhatifError(f"whatif probes LOLA runs only, got --robot {robot}")
+    bad = [c for c in components if c not in COMPONENTS]
+    if bad or not components:
+        raise WhatifError(f"--remove takes {', '.join(COMPONENTS)}; got {', '.join(bad) or 'none'}")
+    neg = [t for t in at if not (math.isfinite(t) and t > 0.0)]
+    if neg:
+        raise WhatifError(f"--at takes sim times > 0 [s], got {neg}")
+
+
+def table(baseline: dict, rows: list[dict]) -> str:
+    """Markdown: one row per probe, the baseline first."""
+    def cell(r: dict) -> str:
+        if r.get("error"):
+            return f"error: {r['error']}"
+        return "walks on" if r["status"] == "ok" else f"falls at t = {r['fall_time_s']:.3f} s"
+
+    lines = ["| at [s] | taken away | about | removed (roll, pitch, yaw) [deg/s] | outcome | steps |",
+             "|---|---|---|---|---|---|",
+             f"| — | nothing (baseline) | — | — | {cell(baseline)} | {baseline.get('steps')} |"]
+    for r in rows:
+        rem = "—" if r["removed_dps"] is None else ", ".join(f"{x:+.1f}" for x in r["removed_dps"])
+        lines.append(f"| {r['t']:.3f} | {r['component']} | {r['pivot'] or '—'} foot | {rem} | {cell(r)} | "
+                     f"{r['steps']} |")
+    return "\n".join(lines)
+
+
+def verdict(baseline: dict, rows: list[dict]) -> str:
+    if baseline.get("status") != "fell":
+        return "the baseline did not fall: nothing to rescue (the probes show what each rotation costs)"
+    saved = [r for r in rows if r["status"] == "ok"]
+    if not saved:
+        return "no probe rescued the run: none of these rotations alone is sufficient for the fall"
+    return "rescued by: " + "; ".join(f"{r['component']} at {r['t']:.3f} s" for r in saved)
+
+
+def main(cmd) -> int:
+    from app import cli, scenarios
+
+    sets = cli.parse_sets(cmd.set)
+    validate(cmd.robot, cmd.remove, cmd.at)
+    sc = scenarios.get(cmd.scenario)
+    if sc.robot != "lola" or sc.custom_run is not None:
+        raise WhatifError(f"whatif needs a single-run LOLA scenario, got {cmd.scenario!r}")
+    variant = cmd.variant or sc.default_variant
+    baseline, instants = default_instants(cmd.scenario, variant, sets, cmd.seed, cmd.duration)
+    at = list(cmd.at) or instants
+    probes = [Probe(t, c) for t in at for c in cmd.remove]
+    rows = run_probes(cmd.scenario, variant, sets, probes, cmd.seed, cmd.duration, cmd.workers) if probes else []
+    head = (f"lola {cmd.scenario} [{variant}]: baseline "
+            + ("walks on" if baseline["status"] == "ok" else f"falls at t = {baseline['fall_time_s']:.3f} s")
+            + ("" if at else "; no instant to probe (give --at)"))
+    text = "\n".join([head, "", table(baseline, rows), "", verdict(baseline, rows)])
+    cli.emit({"scenario": cmd.scenario, "variant": variant, "sets": sets, "baseline": baseline, "probes": rows,
+              "verdict": verdict(baseline, rows)}, cmd.json, text)
+    return 0
