@@ -5,13 +5,14 @@ Several of these come together in every fall here, and a correlation does not sa
 command asks the simulator instead. It reruns the same run (same scenario, variant, `--set`, seed: the run is
 deterministic) and, at one instant, takes away one part of the robot's motion, then lets the controller go on:
 
-- `roll`, `pitch`, `yaw`: the whole robot's rotation about that axis of the heading frame (z up, x along the
-  torso's heading), about the stance foot;
+- `roll`, `pitch`, `yaw`: the robot's rotation about that axis of the heading frame (z up, x along the torso's
+  heading), taken away about the stance foot;
 - `rotation`: all three at once.
 
-"About the stance foot" means a rigid rotation about the TCP of the foot that carries more load (FT sensor F_z):
-the floating base's angular velocity ω loses the chosen components Δω and its linear velocity loses
-Δω × (p_base − p_pivot). Joint velocities are relative, so every body loses exactly that rigid rotation, and the
+The rate is the torso's mean angular velocity over the last 20 ms (the torso rings after each touchdown, and the
+probe is about the robot's lean, not that vibration). It is taken away as a rigid rotation about the TCP of the
+foot that carries more load (FT sensor F_z): the floating base's angular velocity loses Δω and its linear velocity
+Δω × (p_base − p_pivot). Joint velocities are relative, so every body loses exactly that rigid rotation and the
 stance foot keeps its velocity (it does not slide: taking ω away alone would move the foot at |Δω| × 0.9 m).
 This is not something a controller could do; it is a probe. If taking the pitch rate away at a lift-off lets the
 robot walk on, the pitch angular momentum gathered before it is sufficient for the fall.
@@ -19,7 +20,7 @@ robot walk on, the pitch angular momentum gathered before it is sufficient for t
 By default the probe instants are the planned lift-offs in the last two step times before the baseline's fall
 (`FallDiagnosis.all_liftoffs`); `--at` gives others. Each (instant, component) is one run, on all cores.
 
-Example (step_off 1 cm, ref): taking the pitch rate (+14 deg/s) away at the 8.200 s lift-off after the late
+Example (step_off 1 cm, ref): taking the pitch rate (+11 deg/s) away at the 8.200 s lift-off after the late
 contact rescues the run; roll or yaw alone do not (see the README, "Known limit: late contacts").
 
 See also: `app.trace` (the diagnosis), `app.sweep` (the same pool of spawned workers).
@@ -48,45 +49,85 @@ class Probe:
     component: str | None
 
 
-def remove_rotation(model, data, axes: tuple[int, ...], pivot: np.ndarray) -> np.ndarray:
-    """Take the rigid rotation about `pivot` (3,) [m, world] out of the free-floating base's velocity, for the
-    heading-frame `axes` (0 roll, 1 pitch, 2 yaw). Returns the removed angular velocity Δω (3,) [rad/s] in the
-    heading frame. Modifies data.qvel in place (the free joint's first six entries: linear velocity of the base
-    origin in the world frame, angular velocity in the base frame, MuJoCo's convention)."""
+def heading(quat_wxyz: np.ndarray) -> np.ndarray:
+    """(3, 3) heading frame -> world: the rotation about z by the base's yaw."""
+    import mujoco
+
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, quat_wxyz)
+    yaw = math.atan2(R[3], R[0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def mean_rate(q_then: np.ndarray, q_now: np.ndarray, dt: float) -> np.ndarray:
+    """The base's mean angular velocity [rad/s], world axes, over `dt` [s] between two orientations (wxyz)."""
+    import mujoco
+
+    dq, conj = np.zeros(4), np.zeros(4)
+    mujoco.mju_negQuat(conj, q_then)
+    mujoco.mju_mulQuat(dq, q_now, conj)  # world-frame rotation from then to now
+    w = np.zeros(3)
+    mujoco.mju_quat2Vel(w, dq, dt)
+    return w
+
+
+def remove_rotation(model, data, axes: tuple[int, ...], pivot: np.ndarray, w_world: np.ndarray) -> np.ndarray:
+    """Take the heading-frame `axes` (0 roll, 1 pitch, 2 yaw) of the rotation rate `w_world` (3,) [rad/s, world]
+    out of the robot's motion, as a rigid rotation about `pivot` (3,) [m, world]. Returns the removed Δω (3,)
+    [rad/s] in the heading frame.
+
+    The free base's angular velocity loses Δω and its linear velocity Δω × (p_base − p_pivot) (qvel[0:6]: linear
+    velocity of the base origin in the world frame, angular velocity in the base frame, MuJoCo's convention).
+    Joint velocities are relative and stay, so every body loses exactly that rigid rotation and the pivot keeps
+    its velocity. Modifies data.qvel in place."""
     import mujoco
 
     R = np.zeros(9)
     mujoco.mju_quat2Mat(R, data.qpos[3:7])
     R = R.reshape(3, 3)  # base -> world
-    yaw = math.atan2(R[1, 0], R[0, 0])
-    c, s = math.cos(yaw), math.sin(yaw)
-    H = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # heading -> world
-    w_world = R @ data.qvel[3:6]
-    w_head = H.T @ w_world
-    dw_head = np.zeros(3)
-    dw_head[list(axes)] = w_head[list(axes)]
-    dw_world = H @ dw_head
-    data.qvel[3:6] = R.T @ (w_world - dw_world)
-    data.qvel[0:3] -= np.cross(dw_world, data.qpos[0:3] - pivot)
-    return dw_head
+    H = heading(data.qpos[3:7])
+    dw_h = np.zeros(3)
+    a = list(axes)
+    dw_h[a] = (H.T @ w_world)[a]
+    dw = H @ dw_h
+    data.qvel[3:6] -= R.T @ dw
+    data.qvel[0:3] -= np.cross(dw, data.qpos[0:3] - pivot)
+    return dw_h
 
 
 class Intervene:
-    """Session observer: at the first tick at or after `t`, `remove_rotation` about the more loaded foot's TCP."""
+    """Session observer: at the first tick at or after `t`, `remove_rotation` of the base's mean rate over the last
+    `window_s` [s] about the TCP of the more loaded foot.
 
-    def __init__(self, session, t: float, component: str):
+    The mean rate, not the rate of that tick: the torso rings after each touchdown (on step_off 1 cm its pitch rate
+    reads +15 deg/s at 8.200 s and +2 at 8.250 s), and a probe is about the robot's lean, not that vibration."""
+
+    def __init__(self, session, t: float, component: str, window_s: float = 0.02):
         self.t, self.axes, self.component = t, COMPONENTS[component], component
         m = session.sim.model
         self.tcp = [m.site("l_tcp").id, m.site("r_tcp").id]
+        self.n = max(1, int(round(window_s / m.opt.timestep)))
+        self._q: list[tuple[float, np.ndarray]] = []
         self.done: dict | None = None
 
     def __call__(self, s) -> None:
-        if self.done is not None or s.t < self.t - 1e-9:
+        if self.done is not None:
             return
+        d = s.sim.data
+        self._q.append((float(d.time), d.qpos[3:7].copy()))
+        if len(self._q) > self.n + 1:
+            self._q.pop(0)
+        if s.t < self.t - 1e-9 or len(self._q) < 2:
+            return
+        import mujoco
+
+        (t0, q0), (t1, q1) = self._q[0], self._q[-1]
+        w = mean_rate(q0, q1, t1 - t0)
         lam = s.controller.signals.get("lambda")
         f = 0 if lam is None or float(lam[0][2]) >= float(lam[1][2]) else 1
-        d = s.sim.data
-        dw = remove_rotation(s.sim.model, d, self.axes, d.site_xpos[self.tcp[f]].copy())
+        mujoco.mj_kinematics(s.sim.model, d)  # the sites where this state puts them (data holds the last step's)
+        dw = remove_rotation(s.sim.model, d, self.axes, d.site_xpos[self.tcp[f]].copy(), w)
         self.done = {"t": float(s.t), "pivot": "left" if f == 0 else "right",
                      "removed_dps": [math.degrees(float(x)) for x in dw]}
 

@@ -2,7 +2,8 @@
 
 `remove_rotation` against MuJoCo's own body velocities: the pivot keeps its velocity, the chosen heading-frame
 components of the angular velocity are gone and the others kept, joint velocities are untouched, and every body
-loses exactly the rigid rotation Δω × (p − pivot). The observer fires once, at its instant. Through the CLI, the
+loses exactly the rigid rotation Δω × (p − pivot). `mean_rate` against a known rotation. The observer fires once,
+at its instant. Through the CLI, the
 module docstring's example: on step_off 1 cm (ref) taking the pitch rate away at the 8.200 s lift-off rescues the
 run and taking the yaw rate away does not; bad requests are refused in one line.
 
@@ -21,7 +22,7 @@ import numpy as np
 import pytest
 
 from app.runner import LolaSession
-from app.whatif import COMPONENTS, Intervene, remove_rotation
+from app.whatif import COMPONENTS, Intervene, mean_rate, remove_rotation
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -66,7 +67,7 @@ def test_remove_rotation_is_a_rigid_rotation_about_the_pivot(moving, component):
     H = _heading(d)
     w_head_before = H.T @ before[imu][:3]
     joints_before = d.qvel[6:].copy()
-    dw_head = remove_rotation(m, d, COMPONENTS[component], pivot)
+    dw_head = remove_rotation(m, d, COMPONENTS[component], pivot, before[imu][:3])  # the base's own rate
     mujoco.mj_forward(m, d)
     after = {i: _velocity(m, d, i) for i in (tcp, imu, l_foot)}
     axes = list(COMPONENTS[component])
@@ -81,6 +82,14 @@ def test_remove_rotation_is_a_rigid_rotation_about_the_pivot(moving, component):
         expect = before[i][3:] - np.cross(dw_world, d.site_xpos[i] - pivot)
         assert np.allclose(after[i][3:], expect, atol=1e-9)
     assert np.array_equal(d.qvel[6:], joints_before)
+
+
+def test_mean_rate_of_a_known_rotation():
+    axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    q0 = np.array([np.cos(0.2), *(np.sin(0.2) * np.array([1.0, 0.0, 0.0]))])  # any start orientation
+    dq, q1 = np.array([np.cos(0.01), *(np.sin(0.01) * axis)]), np.zeros(4)  # 0.02 rad about `axis`, world frame
+    mujoco.mju_mulQuat(q1, dq, q0)
+    assert np.allclose(mean_rate(q0, q1, 0.02), axis * 1.0, atol=1e-9)  # 0.02 rad in 0.02 s
 
 
 def test_the_probe_fires_once_at_its_instant():
