@@ -177,6 +177,9 @@ class Whatif:
     seed: int = 0
     workers: int | None = None
     """worker processes (default: one per core)."""
+    from_recording: str | None = None
+    """probe the run of this recording (its scenario, variant, seed, parameters, and the live edits and added
+    boards replayed at their times) instead of --scenario/--variant."""
     json: bool = False
 
 

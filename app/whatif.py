@@ -132,16 +132,32 @@ class Intervene:
                      "removed_dps": [math.degrees(float(x)) for x in dw]}
 
 
+def make_session(source: tuple):
+    """A fresh session of `source`: ("scenario", scenario, variant, sets items, seed, duration) or ("recording",
+    path, duration, sets items), the latter with the recording's parameter changes and added boards replayed at
+    their times (`app.recording.session_from_recording`; pushes from the workbench are not replayed)."""
+    if source[0] == "recording":
+        from app.recording import session_from_recording
+
+        _, path, duration, sets = source
+        session, _ = session_from_recording(path, duration=duration, sets=dict(sets))
+        if session.robot != "lola":
+            raise WhatifError(f"whatif probes LOLA runs only; {path} is a {session.robot} recording")
+        return session
+    from app.runner import LolaSession
+
+    _, scenario, variant, sets, seed, duration = source
+    return LolaSession(scenario, variant, dict(sets), seed=seed, duration=duration)
+
+
 def run_probe(args: tuple) -> dict:
-    """Worker: one run with one probe (or none); never raises. Returns status, fall time, steps and what was
-    removed, in [deg/s] about (roll, pitch, yaw) of the heading frame."""
-    scenario, variant, sets, seed, duration, probe = args
+    """Worker: one run of `source` with one probe (or none); never raises. Returns status, fall time, steps and
+    what was removed, in [deg/s] about (roll, pitch, yaw) of the heading frame."""
+    source, probe = args
     out = {"t": probe.t, "component": probe.component, "status": "error", "fall_time_s": None, "steps": None,
            "removed_dps": None, "pivot": None, "error": None}
     try:
-        from app.runner import LolaSession
-
-        s = LolaSession(scenario, variant, dict(sets), seed=seed, duration=duration)
+        s = make_session(source)
         obs = None
         if probe.t is not None:
             obs = Intervene(s, probe.t, probe.component)
@@ -157,31 +173,42 @@ def run_probe(args: tuple) -> dict:
     return out
 
 
-def default_instants(scenario: str, variant: str, sets: dict, seed: int, duration: float | None) -> tuple[dict, list]:
-    """The baseline run with its FallDiagnosis: (result, the planned lift-offs in the last two step times before
-    its fall). No instants if it did not fall."""
-    from app.runner import LolaSession
+def default_instants(source: tuple) -> tuple[dict, list, object]:
+    """The baseline run of `source` with its FallDiagnosis: (result, the planned lift-offs in the last two step
+    times before its fall, the session). No instants if it did not fall."""
     from app.trace import FallDiagnosis
 
-    s = LolaSession(scenario, variant, dict(sets), seed=seed, duration=duration)
+    s = make_session(source)
     diag = FallDiagnosis(s)
     s.observers.append(diag)
     res = s.run()
     if res["status"] != "fell" or res["fall_time_s"] is None:
-        return res, []
+        return res, [], s
     t_fall, window = float(res["fall_time_s"]), diag.cause_window_s
-    return res, [round(c["t"], 6) for c in diag.all_liftoffs() if t_fall - window <= c["t"] < t_fall]
+    return res, [round(c["t"], 6) for c in diag.all_liftoffs() if t_fall - window <= c["t"] < t_fall], s
 
 
-def run_probes(scenario: str, variant: str, sets: dict, probes: list[Probe], seed: int = 0,
-               duration: float | None = None, workers: int | None = None) -> list[dict]:
-    """Every probe, in order, on `workers` spawned processes (default: one per core)."""
-    jobs = [(scenario, variant, tuple(sorted(sets.items())), seed, duration, p) for p in probes]
+def run_probes(source: tuple, probes: list[Probe], workers: int | None = None) -> list[dict]:
+    """Every probe of `source`, in order, on `workers` spawned processes (default: one per core)."""
+    jobs = [(source, p) for p in probes]
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
     if workers == 1:
         return [run_probe(j) for j in jobs]
     with mp.get_context("spawn").Pool(workers) as pool:
         return pool.map(run_probe, jobs)
+
+
+def command_for(session, recording: str | None = None) -> str:
+    """The `footlab whatif` command that probes `session`'s run: by its recording if it has one (live edits and
+    added boards replayed), else by scenario, variant and the parameters that differ from that scenario's."""
+    if recording:
+        return f"footlab whatif --from-recording {recording}"
+    from app.runner import build_params
+
+    base = build_params(session.scenario, session.variant, {}).values
+    sets = [f"{k}={v:g}" for k, v in session.params.values.items() if k in base and base[k] != v]
+    return (f"footlab whatif --scenario {session.scenario.name} --variant {session.variant}"
+            + (" --set " + " ".join(sets) if sets else ""))
 
 
 def validate(robot: str, components: list[str], at: list[float]) -> None:
@@ -226,18 +253,23 @@ def main(cmd) -> int:
 
     sets = cli.parse_sets(cmd.set)
     validate(cmd.robot, cmd.remove, cmd.at)
-    sc = scenarios.get(cmd.scenario)
-    if sc.robot != "lola" or sc.custom_run is not None:
-        raise WhatifError(f"whatif needs a single-run LOLA scenario, got {cmd.scenario!r}")
-    variant = cmd.variant or sc.default_variant
-    baseline, instants = default_instants(cmd.scenario, variant, sets, cmd.seed, cmd.duration)
+    if cmd.from_recording:
+        source: tuple = ("recording", str(cmd.from_recording), cmd.duration, tuple(sorted(sets.items())))
+    else:
+        sc = scenarios.get(cmd.scenario)
+        if sc.robot != "lola" or sc.custom_run is not None:
+            raise WhatifError(f"whatif needs a single-run LOLA scenario, got {cmd.scenario!r}")
+        source = ("scenario", cmd.scenario, cmd.variant or sc.default_variant, tuple(sorted(sets.items())),
+                  cmd.seed, cmd.duration)
+    baseline, instants, session = default_instants(source)
+    name, variant = session.scenario.name, session.variant
     at = list(cmd.at) or instants
     probes = [Probe(t, c) for t in at for c in cmd.remove]
-    rows = run_probes(cmd.scenario, variant, sets, probes, cmd.seed, cmd.duration, cmd.workers) if probes else []
-    head = (f"lola {cmd.scenario} [{variant}]: baseline "
-            + ("walks on" if baseline["status"] == "ok" else f"falls at t = {baseline['fall_time_s']:.3f} s")
+    rows = run_probes(source, probes, cmd.workers) if probes else []
+    head = (f"lola {name} [{variant}]" + (f" from {cmd.from_recording}" if cmd.from_recording else "")
+            + ": baseline " + ("walks on" if baseline["status"] == "ok" else f"falls at t = {baseline['fall_time_s']:.3f} s")
             + ("" if at else "; no instant to probe (give --at)"))
     text = "\n".join([head, "", table(baseline, rows), "", verdict(baseline, rows)])
-    cli.emit({"scenario": cmd.scenario, "variant": variant, "sets": sets, "baseline": baseline, "probes": rows,
-              "verdict": verdict(baseline, rows)}, cmd.json, text)
+    cli.emit({"scenario": name, "variant": variant, "sets": sets, "from_recording": cmd.from_recording,
+              "baseline": baseline, "probes": rows, "verdict": verdict(baseline, rows)}, cmd.json, text)
     return 0

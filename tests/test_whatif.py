@@ -130,3 +130,40 @@ def test_taking_the_pitch_rate_away_after_the_late_contact_rescues_step_off():
 def test_bad_requests_are_refused_in_one_line(args, msg):
     cp = _footlab("whatif", *args)
     assert cp.returncode == 2 and msg in cp.stderr and len(cp.stderr.strip().splitlines()) == 1, cp.stderr
+
+
+def test_a_recording_is_probed_with_its_own_run():
+    sample = ROOT / "recordings" / "samples" / "early_contact-new.rrd"
+    cp = _footlab("whatif", "--from-recording", str(sample), "--at", "3.5", "--remove", "yaw", "--json")
+    assert cp.returncode == 0, cp.stderr
+    out = json.loads(cp.stdout.strip().splitlines()[-1])
+    from app import recording
+
+    meta = recording.read_recording(sample).result
+    assert out["scenario"] == "early_contact" and out["variant"] == "new"
+    assert out["baseline"]["status"] == meta["status"] == "ok" and out["baseline"]["steps"] == meta["steps"]
+    (row,) = out["probes"]
+    assert row["component"] == "yaw" and row["removed_dps"][:2] == [0.0, 0.0] and row["removed_dps"][2] != 0.0
+    assert out["verdict"].startswith("the baseline did not fall")
+
+
+def test_the_command_names_the_changed_parameters_or_the_recording():
+    from types import SimpleNamespace
+
+    from app.whatif import command_for
+    from app.workbench.status import StatusLine
+
+    s = LolaSession("step_off", "ref", {"platform.height": "0.01", "balance.kp_x": "1200"}, seed=0)
+    assert command_for(s) == ("footlab whatif --scenario step_off --variant ref --set balance.kp_x=1200 "
+                              "platform.height=0.01")
+    plain = LolaSession("flat", "new", {}, seed=0)
+    assert command_for(plain) == "footlab whatif --scenario flat --variant new"
+    wb = SimpleNamespace(_user_boards=[])
+    assert StatusLine._probe_hint(wb, s) == command_for(s)
+    wb = SimpleNamespace(_user_boards=["a board"])
+    assert StatusLine._probe_hint(wb, plain).endswith("(without the dropped boards and pushes: record the run to "
+                                                      "probe them)")
+    plain.recording_path = Path("recordings/x.rrd")
+    wb = SimpleNamespace(_user_boards=["a board"])
+    assert StatusLine._probe_hint(wb, plain) == ("footlab whatif --from-recording recordings/x.rrd (after Reset, "
+                                                 "which closes the recording)")

@@ -344,6 +344,7 @@ def test_fall_is_shown_and_reset_restarts(wb, page) -> None:
         page.get_by_text("fell").first.wait_for()
         if wb.session.diagnosis.summary(wb.session.t, True, last=1):
             page.get_by_text("why:").first.wait_for()
+            page.get_by_text("probe it:").first.wait_for()  # the `footlab whatif` command for this fall
     old, boards = wb.session, [b.name for b in wb._user_boards]
     kp_x = old.params["balance.kp_x"]
     button(page, "Reset")

@@ -46,6 +46,8 @@ class Recorder:
         import threading
 
         self.session, self.path = session, Path(path) if path is not None else None
+        if self.path is not None:
+            session.recording_path = self.path  # where this run is recorded (the workbench's `whatif` hint)
         self.mcap_path = self.path.with_suffix(".mcap") if mcap and self.path is not None else None
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)

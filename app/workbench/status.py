@@ -29,6 +29,7 @@ class StatusLine:
             st = self.stats
             diag = getattr(s, "diagnosis", None)
             why = diag.summary(t, True, last=2) if status == "fell" and diag is not None else []
+            probe = self._probe_hint(s) if why else ""
         w0, t0 = self._rtf_window[0]
         rtf = (t - t0) / (now - w0) if now - w0 > 0.2 else float("nan")
         step, swing, ds = sig.get("step"), sig.get("swing"), sig.get("ds")
@@ -52,9 +53,31 @@ class StatusLine:
             state,
             f"t = {t:.3f} s · RTF {_fmt(rtf, '.2f')} · controller {_fmt(med, '.0f')} µs{slip}",
             f"{phase} · {self.robot} · {self.scenario} [{s.variant}]")) + "".join(
-            wrap.format(html.escape(w)) for w in why)
+            wrap.format(html.escape(w)) for w in why) + (
+            "<div style='padding:0.1em 0.6em;font-size:0.9em'>probe it: <code>{}</code></div>".format(
+                html.escape(probe)) if probe else "")
         self._sync_param_controls()
         self._update_history()
+
+
+    def _probe_hint(self, s: Any) -> str:
+        """The `footlab whatif` command that probes this fallen run (`app.whatif.command_for`), once per session:
+        by its recording when it is recorded (the live edits and boards replayed; pushes are not), else by scenario
+        and the changed parameters, with a caveat when boards were dropped or the robot pushed."""
+        cached = getattr(self, "_probe_cache", None)
+        if cached is not None and cached[0] is s:
+            return cached[1]
+        from app.whatif import command_for
+
+        rec = getattr(s, "recording_path", None)
+        text = command_for(s, str(rec) if rec else None)
+        pushed = any(k == "push" for _, k, _ in s.events)
+        if rec:
+            text += " (after Reset, which closes the recording" + ("; pushes are not replayed)" if pushed else ")")
+        elif self._user_boards or pushed:
+            text += " (without the dropped boards and pushes: record the run to probe them)"
+        self._probe_cache = (s, text)
+        return text
 
 
 def _fmt(x: float, spec: str) -> str:
