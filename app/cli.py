@@ -169,14 +169,17 @@ class Whatif:
     variant: str | None = None
     set: list[str] = field(default_factory=list)
     """KEY=VALUE overrides of robot or scenario parameters (the baseline's and every probe's)."""
-    at: list[float] = field(default_factory=list)
-    """probe instants [s] (default: the planned lift-offs in the last two step times before the fall)."""
+    at: list[str] = field(default_factory=list)
+    """probe instants [s], each a time, a,b,c or start:stop:n (default: the planned lift-offs in the last two
+    step times before the fall)."""
     remove: list[str] = field(default_factory=lambda: ["roll", "pitch", "yaw", "rotation"])
     """what to take away at each instant: roll, pitch, yaw (about the stance foot, heading frame) or rotation."""
     duration: float | None = None
     seed: int = 0
     workers: int | None = None
     """worker processes (default: one per core)."""
+    plot: str | None = None
+    """also write the rescue map (instants x components, green: walks on) to this PNG."""
     from_recording: str | None = None
     """probe the run of this recording (its scenario, variant, seed, parameters, and the live edits and added
     boards replayed at their times) instead of --scenario/--variant."""

@@ -211,6 +211,19 @@ def command_for(session, recording: str | None = None) -> str:
             + (" --set " + " ".join(sets) if sets else ""))
 
 
+def parse_instants(items: list[str]) -> list[float]:
+    """`--at` values: each a time [s], a list a,b,c or a range start:stop:n (both ends included), as `--grid`."""
+    from app.sweep import SweepError, parse_axis
+
+    out: list[float] = []
+    for it in items:
+        try:
+            out += parse_axis(f"at={it}")[1]
+        except SweepError:
+            raise WhatifError(f"--at takes times [s], a,b,c or start:stop:n (n >= 2), got {it!r}") from None
+    return out
+
+
 def validate(robot: str, components: list[str], at: list[float]) -> None:
     if robot != "lola":
         raise WhatifError(f"whatif probes LOLA runs only, got --robot {robot}")
@@ -220,6 +233,48 @@ def validate(robot: str, components: list[str], at: list[float]) -> None:
     neg = [t for t in at if not (math.isfinite(t) and t > 0.0)]
     if neg:
         raise WhatifError(f"--at takes sim times > 0 [s], got {neg}")
+
+
+def plot(path: str, title: str, baseline: dict, rows: list[dict]) -> None:
+    """The rescue map: one cell per probe (instant x component), green where the robot walked on, red where it
+    fell (full red no later than the baseline, lighter the more the probe delayed the fall), each with the rate
+    removed [deg/s] and the outcome."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import to_rgb
+
+    ts = sorted({r["t"] for r in rows})
+    comps = [c for c in COMPONENTS if any(r["component"] == c for r in rows)]
+    fig, ax = plt.subplots(figsize=(max(4.0, 1.15 * len(ts) + 1.5), 0.8 * len(comps) + 1.6))
+    t_base = baseline.get("fall_time_s")
+    for r in rows:
+        i, j = ts.index(r["t"]), comps.index(r["component"])
+        if r["status"] == "ok":
+            color, text = to_rgb("tab:green"), "walks on"
+        elif r["status"] == "fell" and r["fall_time_s"] is not None:
+            gain = r["fall_time_s"] - (t_base if t_base is not None else r["fall_time_s"])
+            shade = min(1.0, max(0.25, 1.0 - gain / 2.0))  # full red: no later than the baseline; lighter: later
+            color = tuple(1 - shade * (1 - c) for c in to_rgb("tab:red"))
+            text = f"falls {r['fall_time_s']:.2f}"
+        else:
+            color, text = (0.8, 0.8, 0.8), r["status"]
+        ax.add_patch(plt.Rectangle((i - 0.5, j - 0.5), 1, 1, color=color))
+        rem = r["removed_dps"]
+        k = {"roll": 0, "pitch": 1, "yaw": 2}.get(r["component"])
+        rate = "" if rem is None else (f"{rem[k]:+.1f} deg/s\n" if k is not None else
+                                       f"|{math.sqrt(sum(x * x for x in rem)):.1f}| deg/s\n")
+        ax.text(i, j, rate + text, ha="center", va="center", fontsize=7)
+    ax.set_xlim(-0.5, len(ts) - 0.5)
+    ax.set_ylim(-0.5, len(comps) - 0.5)
+    ax.set_xticks(range(len(ts)), [f"{t:.3f}" for t in ts], fontsize=8)
+    ax.set_yticks(range(len(comps)), comps)
+    ax.set_xlabel("probe instant [s] (rotation about the stance foot taken away)")
+    ax.set_title(title + ("" if t_base is None else f" (baseline falls at {t_base:.3f} s)"), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def table(baseline: dict, rows: list[dict]) -> str:
@@ -252,7 +307,8 @@ def main(cmd) -> int:
     from app import cli, scenarios
 
     sets = cli.parse_sets(cmd.set)
-    validate(cmd.robot, cmd.remove, cmd.at)
+    at_given = parse_instants(list(cmd.at))
+    validate(cmd.robot, cmd.remove, at_given)
     if cmd.from_recording:
         source: tuple = ("recording", str(cmd.from_recording), cmd.duration, tuple(sorted(sets.items())))
     else:
@@ -263,13 +319,16 @@ def main(cmd) -> int:
                   cmd.seed, cmd.duration)
     baseline, instants, session = default_instants(source)
     name, variant = session.scenario.name, session.variant
-    at = list(cmd.at) or instants
+    at = at_given or instants
     probes = [Probe(t, c) for t in at for c in cmd.remove]
     rows = run_probes(source, probes, cmd.workers) if probes else []
     head = (f"lola {name} [{variant}]" + (f" from {cmd.from_recording}" if cmd.from_recording else "")
             + ": baseline " + ("walks on" if baseline["status"] == "ok" else f"falls at t = {baseline['fall_time_s']:.3f} s")
             + ("" if at else "; no instant to probe (give --at)"))
     text = "\n".join([head, "", table(baseline, rows), "", verdict(baseline, rows)])
+    if cmd.plot and rows:
+        plot(cmd.plot, f"footlab whatif: lola {name} [{variant}]", baseline, rows)
+        text += f"\nwrote {cmd.plot}"
     cli.emit({"scenario": name, "variant": variant, "sets": sets, "from_recording": cmd.from_recording,
               "baseline": baseline, "probes": rows, "verdict": verdict(baseline, rows)}, cmd.json, text)
     return 0

@@ -167,3 +167,17 @@ def test_the_command_names_the_changed_parameters_or_the_recording():
     wb = SimpleNamespace(_user_boards=["a board"])
     assert StatusLine._probe_hint(wb, plain) == ("footlab whatif --from-recording recordings/x.rrd (after Reset, "
                                                  "which closes the recording)")
+
+
+def test_instants_and_the_rescue_map(tmp_path):
+    from app.whatif import WhatifError, parse_instants, plot
+
+    assert parse_instants(["8.2", "8.0:8.4:3", "9,9.5"]) == [8.2, 8.0, 8.2, 8.4, 9.0, 9.5]
+    with pytest.raises(WhatifError, match="start:stop:n"):
+        parse_instants(["8.0:8.4"])
+    rows = [{"t": 8.2, "component": "pitch", "status": "ok", "fall_time_s": None, "removed_dps": [0.0, 11.0, 0.0]},
+            {"t": 8.2, "component": "rotation", "status": "fell", "fall_time_s": 10.1, "removed_dps": [1, 2, 3]},
+            {"t": 8.4, "component": "pitch", "status": "error", "fall_time_s": None, "removed_dps": None}]
+    out = tmp_path / "map.png"
+    plot(str(out), "test", {"status": "fell", "fall_time_s": 9.7}, rows)
+    assert out.stat().st_size > 5000
