@@ -118,6 +118,7 @@ class EarlyContact:
         self.dt = float(dt)
         self._p = resolve_params(params, PARAMS)
         self._enabled = self._p["early_contact.enabled"] >= 0.5  # derived once per parameter update
+        self._off_at_rest = False  # switched off, and the filter and the detection already reset for it
         self._lpf = LowPass2(self._p["early_contact.T_ff"], self.dt, shape=(3,))
         self._prev_window = False
         self._idle = True
@@ -132,6 +133,7 @@ class EarlyContact:
             self._lpf = LowPass2(new["early_contact.T_ff"], self.dt, shape=(3,), initial=self._lpf.y)
         self._p = new
         self._enabled = new["early_contact.enabled"] >= 0.5
+        self._off_at_rest = False  # a new filter (new T) or a new switch: reset again once if off
 
     @property
     def enabled(self) -> bool:
@@ -182,10 +184,13 @@ class EarlyContact:
         w_id = w_dot_id_sel if isinstance(w_dot_id_sel, np.ndarray) and w_dot_id_sel.shape == (3,) and \
             w_dot_id_sel.dtype == float else np.asarray(w_dot_id_sel, dtype=float).reshape(3)
         if not self._enabled:  # reference behaviour
-            self._lpf.reset(0.0)
-            self._new_swing()
+            if not self._off_at_rest:  # once: later ticks change nothing (the filter's reset cost 16 us a tick)
+                self._lpf.reset(0.0)
+                self._new_swing()
+                self._off_at_rest = True
             self.b_f, self.rho_f = float(b_planned), float(rho_planned)
             return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec.copy())
+        self._off_at_rest = False
         if rising:
             self._new_swing()
         self._detect(t, in_window, pads_closed, F_z)

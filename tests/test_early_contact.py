@@ -145,6 +145,26 @@ def test_switch_off_equals_reference():
     assert not ec.detected
 
 
+def test_switching_off_mid_contact_resets_once_and_on_again_detects():
+    """Off in the middle of an early contact: the next tick is the reference (detection and feed-forward gone),
+    and stays so while off (the reset is done once, not every tick); on again, a new window detects again."""
+    ec = EarlyContact()
+    _, k = run(ec, 30)
+    assert ec.detected and np.any(ec.dw_ec != 0.0)
+    ec.update_params({"early_contact.enabled": 0})
+    resets, reset = [], ec._lpf.reset
+    ec._lpf.reset = lambda *a: (resets.append(1), reset(*a))
+    for _ in range(50):
+        o = ec.step(k * DT, True, False, (True,) * 4, 400.0, W_ID, 0.3, 0.2, F_TOTAL)
+        k += 1
+        assert (o.b_f, o.rho_f) == (0.3, 0.2) and np.all(o.dw_ec == 0.0) and not ec.detected
+    assert len(resets) == 1
+    ec.update_params({"early_contact.enabled": 1})
+    ec.step(k * DT, False, False, (False,) * 4, 0.0, W_ID, 0.0, 0.0, F_TOTAL)  # the window closes
+    run(ec, 3, k + 1)  # and opens again with a loaded pad
+    assert ec.detected
+
+
 def test_live_param_edit_applies_next_tick():
     ec = EarlyContact()
     run(ec, 3, F_z=150.0, pads=(False,) * 4)
