@@ -341,7 +341,8 @@ def _pad_names(layout) -> list[str]:
 
 def _gap_text(c: dict) -> str:
     """' (3.6 cm above the ground and rising 3 cm/s then, the CoM rising 2 cm/s)' for a late contact with its
-    ground-truth gap, the foot's vertical speed and the CoM's (named when over 0.5 cm/s)."""
+    ground-truth gap, the foot's vertical speed and the CoM's (named when over 0.5 cm/s). A negative gap is a pad
+    pressed into the soft ground: "pressed 0.2 cm into the ground" (it read "-0.2 cm above the ground")."""
     gap, vz = c.get("gap_m"), c.get("foot_vz")
     if gap is None or not math.isfinite(gap):
         return ""
@@ -352,7 +353,9 @@ def _gap_text(c: dict) -> str:
 
     com = c.get("com_vz")
     com_text = f", the CoM {motion(com)}" if com is not None and abs(com) > 0.005 else ""
-    return f" ({100 * gap:.1f} cm above the ground and {motion(vz)} then{com_text})"
+    where = (f"{100 * gap:.1f} cm above the ground" if gap >= 0.0005 else
+             f"pressed {100 * -gap:.1f} cm into the ground" if gap <= -0.0005 else "on the ground")
+    return f" ({where} and {motion(vz)} then{com_text})"
 
 
 def summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
