@@ -111,6 +111,9 @@ class Reproduce:
     vary: str | None = None
     """KEY=a,b,c or KEY=start:stop:n: rerun everything at each value of one robot parameter (ref and new alike)
     and write DIR/sensitivity.md, every claim at every value (app/reproduce_vary.py)."""
+    whatif: bool = False
+    """also probe every fallen run with `footlab whatif` (its last lift-offs x roll, pitch, yaw, rotation: about 8
+    runs per fall) and add a "what if" column to the Runs table."""
 
 
 @dataclass

@@ -238,6 +238,7 @@ def run_job(job: Job, queue=None) -> dict:
             progress = (lambda t: queue.put((job.key, min(1.0, t / dur)))) if queue is not None else None
             out["result"] = session.run(progress=progress)
             out["why"] = why_lines(diag, out["result"])
+            out["cause_window_s"] = diag.cause_window_s  # for `--whatif`: its probe instants
             out["late"] = diag.late_contact_aftermath()  # for fig_late_contacts.png
             out["liftoffs"] = [{"t": c["t"], **liftoff_capture(c)} for c in diag.all_liftoffs()]
             out["tips"] = diag.all_tips()  # feet on an edge of their sole (ground truth)
@@ -711,8 +712,11 @@ def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False
     if notes:
         lines += ["", "Notes:", ""] + notes
     if runs:
-        lines += ["", "Runs (why: `footlab trace` diagnosis of a fall, in short):", "",
-                  "| run | --set | status | fall t [s] | steps | wall [s] | why |", "|---|---|---|---|---|---|---|"]
+        probed = any("whatif" in o for o in runs.values())
+        lines += ["", "Runs (why: `footlab trace` diagnosis of a fall, in short"
+                  + ("; what if: `footlab whatif` at the last lift-offs before the fall" if probed else "") + "):",
+                  "", "| run | --set | status | fall t [s] | steps | wall [s] | why |" + (" what if |" if probed else ""),
+                  "|---|---|---|---|---|---|---|" + ("---|" if probed else "")]
         for k, o in runs.items():
             res = o.get("result") or {}
             sets = " ".join(f"{a}={b}" for a, b in (o.get("sets") or {}).items()) or "—"
@@ -720,7 +724,8 @@ def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False
             ft = res.get("fall_time_s")
             why = "; ".join(o.get("why") or []) or "—"
             lines.append(f"| {k} | {_cell(sets)} | {_cell(status)} | {'—' if ft is None else f'{ft:.3f}'} | "
-                         f"{res.get('steps', '—')} | {o.get('wall_s', '—')} | {_cell(why)} |")
+                         f"{res.get('steps', '—')} | {o.get('wall_s', '—')} | {_cell(why)} |"
+                         + (f" {_cell(o['whatif']['cell'] if 'whatif' in o else '—')} |" if probed else ""))
             for pt in res.get("points") or []:  # a sweep's runs (impact_sweep): one row each, wall time in the sweep's
                 pset = " ".join(f"{a}={b:g}" if isinstance(b, float) else f"{a}={b}"
                                 for a, b in (pt.get("sets") or {}).items()) or "—"
@@ -728,7 +733,7 @@ def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False
                 iv = pt.get("impact_velocity_mps")
                 lines.append(f"| {k} @ {'?' if iv is None else f'{iv:.2f}'} m/s | {_cell(pset)} | "
                              f"{_cell(pt.get('status', '?'))} | {'—' if pft is None else f'{pft:.3f}'} | — | — | "
-                             f"{_cell('; '.join(pt.get('why') or []) or '—')} |")
+                             f"{_cell('; '.join(pt.get('why') or []) or '—')} |" + (" — |" if probed else ""))
     return "\n".join(lines) + "\n"
 
 
@@ -1099,8 +1104,8 @@ def main(cmd) -> int:
             print("footlab: error: reproduce --robot hume is not available yet (no app/hume_reproduce.py)",
                   file=sys.stderr)
             return 2
-        if getattr(cmd, "only", None) or getattr(cmd, "vary", None):
-            print("footlab: error: reproduce --only and --vary are for LOLA's runs; --robot hume runs its "
+        if getattr(cmd, "only", None) or getattr(cmd, "vary", None) or getattr(cmd, "whatif", False):
+            print("footlab: error: reproduce --only, --vary and --whatif are for LOLA's runs; --robot hume runs its "
                   "experiments whole", file=sys.stderr)
             return 2
         from app import hume_reproduce
@@ -1113,6 +1118,8 @@ def main(cmd) -> int:
         sets = robot_sets(getattr(cmd, "set", []) or [])
         only = list(getattr(cmd, "only", []) or [])
         if getattr(cmd, "vary", None):
+            if getattr(cmd, "whatif", False):
+                raise ValueError("--whatif probes one table's falls; with --vary run it per value")
             from app import reproduce_vary
 
             return reproduce_vary.main(cmd, sets, only)
@@ -1122,11 +1129,17 @@ def main(cmd) -> int:
         return 2
     t0 = time.perf_counter()
     runs = run_all(jobs, WORKERS)
+    n_probes = 0
+    if getattr(cmd, "whatif", False):
+        from app import whatif
+
+        n_probes = whatif.add_to_runs(runs, jobs, WORKERS)
     rows = build_rows(runs)
     paths = write_outputs(runs, rows, cmd.out, cmd.quick, jobs, sets, only)
     text = format_table(rows, None, cmd.quick, sets, only).rstrip()
     summary = (f"\n{sum(r['result'] == 'pass' for r in rows)} pass, {sum(r['result'] == 'miss' for r in rows)} miss, "
-               f"{sum(r['result'] == 'n/a' for r in rows)} n/a; {len(jobs)} runs in "
+               f"{sum(r['result'] == 'n/a' for r in rows)} n/a; {len(jobs)} runs"
+               + (f" and {n_probes} whatif probes" if n_probes else "") + " in "
                f"{time.perf_counter() - t0:.0f} s; wrote {paths['table']}, {paths['results']} and "
                f"{len(paths['figures'])} figures in {Path(cmd.out)}")
     errors = [k for k, o in runs.items() if o.get("error")]

@@ -198,6 +198,68 @@ def run_probes(source: tuple, probes: list[Probe], workers: int | None = None) -
         return pool.map(run_probe, jobs)
 
 
+def probe_falls(falls: dict[str, tuple[tuple, list[float]]], components: tuple[str, ...] = tuple(COMPONENTS),
+                workers: int | None = None, progress: bool = True) -> dict[str, dict]:
+    """Probe many falls in one pool: `falls` maps a name to (source, instants); returns name -> {"probes": rows in
+    (instant, component) order, "verdict": `verdict`}. `reproduce --whatif` uses it for every fallen run."""
+    jobs = [(name, (source, Probe(t, c))) for name, (source, ts) in falls.items() for t in ts for c in components]
+    rows: list[dict | None] = [None] * len(jobs)
+    bar = None
+    if progress and jobs:
+        import sys
+
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), unit="probe", desc="whatif", file=sys.stderr, leave=False)
+    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs) or 1))
+    if workers == 1:
+        for i, (_, job) in enumerate(jobs):
+            rows[i] = run_probe(job)
+            if bar:
+                bar.update(1)
+    elif jobs:
+        with mp.get_context("spawn").Pool(workers) as pool:
+            for i, row in pool.imap_unordered(_indexed_probe, list(enumerate(j for _, j in jobs))):
+                rows[i] = row
+                if bar:
+                    bar.update(1)
+    if bar:
+        bar.close()
+    out: dict[str, dict] = {name: {"probes": []} for name in falls}
+    for (name, _), row in zip(jobs, rows):
+        out[name]["probes"].append(row)
+    for name, o in out.items():
+        o["verdict"] = verdict({"status": "fell"}, o["probes"]) if o["probes"] else "no lift-off to probe"
+        saved = [r for r in o["probes"] if r["status"] == "ok"]
+        o["cell"] = (("rescued by " + "; ".join(f"{r['component']} at {r['t']:.3f} s" for r in saved)) if saved
+                     else f"not rescued ({len(o['probes'])} probes)" if o["probes"] else "no lift-off to probe")
+    return out
+
+
+def _indexed_probe(item: tuple[int, tuple]) -> tuple[int, dict]:
+    i, job = item
+    return i, run_probe(job)
+
+
+def add_to_runs(runs: dict, jobs: list, workers: int | None = None, progress: bool = True) -> int:
+    """`reproduce --whatif`: probe every fallen single run of `runs` (reproduce's key -> run_job output) at its
+    default instants (the planned lift-offs in the `cause_window_s` before its fall) and store the result as
+    runs[key]["whatif"]. Sweeps (impact_sweep) are left out. Returns the number of probe runs."""
+    falls: dict[str, tuple[tuple, list[float]]] = {}
+    by_key = {j.key: j for j in jobs}
+    for key, o in runs.items():
+        res, job = o.get("result") or {}, by_key.get(key)
+        if job is None or res.get("status") != "fell" or res.get("fall_time_s") is None or "points" in res:
+            continue
+        t_fall, window = float(res["fall_time_s"]), float(o.get("cause_window_s") or 0.0)
+        ts = [round(c["t"], 6) for c in o.get("liftoffs") or [] if t_fall - window <= c["t"] < t_fall]
+        source = ("scenario", job.scenario, job.variant, tuple(sorted(job.sets.items())), 0, job.duration)
+        falls[key] = (source, ts)
+    for key, o in probe_falls(falls, workers=workers, progress=progress).items():
+        runs[key]["whatif"] = o
+    return sum(len(o["whatif"]["probes"]) for o in runs.values() if "whatif" in o)
+
+
 def command_for(session, recording: str | None = None) -> str:
     """The `footlab whatif` command that probes `session`'s run: by its recording if it has one (live edits and
     added boards replayed), else by scenario, variant and the parameters that differ from that scenario's."""

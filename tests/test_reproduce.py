@@ -573,3 +573,44 @@ def test_a_step_down_foot_over_the_boards_side_edge_is_named():
     assert "ref's board foot stood 0.91 s with a pad centre up to 3.1 cm over the board's inner edge" in note
     assert "new's board foot" not in note and rows["step_down_4cm_forward"]["result"] == "pass"
     assert "over the board" not in rows["step_down_6cm"]["note"]
+
+
+def test_whatif_probes_every_fallen_single_run_and_the_table_shows_it(monkeypatch):
+    """`reproduce --whatif`: the fallen single runs, and only they, are probed at their planned lift-offs in the
+    window before the fall (all four components each); the verdict goes into a "what if" column. The probes are
+    replaced by a stand-in (pitch rescues) and run in this process."""
+    from app import whatif
+
+    seen = []
+
+    def fake_probe(job):
+        source, probe = job
+        seen.append((source[1], source[2], probe.t, probe.component))
+        ok = probe.component == "pitch" and probe.t == 8.2
+        return {"t": probe.t, "component": probe.component, "status": "ok" if ok else "fell",
+                "fall_time_s": None if ok else 9.9, "steps": 11, "removed_dps": [0.0, 10.0, 0.0], "pivot": "left"}
+
+    monkeypatch.setattr(whatif, "run_probe", fake_probe)
+    runs = {k: fake_run(k, fall) for k, fall in (("step_off_1cm/ref", 9.7), ("flat/ref", None),
+                                                  ("heel_only/new", 9.8))}
+    runs["step_off_1cm/ref"].update(cause_window_s=1.6, liftoffs=[{"t": 7.4}, {"t": 8.2}, {"t": 9.0}, {"t": 9.8}])
+    runs["heel_only/new"].update(cause_window_s=1.6, liftoffs=[{"t": 7.0}])  # none in the window
+    runs["flat/ref"].update(cause_window_s=1.6, liftoffs=[{"t": 8.2}])
+    runs["toe_only/new"] = fake_run("toe_only/new", 9.4)
+    runs["toe_only/new"].update(cause_window_s=1.6, liftoffs=[{"t": 8.0}])  # probed, never rescued
+    jobs = [rp.Job("step_off_1cm/ref", "step_off", "ref", {"platform.height": 0.01}), rp.Job("flat/ref", "flat", "ref"),
+            rp.Job("heel_only/new", "heel_only", "new"), rp.Job("toe_only/new", "toe_only", "new")]
+    n = whatif.add_to_runs(runs, jobs, workers=1, progress=False)
+    assert n == 12 and "whatif" not in runs["flat/ref"]
+    assert runs["toe_only/new"]["whatif"]["cell"] == "not rescued (4 probes)"
+    assert seen[0] == ("step_off", "ref", 8.2, "roll") and {(t, c) for sc, _, t, c in seen if sc == "step_off"} == {
+        (t, c) for t in (8.2, 9.0) for c in ("roll", "pitch", "yaw", "rotation")}
+    assert runs["step_off_1cm/ref"]["whatif"]["verdict"] == "rescued by: pitch at 8.200 s"
+    assert runs["heel_only/new"]["whatif"]["verdict"] == "no lift-off to probe"
+    table = rp.format_table([], runs)
+    assert "| run | --set | status | fall t [s] | steps | wall [s] | why | what if |" in table
+    line = next(ln for ln in table.splitlines() if ln.startswith("| step_off_1cm/ref |"))
+    assert line.endswith("| rescued by pitch at 8.200 s |")
+    assert runs["step_off_1cm/ref"]["whatif"]["cell"] == "rescued by pitch at 8.200 s"
+    assert runs["heel_only/new"]["whatif"]["cell"] == "no lift-off to probe"
+    assert "what if" not in rp.format_table([], {k: v for k, v in runs.items() if k == "flat/ref"})
