@@ -1119,7 +1119,7 @@ def main(cmd) -> int:
         only = list(getattr(cmd, "only", []) or [])
         if getattr(cmd, "vary", None):
             if getattr(cmd, "whatif", False):
-                raise ValueError("--whatif probes one table's falls; with --vary run it per value")
+                raise ValueError("--whatif probes one table's falls: run `reproduce --set KEY=VALUE --whatif` per value instead of --vary")
             from app import reproduce_vary
 
             return reproduce_vary.main(cmd, sets, only)
