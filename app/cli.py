@@ -1,5 +1,6 @@
 """`footlab`: the command line, built with tyro. Subcommands: run, params, scenarios, bench, serve, reproduce,
-replay, trace, sweep, whatif. Bad input (unknown key, value out of range, corrupt file) exits non-zero with one line on stderr."""
+replay, trace, sweep, whatif. Bad input (unknown key, value out of range, corrupt file) exits non-zero with one
+line on stderr."""
 from __future__ import annotations
 
 import json

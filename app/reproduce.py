@@ -715,7 +715,8 @@ def format_table(rows: list[dict], runs: dict | None = None, quick: bool = False
         probed = any("whatif" in o for o in runs.values())
         lines += ["", "Runs (why: `footlab trace` diagnosis of a fall, in short"
                   + ("; what if: `footlab whatif` at the last lift-offs before the fall" if probed else "") + "):",
-                  "", "| run | --set | status | fall t [s] | steps | wall [s] | why |" + (" what if |" if probed else ""),
+                  "", "| run | --set | status | fall t [s] | steps | wall [s] | why |"
+                  + (" what if |" if probed else ""),
                   "|---|---|---|---|---|---|---|" + ("---|" if probed else "")]
         for k, o in runs.items():
             res = o.get("result") or {}
@@ -1119,7 +1120,8 @@ def main(cmd) -> int:
         only = list(getattr(cmd, "only", []) or [])
         if getattr(cmd, "vary", None):
             if getattr(cmd, "whatif", False):
-                raise ValueError("--whatif probes one table's falls: run `reproduce --set KEY=VALUE --whatif` per value instead of --vary")
+                raise ValueError("--whatif probes one table's falls: run `reproduce --set KEY=VALUE --whatif` per "
+                                 "value instead of --vary")
             from app import reproduce_vary
 
             return reproduce_vary.main(cmd, sets, only)

@@ -385,7 +385,8 @@ def main(cmd) -> int:
     probes = [Probe(t, c) for t in at for c in cmd.remove]
     rows = run_probes(source, probes, cmd.workers) if probes else []
     head = (f"lola {name} [{variant}]" + (f" from {cmd.from_recording}" if cmd.from_recording else "")
-            + ": baseline " + ("walks on" if baseline["status"] == "ok" else f"falls at t = {baseline['fall_time_s']:.3f} s")
+            + ": baseline "
+            + ("walks on" if baseline["status"] == "ok" else f"falls at t = {baseline['fall_time_s']:.3f} s")
             + ("" if at else "; no instant to probe (give --at)"))
     text = "\n".join([head, "", table(baseline, rows), "", verdict(baseline, rows)])
     if cmd.plot and rows:

@@ -367,7 +367,8 @@ def test_the_gap_text_names_the_foot_and_the_com_motion():
         " (1.2 cm above the ground and still then)"
     assert trace._gap_text({"gap_m": 0.012, "foot_vz": -0.08, "com_vz": -0.01}) == \
         " (1.2 cm above the ground and descending 8 cm/s then, the CoM descending 1 cm/s)"
-    assert trace._gap_text({"gap_m": -0.002, "foot_vz": 0.03}) == " (pressed 0.2 cm into the ground and rising 3 cm/s then)"
+    assert trace._gap_text({"gap_m": -0.002, "foot_vz": 0.03}) == \
+        " (pressed 0.2 cm into the ground and rising 3 cm/s then)"
     assert trace._gap_text({"gap_m": 0.0001, "foot_vz": 0.0}) == " (on the ground and still then)"
     assert trace._gap_text({"gap_m": None, "foot_vz": None}) == "" and trace._gap_text({}) == ""
 
