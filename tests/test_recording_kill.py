@@ -4,7 +4,10 @@ SIGTERM halfway: the run stops after the current tick, prints its result with "i
 its recording passes `rerun rrd verify` and holds data up to within 100 ms of the stop. SIGKILL: the writer
 process sees its pipe close and still finishes the file (it verifies and holds the data it was sent).
 
-Does not test: SIGINT (the same handler as SIGTERM; exit 130).
+`footlab serve` and a terminal's Ctrl-C (SIGINT to the whole process group): it exits 0, with no error, its
+recording verifies, and no rerun server is left behind.
+
+Does not test: SIGINT on `footlab run` (the same handler as SIGTERM; exit 130).
 """
 from __future__ import annotations
 
@@ -61,3 +64,61 @@ def test_sigterm_halfway_leaves_a_complete_recording(tmp_path):
     assert recording.read_recording(path).result["interrupted"] == "SIGTERM"
 
 
+
+
+def _free_base_port() -> int:
+    """A port p with p, p+1 and p+2 free (serve binds the workbench, the rerun gRPC proxy and the web viewer)."""
+    import socket
+
+    for _ in range(50):
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            p = s.getsockname()[1]
+        if p > 60000:
+            continue
+        try:
+            socks = []
+            for q in (p, p + 1, p + 2):
+                s = socket.socket()
+                s.bind(("127.0.0.1", q))
+                socks.append(s)
+            return p
+        except OSError:
+            continue
+        finally:
+            for s in socks:
+                s.close()
+    raise RuntimeError("no three free consecutive ports")
+
+
+def test_ctrl_c_on_serve_closes_the_recording_before_the_viewer(tmp_path):
+    """A terminal's Ctrl-C sends SIGINT to the whole foreground process group. The rerun server (a child of serve)
+    used to die first, so the recorder's last flush to it failed: a traceback and "may be incomplete" on every
+    Ctrl-C. Now the server is in its own session and serve stops it after closing the recording."""
+    import urllib.request
+
+    port = _free_base_port()
+    p = subprocess.Popen([sys.executable, "-m", "app.cli", "serve", "--port", str(port)], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         env={**ENV, "FOOTLAB_RECORDINGS_DIR": str(tmp_path)})
+    try:
+        t_end = time.monotonic() + 120
+        while time.monotonic() < t_end:
+            line = p.stdout.readline()
+            if "footlab workbench:" in line or not line:
+                break
+        assert urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=30).status == 200
+        while not list(tmp_path.glob("*.rrd")) and time.monotonic() < t_end:
+            time.sleep(0.2)
+        time.sleep(3.0)  # some walking on the record
+        os.killpg(p.pid, signal.SIGINT)  # the whole group, as a terminal does
+        _, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert p.returncode == 0, err
+    assert "may be incomplete" not in err and "Traceback" not in err, err
+    (path,) = tmp_path.glob("*.rrd")
+    assert verify(path).returncode == 0
+    out = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+    assert f"--port {port + 1}" not in out, "the rerun server outlived serve"

@@ -42,7 +42,11 @@ def start_rerun_server(grpc_port: int, web_port: int, files: tuple = (), memory_
     proc = subprocess.Popen([rerun_binary(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
                              "--web-viewer-port", str(web_port), "--server-memory-limit", memory_limit,
                              *[str(f) for f in files]],
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+                            # its own session: a terminal's Ctrl-C (SIGINT to the whole foreground group) reaches
+                            # footlab only, which closes its recorders first and then stops this server
+                            # (stop_process); before, the server died first and every recorder's last flush failed
+                            start_new_session=True)
     t_end = time.monotonic() + timeout_s
     while time.monotonic() < t_end:
         if proc.poll() is not None:

@@ -220,8 +220,14 @@ def writer_main(rx_fd: int, tx_fd: int) -> None:
     finally:
         if mcap is not None:
             mcap.close()
-        rec.flush(timeout_sec=30.0)
-        rec.disconnect()
+        try:  # a live viewer that is gone (its server stopped first) fails the flush; the file is still written
+            rec.flush(timeout_sec=30.0)
+        except RuntimeError as e:
+            stats["errors"].append(f"the live stream ended early ({e}); the files are complete")
+        try:
+            rec.disconnect()
+        except RuntimeError:
+            pass
         if config["path"] and config.get("optimize", True):
             stats["optimize"] = optimize(Path(config["path"]))
         stats["cpu_s"] = time.process_time() - cpu0  # all threads of the writer (rerun's too), after setup
