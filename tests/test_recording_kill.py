@@ -122,3 +122,21 @@ def test_ctrl_c_on_serve_closes_the_recording_before_the_viewer(tmp_path):
     assert verify(path).returncode == 0
     out = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
     assert f"--port {port + 1}" not in out, "the rerun server outlived serve"
+
+
+def test_a_live_viewer_that_does_not_answer_still_leaves_the_file(tmp_path):
+    """A recorder asked to stream to a rerun server that is gone: rerun's set_sinks would wait for it for ever,
+    before the file got anything. The recorder checks the server first and records to the file only."""
+    code = ("import socket, sys; from app.runner import LolaSession; from app import recording\n"
+            "s = socket.socket(); s.bind(('127.0.0.1', 0)); port = s.getsockname()[1]; s.close()\n"
+            "sess = LolaSession('flat', 'ref', {}, seed=0, duration=0.5)\n"
+            f"rec = recording.Recorder(sess, {str(tmp_path / 'r.rrd')!r},\n"
+            "                          grpc_url=f'rerun+http://127.0.0.1:{port}/proxy')\n"
+            "sess.run(); rec.close(sess.result())\n")
+    cp = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, env=ENV,
+                        timeout=120)  # a hang guard: before the check this never returned
+    assert cp.returncode == 0, cp.stderr
+    assert "does not answer; recording to the file only" in cp.stderr
+    assert "may be incomplete" not in cp.stderr
+    assert verify(tmp_path / "r.rrd").returncode == 0
+    assert recording.read_recording(tmp_path / "r.rrd").result["status"] == "ok"
