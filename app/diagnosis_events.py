@@ -20,7 +20,7 @@ See also: `app.trace` (the diagnosis itself), `app.telemetry.writer` and `app.mc
 """
 from __future__ import annotations
 
-from app.trace import (LATE_CONTACT_FORCE_N, LATE_CONTACT_MIN_S, TIP_MIN_S, FallDiagnosis, limit_lines,
+from app.trace import (LATE_CONTACT_FORCE_N, LATE_CONTACT_MIN_S, FallDiagnosis, late_contact_record, limit_lines,
                        summary_lines, tip_lines)
 
 KINDS = ("early_contact", "late_contact", "foot_on_edge", "at_limit", "why")
@@ -92,11 +92,7 @@ class DiagnosisEvents:
                 continue
             delay = t - w["t_planned"]
             if delay > LATE_CONTACT_MIN_S:
-                gt = w["gt"]
-                known = gt["gap_m"] == gt["gap_m"]  # NaN: no terrain under the foot
-                c = {"foot": w["foot"], "t_planned": w["t_planned"], "delay_s": delay, "loaded": True,
-                     "gap_m": gt["gap_m"] if known else None, "foot_vz": gt["foot_vz"] if known else None,
-                     "com_vz": gt["com_vz"]}
+                c = late_contact_record(w["foot"], w["t_planned"], delay, True, w["gt"])
                 self.late.append(c)
                 self.events.append((t, "late_contact", summary_lines([c], [], {})[0]))
         self._waiting = still
@@ -104,13 +100,14 @@ class DiagnosisEvents:
     def _tips(self, t: float) -> None:
         tips = self.diag.tips  # closed episodes only, each at least TIP_MIN_S
         for e in tips[self._n_tips:]:
-            if e["duration_s"] >= TIP_MIN_S:
-                self.events.append((t, "foot_on_edge", tip_lines([e])[0]))
+            self.events.append((t, "foot_on_edge", tip_lines([e])[0]))
         self._n_tips = len(tips)
 
     def _limits(self, t: float) -> None:
         """Limit episodes are listed when they open; write each once it has closed, in opening order."""
         d = self.diag
+        if self._n_limits_closed == len(d.limits):  # nothing waiting (every tick but a few)
+            return
         open_ = [id(e) for e in d.open_limits()]
         while self._n_limits_closed < len(d.limits) and id(d.limits[self._n_limits_closed]) not in open_:
             self.events.append((t, "at_limit", limit_lines([d.limits[self._n_limits_closed]])[0]))

@@ -358,6 +358,16 @@ def _gap_text(c: dict) -> str:
     return f" ({where} and {motion(vz)} then{com_text})"
 
 
+def late_contact_record(foot: str, t_planned: float, delay_s: float, loaded: bool, gt: dict | None) -> dict:
+    """One late contact as `FallDiagnosis.late_contacts` lists it (and `app.diagnosis_events` writes it): with the
+    ground truth `gt` of its planned touchdown (`FallDiagnosis.touchdowns`; None: not recorded), whose gap and
+    foot speed are left out when no terrain lay under the foot (a NaN gap)."""
+    known = gt is not None and math.isfinite(gt["gap_m"])
+    return {"foot": foot, "t_planned": t_planned, "delay_s": delay_s, "loaded": loaded,
+            "gap_m": gt["gap_m"] if known else None, "foot_vz": gt["foot_vz"] if known else None,
+            "com_vz": gt["com_vz"] if gt is not None else None}
+
+
 def summary_lines(late: list[dict], early: list[dict], sat: dict) -> list[str]:
     lines = [f"late contact: {c['foot']} foot, planned touchdown t={c['t_planned']:.3f} s{_gap_text(c)}, carried "
              f"{LATE_CONTACT_FORCE_N:.0f} N only {1000 * c['delay_s']:.0f} ms later" if c.get("loaded", True) else
@@ -694,10 +704,7 @@ class FallDiagnosis:
             delay = float(after[loaded[0], 0] - t_td) if len(loaded) else float(h[-1, 0] - t_td)
             if delay > LATE_CONTACT_MIN_S:
                 gt = next((r for r in self.touchdowns if r["f"] == f and abs(r["t"] - t_td) < 1.5 * pat.dt), None)
-                known = gt is not None and math.isfinite(gt["gap_m"])  # NaN: no terrain under the foot
-                out.append({"foot": name, "t_planned": t_td, "delay_s": delay, "loaded": bool(len(loaded)),
-                            "gap_m": gt["gap_m"] if known else None, "foot_vz": gt["foot_vz"] if known else None,
-                            "com_vz": gt["com_vz"] if gt is not None else None})
+                out.append(late_contact_record(name, t_td, delay, bool(len(loaded)), gt))
         return out
 
     def saturation(self, t_end: float) -> dict:

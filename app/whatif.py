@@ -182,25 +182,27 @@ def default_instants(source: tuple) -> tuple[dict, list, object]:
     diag = FallDiagnosis(s)
     s.observers.append(diag)
     res = s.run()
-    if res["status"] != "fell" or res["fall_time_s"] is None:
-        return res, [], s
-    t_fall, window = float(res["fall_time_s"]), diag.cause_window_s
-    return res, [round(c["t"], 6) for c in diag.all_liftoffs() if t_fall - window <= c["t"] < t_fall], s
+    return res, instants_before(res, diag.all_liftoffs(), diag.cause_window_s), s
 
 
-def run_probes(source: tuple, probes: list[Probe], workers: int | None = None) -> list[dict]:
-    """Every probe of `source`, in order, on `workers` spawned processes (default: one per core)."""
-    jobs = [(source, p) for p in probes]
-    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    if workers == 1:
-        return [run_probe(j) for j in jobs]
-    with mp.get_context("spawn").Pool(workers) as pool:
-        return pool.map(run_probe, jobs)
+def instants_before(result: dict, liftoffs: list[dict], window_s: float) -> list[float]:
+    """The default probe instants of a run: its planned lift-offs (`FallDiagnosis.all_liftoffs`, or the ones
+    `reproduce` keeps) in the `window_s` [s] before its fall; none if it did not fall."""
+    if result.get("status") != "fell" or result.get("fall_time_s") is None:
+        return []
+    t_fall = float(result["fall_time_s"])
+    return [round(c["t"], 6) for c in liftoffs if t_fall - window_s <= c["t"] < t_fall]
+
+
+def _rescues(rows: list[dict]) -> list[str]:
+    """'pitch at 8.200 s' for every probe after which the robot walked on."""
+    return [f"{r['component']} at {r['t']:.3f} s" for r in rows if r["status"] == "ok"]
 
 
 def probe_falls(falls: dict[str, tuple[tuple, list[float]]], components: tuple[str, ...] = tuple(COMPONENTS),
                 workers: int | None = None, progress: bool = True) -> dict[str, dict]:
-    """Probe many falls in one pool: `falls` maps a name to (source, instants); returns name -> {"probes": rows in
+    """Probe falls in one pool of spawned workers (default: one per core), each of its instants with each of
+    `components`: `falls` maps a name to (source, instants); returns name -> {"probes": rows in
     (instant, component) order, "verdict": `verdict`}. `reproduce --whatif` uses it for every fallen run."""
     jobs = [(name, (source, Probe(t, c))) for name, (source, ts) in falls.items() for t in ts for c in components]
     rows: list[dict | None] = [None] * len(jobs)
@@ -230,8 +232,8 @@ def probe_falls(falls: dict[str, tuple[tuple, list[float]]], components: tuple[s
         out[name]["probes"].append(row)
     for name, o in out.items():
         o["verdict"] = verdict({"status": "fell"}, o["probes"]) if o["probes"] else "no lift-off to probe"
-        saved = [r for r in o["probes"] if r["status"] == "ok"]
-        o["cell"] = (("rescued by " + "; ".join(f"{r['component']} at {r['t']:.3f} s" for r in saved)) if saved
+        saved = _rescues(o["probes"])
+        o["cell"] = ("rescued by " + "; ".join(saved) if saved
                      else f"not rescued ({len(o['probes'])} probes)" if o["probes"] else "no lift-off to probe")
     return out
 
@@ -251,8 +253,7 @@ def add_to_runs(runs: dict, jobs: list, workers: int | None = None, progress: bo
         res, job = o.get("result") or {}, by_key.get(key)
         if job is None or res.get("status") != "fell" or res.get("fall_time_s") is None or "points" in res:
             continue
-        t_fall, window = float(res["fall_time_s"]), float(o.get("cause_window_s") or 0.0)
-        ts = [round(c["t"], 6) for c in o.get("liftoffs") or [] if t_fall - window <= c["t"] < t_fall]
+        ts = instants_before(res, o.get("liftoffs") or [], float(o.get("cause_window_s") or 0.0))
         source = ("scenario", job.scenario, job.variant, tuple(sorted(job.sets.items())), 0, job.duration)
         falls[key] = (source, ts)
     for key, o in probe_falls(falls, workers=workers, progress=progress).items():
@@ -359,10 +360,10 @@ def table(baseline: dict, rows: list[dict]) -> str:
 def verdict(baseline: dict, rows: list[dict]) -> str:
     if baseline.get("status") != "fell":
         return "the baseline did not fall: nothing to rescue (the probes show what each rotation costs)"
-    saved = [r for r in rows if r["status"] == "ok"]
+    saved = _rescues(rows)
     if not saved:
         return "no probe rescued the run: none of these rotations alone is sufficient for the fall"
-    return "rescued by: " + "; ".join(f"{r['component']} at {r['t']:.3f} s" for r in saved)
+    return "rescued by: " + "; ".join(saved)
 
 
 def main(cmd) -> int:
@@ -382,8 +383,7 @@ def main(cmd) -> int:
     baseline, instants, session = default_instants(source)
     name, variant = session.scenario.name, session.variant
     at = at_given or instants
-    probes = [Probe(t, c) for t in at for c in cmd.remove]
-    rows = run_probes(source, probes, cmd.workers) if probes else []
+    rows = probe_falls({name: (source, at)}, tuple(cmd.remove), cmd.workers)[name]["probes"]
     head = (f"lola {name} [{variant}]" + (f" from {cmd.from_recording}" if cmd.from_recording else "")
             + ": baseline "
             + ("walks on" if baseline["status"] == "ok" else f"falls at t = {baseline['fall_time_s']:.3f} s")

@@ -69,6 +69,19 @@ def grpc_uri(grpc_port: int) -> str:
     return f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy"
 
 
+def grpc_reachable(url: str, timeout_s: float = 2.0) -> bool:
+    """Whether the gRPC server of a rerun URL (rerun+http://HOST:PORT/proxy) accepts a TCP connection."""
+    import socket
+    from urllib.parse import urlparse
+
+    u = urlparse(url.replace("rerun+", "", 1).replace("rerun://", "http://", 1))
+    try:
+        with socket.create_connection((u.hostname or "127.0.0.1", u.port or 9876), timeout=timeout_s):
+            return True
+    except OSError:
+        return False
+
+
 def stop_process(proc, timeout_s: float = 5.0) -> None:
     """Terminate a child we started, then kill it if it does not exit."""
     if proc is None or proc.poll() is not None:

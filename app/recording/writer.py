@@ -14,7 +14,7 @@ from pathlib import Path
 import rerun as rr
 
 from app.recording.meta import APP_ID, RunMeta
-from app.recording.servers import rerun_binary
+from app.recording.servers import grpc_reachable, grpc_uri, rerun_binary
 from app.telemetry import Telemetry
 
 
@@ -51,14 +51,13 @@ class Recorder:
         self.mcap_path = self.path.with_suffix(".mcap") if mcap and self.path is not None else None
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-        if grpc_url and not _reachable(grpc_url):
+        if grpc_url and not grpc_reachable(grpc_url):
             # rerun's set_sinks waits for a gRPC server that is not there for ever, before the file sink gets
             # anything: the recording would be lost and close() would wait minutes (found with a dead viewer)
             print(f"footlab: recording: the live viewer at {grpc_url} does not answer; recording to the file only",
                   file=sys.stderr)
             grpc_url = None
-        self.grpc_uri = (f"rerun+http://127.0.0.1:{int(grpc_port)}/proxy" if grpc_port is not None
-                         else grpc_url or "")
+        self.grpc_uri = grpc_uri(grpc_port) if grpc_port is not None else grpc_url or ""
         self.meta = RunMeta.of(session)
         self.stats: dict = {}
         self.closed = False
@@ -129,19 +128,6 @@ class Recorder:
                   f"{self.process.returncode}); {self.path} may be incomplete", file=sys.stderr)
         for e in self.stats.get("errors", [])[:3]:
             print(f"footlab: recording: {e}", file=sys.stderr)
-
-
-def _reachable(url: str, timeout_s: float = 2.0) -> bool:
-    """Whether the gRPC server of a rerun URL (rerun+http://HOST:PORT/proxy) accepts a TCP connection."""
-    import socket
-    from urllib.parse import urlparse
-
-    u = urlparse(url.replace("rerun+", "", 1).replace("rerun://", "http://", 1))
-    try:
-        with socket.create_connection((u.hostname or "127.0.0.1", u.port or 9876), timeout=timeout_s):
-            return True
-    except OSError:
-        return False
 
 
 def optimize(path: Path, timeout_s: float = 300.0) -> str:
