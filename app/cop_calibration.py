@@ -72,13 +72,14 @@ def true_cops(model, data, pad_geoms: dict, tcp_sites: tuple[int, int]) -> list[
     return out
 
 
-def measure(scenario: str, variant: str, margin_d: float, t_end: float | None = None, t_start: float = 0.0) -> dict:
+def measure(scenario: str, variant: str, margin_d: float, t_end: float | None = None, t_start: float = 0.0,
+            sets: dict | None = None) -> dict:
     """One run with `partial.margin_d` = margin_d (see the module docstring for what is measured), from t_start
-    (earlier ticks are only stepped) to t_end (default: the run's end) [s]."""
+    (earlier ticks are only stepped) to t_end (default: the run's end) [s]; `sets`: other parameters."""
     from app.runner import LolaSession
     from app.trace import FallDiagnosis
 
-    sess = LolaSession(scenario, variant, {"partial.margin_d": margin_d})
+    sess = LolaSession(scenario, variant, {**(sets or {}), "partial.margin_d": margin_d})
     diag = FallDiagnosis(sess)  # its rule-(iii) check against the touch sensors
     sess.observers.append(diag)
     m, d = sess.sim.model, sess.sim.data

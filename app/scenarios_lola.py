@@ -286,9 +286,12 @@ register(Scenario(
     layout="early_contact"))
 
 # The boards of heel_only, toe_only and step_down lie in the right foot's lane only: y from -0.31 to -0.01 m
-# (width 0.3 m, centre 7 cm right of the planned touchdown at y = -0.09). The feet land at y = -0.09..-0.10
-# (right) and +0.077..+0.087 (left) with a 0.13 m wide sole, so the board covers the right sole with 1.5 cm to
-# spare on the inner side and stays 2.2 cm clear of the left one. Our first boards (0.4 m wide, centred on the
+# (width 0.3 m, centre 7 cm right of the planned touchdown at y = -0.09). Planned, the board covers the 0.13 m
+# wide right sole with 1.5 cm to spare on the inner side and stays 2.2 cm clear of the left one. The robot drifts:
+# on flat ground its right foot lands 4-6 cm left of the plan at step 8 (all methods off +5.9 cm, all on +3.9 cm,
+# the friction creep of models/contact.py), so a board foot can stand over the inner edge; ImpactTracker's
+# board_side_overhang_s reports it per run (on the defaults: the 1-2 cm step_down boards only). Moving the boards
+# to the robot's flat-ground footfall was tried on the soft contact (d 0.9): no overhang left, every run still fell. Our first boards (0.4 m wide, centred on the
 # right foot) reached y = +0.11, under the inner 10 cm of the left foot's lane: in heel_only the left swing foot
 # struck the board's edge in early swing (an early contact of the wrong foot at t = 8.3 s), which is not the
 # paper's experiment ("positioned to induce a heel-only contact of the right foot").

@@ -36,7 +36,8 @@ from controllers.params import Param
 SECTION = "Balance control and force distribution"
 PARAMS = [
     Param("balance.kp_x", 1500.0, 500.0, 3000.0, "N m/rad", "K (φx)", "(1)", SECTION, "frontal inclination gain"),
-    Param("balance.kd_x", 150.0, 50.0, 300.0, "N m s/rad", "K (φ̇x)", "(1)", SECTION, "frontal rate gain"),
+    Param("balance.kd_x", 150.0, 75.0, 300.0, "N m s/rad", "K (φ̇x)", "(1)", SECTION,
+          "frontal rate gain (at 50 a flat walk falls on the stiff d = 0.1 contact; 60 and 75 walk 20 steps)"),
     Param("balance.kp_y", 1500.0, 800.0, 2000.0, "N m/rad", "K (φy)", "(1)", SECTION,
           "sagittal inclination gain (below ~700 a 20-step flat walk falls: 500 and 600 fell after 5-11 steps)"),
     Param("balance.kd_y", 150.0, 50.0, 300.0, "N m s/rad", "K (φ̇y)", "(1)", SECTION, "sagittal rate gain"),

@@ -1,36 +1,33 @@
 """LOLA's simulated pad-ground contact as a parameter: MuJoCo's contact impedance d of the pads (models/lola.xml).
 
-MuJoCo's soft contact works in acceleration space, so a contact's force for a given penetration scales with the
-contacting body's effective mass: with the model's d = 0.9 a light swing foot meets a ground ~20 times softer
-than the standing robot does (on the early_contact impact the foot sinks 10 mm while carrying 96 N). A lower d
-lets MuJoCo's regulariser (set by the constant invweight0) dominate the body's current inverse inertia, so the
-contact approaches a spring in force units. Measured: the standing robot's stiffness stays 327 kN/m per foot
-(the paper's 652 kN/m total, `python -m app.calibration`) for every d when the pads' direct-form stiffness is
-k = 5880 (1 - d) [1/s^2] (d 0.9: 588, the model's; 0.8: 1177; 0.5: 2940; 0.1: 5290; within 0.1 %), with the
-model's damping ratio b / k = 5.6 / 588. tests/test_lola_model.py checks both ends.
+MuJoCo's soft contact works in acceleration space, so at a high d a contact's force for a given penetration scales
+with the contacting body's effective mass: at d = 0.9 a light swing foot met a ground ~20 times softer than the
+standing robot did (on the early_contact impact the foot sank 10 mm while carrying 96 N). A lower d lets MuJoCo's
+regulariser (set by the constant invweight0) dominate the body's current inverse inertia, so the contact approaches
+a spring in force units. Measured: the standing robot's stiffness stays 327 kN/m per foot (the paper's 652 kN/m
+total, `python -m app.calibration`) for every d when the pads' direct-form stiffness is k = 5880 (1 - d) [1/s^2]
+(d 0.9: 588; 0.8: 1177; 0.5: 2940; 0.1: 5292, the model's; within 0.1 %), with the damping ratio b / k = 5.6 / 588.
+tests/test_lola_model.py checks both ends.
 
-Why the default stays 0.9: from d 0.7 down, every flat touchdown of a variant with the early-contact method
-raises an early contact (10 ms before the planned double support at 0.7, 36-49 ms at 0.5-0.3): (10) sets the
-swing foot at the stance foot's compressed height, and a stiff swing contact carries more than F_ec,th = 100 N
-within that interference. The paper's threshold exists so that ordinary touchdowns do not trigger the method
-("otherwise every real-world contact would trigger this logic"). At 0.8 flat touchdowns do not trigger yet, but
-the swing foot already carries 38-50 N in the 100 ms before its planned touchdown (median 38 N; at 0.9: 1 N), half
-the threshold, so 0.9 keeps the margin. The parameter is here to measure how much of a
-result is the simulator's contact: `footlab reproduce --set contact.solimp_d=0.1`.
+The model's d is 0.1 (it was 0.9 up to commit f5e8807): a board does not soften for a light foot, and the paper's
+first experiment is an impact. The consequence, from d 0.7 down: every flat touchdown of a variant with the
+early-contact method raises an early contact (10 ms before the planned double support at 0.7, ~51 ms at 0.1): the
+swing foot arrives 4-5 mm lower than planned, which at d 0.9 it did inside the floor carrying ~0 N (models/lola.xml
+has the figures). The parameter is here to measure how much of a result is the simulator's contact: `footlab
+reproduce --set contact.solimp_d=0.9` reruns the old one.
 
 Friction creep, `contact.noslip_iterations`. MuJoCo's soft friction lets a loaded contact creep under any
-tangential load: the standing robot turns 3.4° in 0.5 s under a 10 N m yaw torque on its torso, 10.6° under
-30 N m (tests/test_lola_model.py). MuJoCo's noslip solver (option noslip_iterations, a post-processing of the
-friction forces) removes that: 0.05° under 10 N m, 0.97° under 30 N m, and it slips only past the friction limit
-(44° under 60 N m, with or without it). It costs ~15 % of the run time (`footlab reproduce` 75 s against 65 s)
-and did not change a claim: 3 of 15 pass with 5 iterations too (`footlab reproduce --vary
-contact.noslip_iterations=0,5`). Default 0, the model file as written, so that every result so far stands.
-Walking, the whole robot still turns about its stance foot with noslip on (flat ground, left single support:
-1.7-5.3 deg/s mean for pyramidal or elliptic cones, impratio 1 or 10, noslip 0-20, all four pads loaded,
-|T_z| < 15 N m); on step_down (4 cm, ref) it turns 16° in 0.5 s on the board without noslip, 6° with it. Probed
-outside the model: the pads' solref damping (5.6 1/s) also sets the friction's, and with an elliptic cone and
-pad-ground pairs of solreffriction damping 100 1/s the turning falls to 0.4 deg/s; the claims stay at 3 of 15,
-and at 200 1/s the flat walk falls. The model is left as it is (every result would change).
+tangential load: the standing robot turns 4.9° in 0.5 s under a 10 N m yaw torque on its torso, 15.2° under
+30 N m (at d 0.9: 3.4° and 10.6°; tests/test_lola_model.py). MuJoCo's noslip solver (option noslip_iterations, a
+post-processing of the friction forces) removes most of it: 0.05° under 10 N m, 0.47° under 30 N m (at d 0.9 it
+slipped only past the friction limit, 44° under 60 N m, with or without it). Default 0, the model file as written.
+Measured at d 0.9 (before the model's d became 0.1): it cost ~15 % of the run time and changed no claim (3 of 15
+with 5 iterations too, `footlab reproduce --vary contact.noslip_iterations=0,5`). Walking, the stance foot
+itself turns and slides on the floor: flat ground, the right foot's single support from 1.9 to 2.3 s, 2.6° and
+16 mm at d 0.1 (2.4° and 12 mm at 0.9; 1.0° and 3 mm at 0.9 with 20 noslip iterations) while its contact points
+carry a few N of friction against 40-90 N normal each: the pads' solref damping also sets the friction's.
+Probed at d 0.9, outside the model: with an elliptic cone and pad-ground pairs of solreffriction damping
+100 1/s the turning fell to 0.4 deg/s, the claims stayed at 3 of 15, and at 200 1/s the flat walk fell.
 
 Read when the scene is built (a run's start, the workbench's Reset); a live edit applies at the next Reset.
 """
@@ -44,7 +41,7 @@ if TYPE_CHECKING:  # no mujoco import at run time: controllers/lola.py lists the
     import mujoco
 
 SECTION = "Simulated ground contact (models/lola.xml, not the controller)"
-MODEL_D = 0.9  # the impedance models/lola.xml carries
+MODEL_D = 0.1  # the impedance models/lola.xml carries
 K_TIMES_ONE_MINUS_D = 5880.0  # [1/s^2]: k (1 - d) measured constant at 327 kN/m standing
 B_OVER_K = 5.6 / 588.0  # [s]: the model's damping over stiffness
 

@@ -3,32 +3,30 @@
      position-controlled joints at 1 kHz, four pads with contact switches per foot, a 6-axis FT sensor between
      each ankle and foot (site *_ft), an IMU on the torso (site imu). The TCP (site *_tcp) is the sole centre.
      Every body carries an explicit <inertial>: pinocchio drops the mass of non-colliding geoms (STACK.md).
-     Ground contact: pad solref="-588 -5.6" (direct stiffness/damping form) with solimp d = 0.9 gives a measured
+     Ground contact: pad solref="-5292 -50.4" (direct stiffness/damping form) with solimp d = 0.1 gives a measured
      327 kN/m per foot, the paper's 652 kN/m total (app/calibration.py; tests/test_lola_model.py checks it and
-     c_z = k / A = 4.09e7 N/m^3, the default of hybrid.c_z). The damping is light (B/K ~ 0.01 s): with the
+     c_z = 4.09e7 N/m^3, the default of hybrid.c_z). The damping is light (B/K ~ 0.01 s): with the
      critically damped default contact the contact force followed the foot velocity, not its position, and the
      static-contact force controller (8) went unstable.
-     Known limit: MuJoCo scales contact forces by the effective mass of the contacting body, so the light,
-     servo-driven swing foot meets a far softer ground than the standing robot: pressed with 200 N a 2 kg pad
-     sinks 9 mm, and on impact the swing foot sank up to 15 mm into a rigid board while carrying 5-30 N
-     (measured). Boards therefore reach 5 cm into the floor (models/terrain.py) so the foot cannot tunnel.
-     A hard-stop solimp (0.62 -> 0.999 past 3 mm, same stance stiffness) halved the sink but made every flat
-     step register as an early contact (>100 N before the planned double support), so it was not adopted.
-     A lower impedance d makes the contact nearly mass-independent (MuJoCo's regulariser, set by the constant
-     invweight0, then dominates the foot's current inverse inertia). Measured at 327 kN/m standing (solref -k -b,
-     B/K ~ 0.01 s): d 0.8 (k 1177), 0.7 (1765), 0.5 (2940), 0.3 (4118), 0.1 (5290). The early_contact impact
-     sinks 8.5 mm at 122 N at d 0.8 (10 mm at 96 N at 0.9), 6.7 mm at 250 N at 0.5, 4.8 mm at 601 N at 0.2. But
-     from d 0.7 down every flat touchdown of the new variant raises an early contact, 10 ms (d 0.7) to 36-49 ms
-     (d 0.5-0.3) before the planned double support: the swing foot is set at the stance foot's compressed height
-     by (10), and a stiffer swing contact carries > 100 N within that interference. The paper's 100 N threshold
-     exists so that ordinary touchdowns do not trigger ("otherwise every real-world contact would trigger this
-     logic"), so d stays at 0.9 (no early contact on flat ground at 0.9 or 0.8). For the record, the whole
-     reproduce at d 0.1: 4 pass / 6 miss (F_z peaks ref 2 / new 1 pass; step_off 1 cm walks in both variants;
-     toe_only -74 % but both fall). The impedance is the parameter contact.solimp_d (models/contact.py, k = 5880 (1 - d)):
-     `footlab reproduce --set contact.solimp_d=0.1` reruns that comparison.
-     A mass-independent compliant-pad model (sole pads on spring slide joints) is on branch
-     proto/compliant-pads; the present gains do not walk on it yet (it shares the early-contact-every-step
-     consequence).
+     Why d = 0.1: MuJoCo's soft contact works in acceleration space, so at a high impedance d a contact's force for
+     a given penetration scales with the contacting body's effective mass. At d = 0.9 (the default up to f5e8807,
+     solref -588 -5.6) the light, servo-driven swing foot met a ground ~20 times softer than the standing robot
+     did: on the early_contact impact (0.54 m/s) it sank 10 mm into the board carrying 96-120 N, and on flat ground
+     it stood 3 mm inside the floor 20 ms before its planned touchdown carrying ~0 N (measured). A board does not
+     soften for a light foot, and the early-contact experiment is an impact experiment. A low d lets MuJoCo's
+     regulariser (set by the constant invweight0) dominate the foot's current inverse inertia, so the contact is
+     nearly a spring in force units; k = 5880 (1 - d) keeps the standing stiffness (models/contact.py). At d = 0.1
+     the impact sinks under 6 mm at over 3 times the force (tests/test_lola_model.py).
+     Consequence, measured: every flat touchdown of a variant with the early-contact method now raises an early
+     contact, ~51 ms before the planned touchdown (flat, new, 21 of 21 steps). The swing foot arrives 4-5 mm lower
+     than planned (the stance foot's 1.8 mm sink, ~3 mm of servo sag under load, and (10) copying the stance foot's
+     own modification) and slightly tilted, so a stiff contact carries > 100 N while the plan still has it 5 mm up.
+     At d = 0.9 the same touch happened, hidden inside the floor. The paper's threshold is meant to spare ordinary
+     touchdowns ("otherwise every real-world contact would trigger this logic"); on this model it does not, and
+     the README says so. contact.solimp_d (models/contact.py) sets any other d: `footlab reproduce --set
+     contact.solimp_d=0.9` reruns the old contact.
+     A hard-stop solimp (0.62 -> 0.999 past 3 mm) was tried at d 0.9 and not adopted. A mass-independent
+     compliant-pad model (sole pads on spring slide joints) is on branch proto/compliant-pads.
      Joint servos: kp = 2e4 N m/rad, kv = 110 N m s/rad, armature 0.1: the servo mode (~430 rad/s) is resolved
      by the 1 kHz target updates; with kp = 5e5 each 1 ms target step rang the servo and shook the feet. -->
 <mujoco model="lola">
@@ -42,7 +40,7 @@
     </default>
     <default class="pad">
       <geom type="box" size="0.025 0.02 0.005" contype="1" conaffinity="2" priority="1" friction="1 0.005 0.0001"
-            solref="-588 -5.6" solimp="0.9 0.9 0.001 0.5 2" rgba="0.1 0.1 0.1 1" group="2" mass="0"/>
+            solref="-5292 -50.4" solimp="0.1 0.1 0.001 0.5 2" rgba="0.1 0.1 0.1 1" group="2" mass="0"/>
     </default>
     <default class="touch">
       <site type="box" size="0.026 0.021 0.0065" group="4"/>

@@ -7,7 +7,7 @@
   </visual>
   <default>
     <default class="terrain">
-      <geom contype="2" conaffinity="1" friction="1 0.005 0.0001" solref="-588 -5.6" solimp="0.9 0.9 0.001 0.5 2"/>
+      <geom contype="2" conaffinity="1" friction="1 0.005 0.0001" solref="-5292 -50.4" solimp="0.1 0.1 0.001 0.5 2"/>
     </default>
   </default>
   <worldbody>

@@ -23,7 +23,7 @@ from app.runner import LolaSession
 from app.trace import limit_lines, tip_lines
 
 ROOT = Path(__file__).resolve().parents[1]
-STEP_OFF = {"platform.height": 0.01}  # ref falls at ~9.7 s after a late contact and feet on their edges
+STEP_OFF = {"platform.height": 0.02}  # ref falls at ~9.1 s after a late contact and feet on their edges
 
 
 def _run(scenario: str, variant: str, sets: dict):
@@ -64,7 +64,7 @@ def test_the_feed_writes_what_the_diagnosis_finds(scenario, variant, sets):
 
 def test_a_recorded_fall_carries_the_diagnosis(tmp_path):
     cp = subprocess.run([sys.executable, "-m", "app.cli", "run", "--robot", "lola", "--scenario", "step_off",
-                         "--variant", "ref", "--set", "platform.height=0.01", "--mcap", "--json"], cwd=ROOT,
+                         "--variant", "ref", "--set", "platform.height=0.02", "--mcap", "--json"], cwd=ROOT,
                         capture_output=True, text=True, timeout=300,
                         env={**os.environ, "RERUN_ANALYTICS": "0", "FOOTLAB_RECORDINGS_DIR": str(tmp_path)})
     assert cp.returncode == 0, cp.stderr
@@ -84,8 +84,11 @@ def test_a_recorded_fall_carries_the_diagnosis(tmp_path):
     assert rrd["late_contact"] and {lv for _, _, lv in rrd["late_contact"]} == {"WARN"}
     assert rrd["late_contact"][0][1].startswith("late contact: right foot, planned touchdown")
     # Early contacts once each, from the diagnosis (with its ground truth), not again from the signal's rising edge.
+    # On the stiff contact every touchdown is one (models/lola.xml); none met an obstacle, and the one after the
+    # platform's end met ground below the planned one.
     early = rrd["early_contact"]
-    assert early and all("below the planned ground" in x for _, x, _ in early)
+    assert early and all("no obstacle" in x for _, x, _ in early)
+    assert any("below the planned ground" in x for _, x, _ in early)
     assert len({t for t, _, _ in early}) == len(early)
 
     from mcap.reader import make_reader

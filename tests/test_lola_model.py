@@ -68,14 +68,16 @@ def test_ground_stiffness_matches_paper_and_cz_default():
 
 
 def test_contact_impedance_keeps_the_standing_stiffness_and_stiffens_the_swing_foot():
-    """models/contact.py: at contact.solimp_d = 0.1 the standing robot meets the same 327 kN/m per foot (k (1 - d)
-    held constant), while the early_contact swing foot, which at the model's d = 0.9 sinks ~10 mm into the board at
-    ~100 N, sinks far less and carries far more: the contact is closer to a spring in force units."""
+    """models/contact.py: at contact.solimp_d = 0.1 (the model's) and 0.9 (the model up to f5e8807) the standing
+    robot meets the same 327 kN/m per foot (k (1 - d) held constant), while the early_contact swing foot, which at
+    d = 0.9 sinks ~10 mm into the board at ~100 N, sinks far less and carries far more at 0.1: the contact is
+    closer to a spring in force units (the reason the model's d is 0.1)."""
     from app.runner import LolaSession
     from app.trace import GroundTruth
 
-    k_low = measure_foot_stiffness(sets={"contact.solimp_d": 0.1})["k_foot_n_per_m"]
-    assert k_low == pytest.approx(FOOT_STIFFNESS_N_PER_M, rel=0.02)
+    for d in (0.1, 0.9):
+        k = measure_foot_stiffness(sets={"contact.solimp_d": d})["k_foot_n_per_m"]
+        assert k == pytest.approx(FOOT_STIFFNESS_N_PER_M, rel=0.02), d
 
     def impact(d: float) -> tuple[float, float]:
         s = LolaSession("early_contact", "new", {"contact.solimp_d": d}, duration=8.05)
@@ -97,7 +99,10 @@ def test_pad_contact_is_untouched_at_the_model_default_and_refuses_a_bad_impedan
 
     spec = mujoco.MjSpec.from_file(str(LOLA_SCENE))
     assert apply_pad_contact(spec, MODEL_D) == 0
-    assert pad_solref(MODEL_D) == pytest.approx((588.0, 5.6))  # the model file's own values
+    written = {(-g.solref[0], -g.solref[1], g.solimp[0]) for g in spec.geoms if "_pad" in g.name}
+    assert len(written) == 1  # every pad carries the same contact
+    k, b, d = written.pop()
+    assert (k, b) == pytest.approx(pad_solref(MODEL_D)) and d == pytest.approx(MODEL_D)  # the model file's own values
     assert apply_pad_contact(spec, 0.5) == 8
     pads = [g for g in spec.geoms if "_pad" in g.name]
     assert all(list(g.solref) == pytest.approx([-2940.0, -28.0]) and g.solimp[0] == g.solimp[1] == 0.5 for g in pads)

@@ -30,7 +30,7 @@ def test_round_trip_defaults(params) -> None:
 
 def test_round_trip_edited_values_exact(params) -> None:
     params.set("hybrid.delta", 0.0412345678901234)
-    params.set("hybrid.c_z", 5.5e7)
+    params.set("hybrid.c_z", 4.5e7)
     params.set("pattern.n_steps", 7)
     params.set("partial.enabled", 0.0)
     text = presets.dumps(params)

@@ -106,10 +106,14 @@ def test_values_equal_what_the_controller_computed(early):
     assert np.all(incl_y[:, 1] == 0.0)  # φ_d = 0 (eq. 1)
     # The early contact of the board foot: detected after the first pad closes, with a_ec = 1.
     foot = FEET[1] if res["boards"][0]["y"] <= 0 else FEET[0]
-    det = {f: recording.scalar_series(chunks, f"/feet/{f}/ec_detected") for f in FEET}
-    rise = [tt[np.argmax(v[:, 0] > 0.5)] for tt, v in det.values() if np.any(v[:, 0] > 0.5)]
-    assert rise, "no early contact detected"
-    assert res["impact_time_s"] - 0.002 <= min(rise) <= res["impact_time_s"] + 0.1
+    # On the stiff contact every flat touchdown is an early contact too (models/lola.xml): the board's is the first
+    # rising edge of the board foot's detection at or after the impact.
+    tt, v = recording.scalar_series(chunks, f"/feet/{foot}/ec_detected")
+    on = v[:, 0] > 0.5
+    rise = tt[1:][on[1:] & ~on[:-1]]
+    after = rise[rise >= res["impact_time_s"] - 0.002]
+    assert len(after), "no early contact detected at the board"
+    assert after[0] <= res["impact_time_s"] + 0.1
     _, a_ec = recording.scalar_series(chunks, f"/feet/{foot}/a_ec")
     assert a_ec.max() == 1.0
     _, code = recording.scalar_series(chunks, "/feet/left/code")

@@ -11,6 +11,11 @@ from app.cli import main
 from app.runner import LolaSession
 from app.trace import FallDiagnosis
 
+# The soft contact of the model up to f5e8807 (models/lola.xml), on which the episodes below were found and
+# measured. These tests check the diagnosis against such an episode, not the contact; the model's own contact
+# (d = 0.1) walks some of them (step_off 1 cm) or does not produce them (the bounce, the false CoP closure).
+SOFT = {"contact.solimp_d": 0.9}
+
 
 def test_rows_are_the_controllers_signals():
     s = LolaSession("flat", "new", {}, duration=1.0)
@@ -135,7 +140,7 @@ def test_an_early_contact_is_not_reported_late_unless_the_foot_bounced_off():
     early_contact (new): the light foot bounces off the board after its early contact and has no pad closed at
     the planned touchdown (8.040 s): it is timed like any touchdown, and is late by the time it carries 100 N."""
     for scenario, bounced in (("toe_only", False), ("early_contact", True)):
-        s = LolaSession(scenario, "new", {}, duration=8.4)
+        s = LolaSession(scenario, "new", SOFT, duration=8.4)  # the bounce is the soft contact's
         pads = {}
         s.observers.append(lambda se: pads.__setitem__(round(se.controller.signals["t"], 3),
                                                        any(se.controller.signals["pads_raw"][1])))
@@ -170,15 +175,15 @@ def test_liftoff_capture_point_follows_the_plan_on_flat_and_not_after_a_late_con
     pitches at under 5 deg/s; after the unplanned 1 cm step-down of step_off the capture point is more than 4 cm
     ahead of the plan's and the torso pitches forward at over 6 deg/s (the late contact's signature). The robot's
     forward angular momentum about its CoM grows by under 1.5 N m s in a flat double support and by over 2 in the
-    late one (measured: +0.6 and +3.0)."""
-    flat = trace.trace(LolaSession("flat", "ref", {}, duration=8.3), every_ms=100.0)
+    late one (measured: +0.6 and +3.0). On the soft contact (SOFT): on the model's, step_off 1 cm walks."""
+    flat = trace.trace(LolaSession("flat", "ref", SOFT, duration=8.3), every_ms=100.0)
     lifts = [c for c in flat.liftoffs if c["t"] > 2.0]
     assert len(lifts) >= 6
     for c in lifts:
         assert abs(c["cp"][0] - c["cp_plan"][0]) < 0.03 and abs(c["v"] - c["v_plan"]) < 0.1
         assert abs(c["pitch_rate_dps"]) < 5.0
         assert abs(c["dL_pitch_ds"]) < 1.5
-    s = LolaSession("step_off", "ref", {"platform.height": 0.01}, duration=8.3)
+    s = LolaSession("step_off", "ref", {**SOFT, "platform.height": 0.01}, duration=8.3)
     off = trace.trace(s, every_ms=100.0)
     late = off.late_contacts[0]
     after = [c for c in off.liftoffs if c["t"] > late["t_planned"]][0]
@@ -235,7 +240,7 @@ def test_limit_episodes_count_the_ticks_a_foot_modification_sits_at_its_kinemati
     toe-only contact model turns the double support's load demand into toe-down tilt, and |sin γ| reaches
     hybrid.max_tilt at ~8.9 s (the latch wind-up of the README). The trace's episodes must cover exactly the
     ticks at the limit, counted here from the controller's own Δw; flat walking never reaches a limit."""
-    s = LolaSession("step_off", "ref", {"platform.height": 0.02}, duration=9.05)
+    s = LolaSession("step_off", "ref", {**SOFT, "platform.height": 0.02}, duration=9.05)
     at = []
     s.observers.append(lambda se: at.append((se.controller.signals["t"],
                                              float(np.max(np.abs(se.controller.signals["dw"][0][:2]))))))
@@ -304,7 +309,7 @@ def test_the_estimator_check_flags_a_cop_rule_closure_whose_pad_never_touches():
 def test_trace_names_the_heel_only_false_closure_of_a_too_small_margin():
     """The finding behind partial.margin_d = 20 mm, through `footlab trace`'s own check: with d = 10 mm, heel_only/new
     closes both front pads at the CoP calculator's first tick (8.122 s), 140 ms before the toe touches."""
-    tr = trace.trace(LolaSession("heel_only", "new", {"partial.margin_d": 0.01}), end=8.3)
+    tr = trace.trace(LolaSession("heel_only", "new", {**SOFT, "partial.margin_d": 0.01}), end=8.3)
     assert [(c["foot"], c["t"], c["pads"]) for c in tr.false_closures] == [
         ("right", pytest.approx(8.122, abs=2e-3), ["front left", "front right"])]
     assert any(line.startswith("contact estimator: right foot front left and front right pads") for line in
@@ -352,7 +357,7 @@ def test_foot_gap_is_the_sole_height_over_the_terrain_under_it():
 
 def test_a_late_contact_line_gives_the_foot_height_at_the_planned_touchdown():
     """step_off 4 cm, ref: the first floor touchdown is reported with the sole's height over the floor then."""
-    s = LolaSession("step_off", "ref", {"platform.height": 0.04})
+    s = LolaSession("step_off", "ref", {**SOFT, "platform.height": 0.04})
     tr = trace.trace(s)
     first = tr.late_contacts[0]
     assert 0.02 < first["gap_m"] < 0.08  # the platform's 4 cm, give or take the force control's modifications
@@ -399,7 +404,7 @@ def test_step_off_names_the_edge_the_stance_foot_stood_on_and_the_early_contact_
     episode is checked against the pads' touch sensors at its most tilted instant (the outer pads carry the foot,
     the inner ones do not). The next (left) foot meets the floor early, below a 1 cm step-down: no obstacle, the
     ground 1 cm under the planned ground and the foot below its planned height."""
-    s = LolaSession("step_off", "ref", {"platform.height": 0.01}, duration=9.0)
+    s = LolaSession("step_off", "ref", {**SOFT, "platform.height": 0.01}, duration=9.0)
     touch = {}
     s.observers.append(lambda se: touch.__setitem__(round(se.sim.data.time, 3), se.sim.pad_forces()))
     tr = trace.trace(s, every_ms=100.0)
@@ -421,13 +426,17 @@ def test_step_off_names_the_edge_the_stance_foot_stood_on_and_the_early_contact_
 
 def test_early_contact_on_the_board_is_an_obstacle():
     """early_contact (new): the right foot meets the undetected 4 cm board: the ground under it is 4 cm above the
-    planned ground (the board's height, read from the scene)."""
+    planned ground (the board's height, read from the scene). Every flat touchdown before it is an early contact
+    too on the stiff contact (models/lola.xml), each on ground at the planned height: no obstacle."""
     s = LolaSession("early_contact", "new", {}, duration=8.1)
     tr = trace.trace(s, every_ms=100.0)
-    (ec,) = [e for e in tr.early_contacts if e["foot"] == "right"]
+    t_board = s.tracker.t_impact
+    (ec,) = [e for e in tr.early_contacts if e["foot"] == "right" and e["t"] >= t_board - 0.002]
+    flat = [e for e in tr.early_contacts if e["t"] < t_board - 0.002]
+    assert flat and all(abs(e["ground_dz_m"]) < 0.002 for e in flat)
     board = max(b.height for b in s.terrain.boards)
     assert ec["ground_dz_m"] == pytest.approx(board, abs=0.002)
-    line = next(ln for ln in tr.diagnosis() if ln.startswith("early contact detected: right"))
+    line = next(ln for ln in tr.diagnosis() if ln.startswith(f"early contact detected: right foot at t={ec['t']:.3f} s"))
     assert f"on an obstacle {100 * board:.1f} cm above the planned ground" in line
 
 
@@ -436,7 +445,7 @@ def test_step_down_board_foot_side_overhang_against_the_pads():
     a pad centre beyond the board's inner edge for a good part of its stance. Checked against an independent
     count of the ticks on which the board foot carries > 100 N, touches the board, and has a pad centre at
     y > the board's inner edge (the board is axis-aligned, right of the walk)."""
-    s = LolaSession("step_down", "ref", {"board.height": 0.04}, duration=8.9)
+    s = LolaSession("step_down", "ref", {**SOFT, "board.height": 0.04}, duration=8.9)
     (board,) = s.terrain.boards
     inner = board.y + board.width / 2
     m = s.sim.model
