@@ -38,6 +38,21 @@ import numpy as np
 
 LATE_CONTACT_FORCE_N = 100.0  # a foot carries its load once F_z exceeds this
 LATE_CONTACT_MIN_S = 0.03  # shorter delays are ordinary timing noise
+# A foot touches the ground when a pad switch is closed or, ground truth, its pads' touch sensors carry more than
+# this in sum: an early-contact foot held at F_z,ec = 30 N spreads it over its pads, under each switch's 30 N.
+TOUCH_N = 5.0
+ON_GROUND_GAP_M = 0.002  # ... or, ground truth at its planned touchdown, its sole is no higher than this over the ground
+
+
+def on_ground(touching: bool, gt: dict | None) -> bool:
+    """Does a foot stand on the ground at its planned touchdown: touching (`TOUCH_N`), or its sole within
+    ON_GROUND_GAP_M of the terrain under it (`gt`: the touchdown's ground-truth record, None: not recorded)? The
+    early-contact method holds a foot it caught at F_z,ec = 30 N, so on a stiff contact the foot hovers at 0-10 N
+    on the ground (measured: 0.3 mm over it, flat/new); a foot that bounced off is in the air (step_down/ref on the
+    soft contact: 4.9 mm)."""
+    if touching:
+        return True
+    return gt is not None and math.isfinite(gt["gap_m"]) and gt["gap_m"] <= ON_GROUND_GAP_M
 SATURATION_FRAC = 0.95  # |T_d| at >= 95 % of the sole limit counts as saturated
 DIAG_WINDOW_S = 0.5  # the part of the run before a fall that the saturation figures cover
 PUSH_OFF_WINDOW_S = 0.06  # the lifting foot's largest F_z within this time after its planned lift-off
@@ -396,7 +411,7 @@ class FallDiagnosis:
         c = session.controller
         self.sole = c.sole_half
         self.pattern = c.pattern
-        # t, F_z left, F_z right, plan sample k, any pad closed left, right
+        # t, F_z left, F_z right, plan sample k, left touches, right touches (a pad switch, or TOUCH_N ground truth)
         self.fz_hist: list[tuple[float, float, float, float, float, float]] = []
         self.sat: list[tuple[float, bool, bool, int]] = []
         self.ec_prev = (False, False)
@@ -444,8 +459,9 @@ class FallDiagnosis:
         t = float(g["t"])
         lam, lam_d = g["lambda"], g["lambda_d"]
         pads = g["pads_raw"]
-        self.fz_hist.append((t, float(lam[0][2]), float(lam[1][2]), float(g["k"]), float(any(pads[0])),
-                             float(any(pads[1]))))
+        touch = s.sim.pad_forces().sum(axis=1) > TOUCH_N if self.truth is not None else (False, False)
+        self.fz_hist.append((t, float(lam[0][2]), float(lam[1][2]), float(g["k"]), float(any(pads[0]) or touch[0]),
+                             float(any(pads[1]) or touch[1])))
         ec = tuple(bool(x) for x in g["ec_detected"])
         for f in range(2):
             if ec[f] and not self.ec_prev[f]:
@@ -658,10 +674,11 @@ class FallDiagnosis:
     def late_contacts(self) -> list[dict]:
         """Planned touchdowns whose foot carried LATE_CONTACT_FORCE_N only more than LATE_CONTACT_MIN_S later.
 
-        A touchdown whose foot the early-contact detector caught in the swing before it, and that still has a pad
-        closed at the planned touchdown, is not late: that foot met the ground early and the method holds its load
-        at F_z,ec = 30 N on purpose. One that bounced off after its early contact (no pad closed at the planned
-        touchdown) is timed like any other: step_down/ref's right foot, caught at 7.863 s, was in the air from
+        A touchdown whose foot the early-contact detector caught in the swing before it, and that is still on the
+        ground at the planned touchdown (`on_ground`), is not late: that foot met the ground early and the method
+        holds its load at F_z,ec = 30 N on purpose (on the stiff contact every flat touchdown of new was reported
+        86 ms late while this asked for a closed pad switch). One that bounced off after its early contact (in the
+        air at the planned touchdown) is timed like any other: step_down/ref's right foot, caught at 7.863 s, was in the air from
         7.97 to 8.14 s and carried 100 N 113 ms after its planned touchdown, and went unreported (found in
         review). `loaded` is False for a foot that had not carried the load when the run ended.
 
@@ -698,12 +715,13 @@ class FallDiagnosis:
             after = h[t_rec >= t_td]
             if not len(after):
                 continue
-            if after[0, 4 + f] and any(e["foot"] == name and t_lo <= e["t"] <= t_td for e in self.early):
+            gt = next((r for r in self.touchdowns if r["f"] == f and abs(r["t"] - t_td) < 1.5 * pat.dt), None)
+            if (on_ground(bool(after[0, 4 + f]), gt)
+                    and any(e["foot"] == name and t_lo <= e["t"] <= t_td for e in self.early)):
                 continue
             loaded = np.flatnonzero(after[:, 1 + f] > LATE_CONTACT_FORCE_N)
             delay = float(after[loaded[0], 0] - t_td) if len(loaded) else float(h[-1, 0] - t_td)
             if delay > LATE_CONTACT_MIN_S:
-                gt = next((r for r in self.touchdowns if r["f"] == f and abs(r["t"] - t_td) < 1.5 * pat.dt), None)
                 out.append(late_contact_record(name, t_td, delay, bool(len(loaded)), gt))
         return out
 

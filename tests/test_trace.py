@@ -137,15 +137,17 @@ def test_causes_name_only_what_happened_within_two_steps_of_the_fall():
 def test_an_early_contact_is_not_reported_late_unless_the_foot_bounced_off():
     """toe_only (new): the right foot meets the board before its planned touchdown and stays on it; the method
     holds its load at F_z,ec = 30 N (< 100 N) on purpose, so that touchdown is an early contact, not a late one.
-    early_contact (new): the light foot bounces off the board after its early contact and has no pad closed at
-    the planned touchdown (8.040 s): it is timed like any touchdown, and is late by the time it carries 100 N."""
-    for scenario, bounced in (("toe_only", False), ("early_contact", True)):
-        s = LolaSession(scenario, "new", SOFT, duration=8.4)  # the bounce is the soft contact's
+    step_down (ref), on the soft contact: the right foot bounces off the board after its early contact and is in the
+    air at the planned touchdown (8.040 s): it is timed like any touchdown, and is late by the time it carries
+    100 N. flat (new): on the stiff contact every touchdown is an early contact whose foot hovers on the ground at
+    0-10 N through the planned touchdown (no pad switch closed): none is late."""
+    for scenario, variant, sets, bounced in (("toe_only", "new", SOFT, False), ("step_down", "ref", SOFT, True)):
+        s = LolaSession(scenario, variant, sets, duration=8.4)
         pads = {}
         s.observers.append(lambda se: pads.__setitem__(round(se.controller.signals["t"], 3),
                                                        any(se.controller.signals["pads_raw"][1])))
         tr = trace.trace(s, every_ms=100.0)
-        (ec,) = [e for e in tr.early_contacts if e["foot"] == "right"]
+        (ec,) = [e for e in tr.early_contacts if e["foot"] == "right" and e["t"] > 7.5]
         c = s.pattern.contact[:, 1]
         tds = (np.flatnonzero(~c[:-1] & c[1:]) + 1) * s.pattern.dt  # the right foot's planned touchdowns
         t_td = float(tds[tds > ec["t"]].min())  # the one the early contact came before
@@ -153,8 +155,8 @@ def test_an_early_contact_is_not_reported_late_unless_the_foot_bounced_off():
         assert pads[round(t_td, 3)] is not bounced  # in contact at the planned touchdown, or off the board
         late = [c for c in tr.late_contacts if c["foot"] == "right" and abs(c["t_planned"] - t_td) < 0.01]
         assert bool(late) == bounced, (scenario, late)
-        if late:
-            assert late[0]["loaded"] and late[0]["delay_s"] > trace.LATE_CONTACT_MIN_S
+    flat = trace.trace(LolaSession("flat", "new", {}, duration=6.0), every_ms=1000.0)
+    assert len(flat.early_contacts) >= 5 and flat.late_contacts == []
 
 
 def test_capture_offset_against_hand_computation():
