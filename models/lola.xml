@@ -19,8 +19,8 @@
      the impact sinks under 6 mm at over 3 times the force (tests/test_lola_model.py).
      Consequence, measured: every flat touchdown of a variant with the early-contact method now raises an early
      contact, ~51 ms before the planned touchdown (flat, new, 21 of 21 steps). The swing foot arrives 4-5 mm lower
-     than planned (the stance foot's 1.8 mm sink, ~3 mm of servo sag under load, and (10) copying the stance foot's
-     own modification) and slightly tilted, so a stiff contact carries > 100 N while the plan still has it 5 mm up.
+     than planned (the stance foot's 1.8 mm sink, the loaded leg ~3 mm shorter than commanded, and (10) copying
+     the stance foot's own modification) and slightly tilted, so a stiff contact carries > 100 N while the plan still has it 5 mm up.
      At d = 0.9 the same touch happened, hidden inside the floor. The paper's threshold is meant to spare ordinary
      touchdowns ("otherwise every real-world contact would trigger this logic"); on this model it does not, and
      the README says so. contact.solimp_d (models/contact.py) sets any other d: `footlab reproduce --set
