@@ -9,7 +9,7 @@ the estimator reports contacts that do not exist.
 For each run this compares, on every tick with the CoP calculator active, the FT CoP with the ground-truth CoP
 of MuJoCo's contact forces on that foot's pads (both in the TCP frame), and checks every pad that rule (iii)
 closes against the pad's touch sensor, with `app.trace.FallDiagnosis`'s check (`footlab trace` reports the same
-closures): a closure is false when that pad carried no force (> `trace.ESTIMATOR_TOUCH_N`) within
+closures): a closure is false when that pad carried no force (> `trace.TOUCH_N`) within
 `trace.ESTIMATOR_CHECK_S` after it, or had not yet when the run ended. It also counts missed pad-ticks: a pad
 carrying more than the switch threshold while its foot's CoP calculator is active, yet open in the enhanced state.
 

@@ -67,8 +67,8 @@ class DiagnosisEvents:
 
     def _touchdowns(self) -> None:
         """A planned touchdown reached: wait for its foot's load, unless the early-contact method already holds
-        it (caught in the swing since the foot's planned lift-off and still on the ground, `trace.on_ground`: not late, as in
-        `FallDiagnosis.late_contacts`)."""
+        it (caught in the swing since the foot's planned lift-off and still on the ground, `trace.on_ground`: not
+        late, as in `FallDiagnosis.late_contacts`)."""
         d = self.diag
         for td in d.touchdowns[self._n_touchdowns:]:
             f, t_td = int(td["f"]), float(td["t"])

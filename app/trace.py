@@ -38,10 +38,23 @@ import numpy as np
 
 LATE_CONTACT_FORCE_N = 100.0  # a foot carries its load once F_z exceeds this
 LATE_CONTACT_MIN_S = 0.03  # shorter delays are ordinary timing noise
-# A foot touches the ground when a pad switch is closed or, ground truth, its pads' touch sensors carry more than
-# this in sum: an early-contact foot held at F_z,ec = 30 N spreads it over its pads, under each switch's 30 N.
+# A pad touches (ground truth: its touch sensor) above TOUCH_N; a foot touches when a pad switch is closed or its
+# pads' touch sensors carry more than TOUCH_N in sum: an early-contact foot held at F_z,ec = 30 N spreads it over
+# its pads, under each switch's 30 N. ON_GROUND_GAP_M: ... or its sole is no higher than this over the ground.
 TOUCH_N = 5.0
-ON_GROUND_GAP_M = 0.002  # ... or, ground truth at its planned touchdown, its sole is no higher than this over the ground
+ON_GROUND_GAP_M = 0.002
+
+SATURATION_FRAC = 0.95  # |T_d| at >= 95 % of the sole limit counts as saturated
+DIAG_WINDOW_S = 0.5  # the part of the run before a fall that the saturation figures cover
+PUSH_OFF_WINDOW_S = 0.06  # the lifting foot's largest F_z within this time after its planned lift-off
+LIFTOFFS_SHOWN = 3  # the diagnosis lists the last this many lift-offs
+CAUSE_WINDOW_STEPS = 2  # `causes` names what happened within this many step times (pattern.T_step) before a fall
+ESTIMATOR_CHECK_S = 0.1  # a pad that the CoP rule (iii) closes must carry force within this time [s] ...
+# ... above TOUCH_N on that pad's touch sensor (app/cop_calibration.py counts with this check)
+TIP_DEG = 2.0  # a loaded foot tilted more than this against the ground plane stands on an edge of its sole
+TIP_MIN_S = 0.03  # shorter tilts are touchdown and lift-off transients
+OBSTACLE_M = 0.005  # an early contact on ground this much above the plan's ground counts as on an obstacle
+GRAVITY = 9.81
 
 
 def on_ground(touching: bool, gt: dict | None) -> bool:
@@ -53,17 +66,6 @@ def on_ground(touching: bool, gt: dict | None) -> bool:
     if touching:
         return True
     return gt is not None and math.isfinite(gt["gap_m"]) and gt["gap_m"] <= ON_GROUND_GAP_M
-SATURATION_FRAC = 0.95  # |T_d| at >= 95 % of the sole limit counts as saturated
-DIAG_WINDOW_S = 0.5  # the part of the run before a fall that the saturation figures cover
-PUSH_OFF_WINDOW_S = 0.06  # the lifting foot's largest F_z within this time after its planned lift-off
-LIFTOFFS_SHOWN = 3  # the diagnosis lists the last this many lift-offs
-CAUSE_WINDOW_STEPS = 2  # `causes` names what happened within this many step times (pattern.T_step) before a fall
-ESTIMATOR_CHECK_S = 0.1  # a pad that the CoP rule (iii) closes must carry force within this time [s] ...
-ESTIMATOR_TOUCH_N = 5.0  # ... above this touch-sensor force [N] (app/cop_calibration.py counts with this check)
-TIP_DEG = 2.0  # a loaded foot tilted more than this against the ground plane stands on an edge of its sole
-TIP_MIN_S = 0.03  # shorter tilts are touchdown and lift-off transients
-OBSTACLE_M = 0.005  # an early contact on ground this much above the plan's ground counts as on an obstacle
-GRAVITY = 9.81
 
 
 def _stance_foot(pattern, k: int) -> int:
@@ -571,7 +573,7 @@ class FallDiagnosis:
         touch = s.sim.pad_forces()
         keep = []
         for ev in self._closing:
-            if touch[ev[1], ev[2]] > ESTIMATOR_TOUCH_N:
+            if touch[ev[1], ev[2]] > TOUCH_N:
                 continue  # it touched: a true closure
             if t - ev[0] <= ESTIMATOR_CHECK_S:
                 keep.append(ev)
@@ -678,9 +680,9 @@ class FallDiagnosis:
         ground at the planned touchdown (`on_ground`), is not late: that foot met the ground early and the method
         holds its load at F_z,ec = 30 N on purpose (on the stiff contact every flat touchdown of new was reported
         86 ms late while this asked for a closed pad switch). One that bounced off after its early contact (in the
-        air at the planned touchdown) is timed like any other: step_down/ref's right foot, caught at 7.863 s, was in the air from
-        7.97 to 8.14 s and carried 100 N 113 ms after its planned touchdown, and went unreported (found in
-        review). `loaded` is False for a foot that had not carried the load when the run ended.
+        air at the planned touchdown) is timed like any other: step_down/ref's right foot, caught at 7.863 s, was in
+        the air from 7.97 to 8.14 s and carried 100 N 113 ms after its planned touchdown, and went unreported (found
+        in review). `loaded` is False for a foot that had not carried the load when the run ended.
 
         Remembered until the run goes on (reproduce asks twice per run: the why lines and the late-contact figure)."""
         if not self.fz_hist:

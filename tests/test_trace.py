@@ -438,7 +438,8 @@ def test_early_contact_on_the_board_is_an_obstacle():
     assert flat and all(abs(e["ground_dz_m"]) < 0.002 for e in flat)
     board = max(b.height for b in s.terrain.boards)
     assert ec["ground_dz_m"] == pytest.approx(board, abs=0.002)
-    line = next(ln for ln in tr.diagnosis() if ln.startswith(f"early contact detected: right foot at t={ec['t']:.3f} s"))
+    head = f"early contact detected: right foot at t={ec['t']:.3f} s"
+    line = next(ln for ln in tr.diagnosis() if ln.startswith(head))
     assert f"on an obstacle {100 * board:.1f} cm above the planned ground" in line
 
 
