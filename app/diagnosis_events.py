@@ -21,7 +21,7 @@ See also: `app.trace` (the diagnosis itself), `app.telemetry.writer` and `app.mc
 from __future__ import annotations
 
 from app.trace import (LATE_CONTACT_FORCE_N, LATE_CONTACT_MIN_S, FallDiagnosis, late_contact_record, limit_lines,
-                       on_ground, summary_lines, tip_lines)
+                       summary_lines, tip_lines)
 
 KINDS = ("early_contact", "late_contact", "foot_on_edge", "at_limit", "why")
 
@@ -67,8 +67,7 @@ class DiagnosisEvents:
 
     def _touchdowns(self) -> None:
         """A planned touchdown reached: wait for its foot's load, unless the early-contact method already holds
-        it (caught in the swing since the foot's planned lift-off and still on the ground, `trace.on_ground`: not
-        late, as in `FallDiagnosis.late_contacts`)."""
+        it (`FallDiagnosis.held_by_early_contact`, the rule of `FallDiagnosis.late_contacts`)."""
         d = self.diag
         for td in d.touchdowns[self._n_touchdowns:]:
             f, t_td = int(td["f"]), float(td["t"])
@@ -76,9 +75,7 @@ class DiagnosisEvents:
             lifts = [lo["t"] for lo in d.all_liftoffs() if lo["f"] == f and lo["t"] < t_td]
             t_lo = max(lifts) if lifts else 0.0
             row = next(r for r in reversed(d.fz_hist) if r[0] <= t_td + 1e-12)
-            held = on_ground(bool(row[4 + f]), td) and any(e["foot"] == name and t_lo <= e["t"] <= t_td
-                                                           for e in d.early)
-            if not held:
+            if not d.held_by_early_contact(f, t_lo, t_td, bool(row[4 + f]), td):
                 self._waiting.append({"f": f, "foot": name, "t_planned": t_td, "gt": td})
         self._n_touchdowns = len(d.touchdowns)
 

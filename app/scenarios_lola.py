@@ -291,10 +291,11 @@ register(Scenario(
 # on flat ground its right foot lands 4-6 cm left of the plan at step 8 (all methods off +5.9 cm, all on +3.9 cm,
 # the friction creep of models/contact.py), so a board foot can stand over the inner edge; ImpactTracker's
 # board_side_overhang_s reports it per run (on the defaults: the 1-2 cm step_down boards only). Moving the boards
-# to the robot's flat-ground footfall was tried on the soft contact (d 0.9): no overhang left, every run still fell. Our first boards (0.4 m wide, centred on the
-# right foot) reached y = +0.11, under the inner 10 cm of the left foot's lane: in heel_only the left swing foot
-# struck the board's edge in early swing (an early contact of the wrong foot at t = 8.3 s), which is not the
-# paper's experiment ("positioned to induce a heel-only contact of the right foot").
+# to the robot's flat-ground footfall was tried on the soft contact (d 0.9): no overhang left, every run still fell.
+# Our first boards (0.4 m wide, centred on the right foot) reached y = +0.11, under the inner 10 cm of the left
+# foot's lane: in heel_only the left swing foot struck the board's edge in early swing (an early contact of the
+# wrong foot at t = 8.3 s), which is not the paper's experiment ("positioned to induce a heel-only contact of the
+# right foot").
 RIGHT_LANE = {"width": 0.3, "dy": -0.07}
 
 # Figs 11-14: heel-only contact of the right foot: the board's front edge 2 cm behind the sole centre.

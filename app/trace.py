@@ -57,7 +57,7 @@ OBSTACLE_M = 0.005  # an early contact on ground this much above the plan's grou
 GRAVITY = 9.81
 
 
-def on_ground(touching: bool, gt: dict | None) -> bool:
+def _on_ground(touching: bool, gt: dict | None) -> bool:
     """Does a foot stand on the ground at its planned touchdown: touching (`TOUCH_N`), or its sole within
     ON_GROUND_GAP_M of the terrain under it (`gt`: the touchdown's ground-truth record, None: not recorded)? The
     early-contact method holds a foot it caught at F_z,ec = 30 N, so on a stiff contact the foot hovers at 0-10 N
@@ -673,11 +673,19 @@ class FallDiagnosis:
             out.append(row)
         return out
 
+    def held_by_early_contact(self, f: int, t_lo: float, t_td: float, touching: bool, gt: dict | None) -> bool:
+        """Is foot f's planned touchdown at t_td [s] held by the early-contact method: caught by the detector since
+        its planned lift-off t_lo [s] and still on the ground then (`_on_ground`: `touching`, or its sole within
+        ON_GROUND_GAP_M of the ground by the touchdown's ground truth `gt`)? Such a touchdown is not late
+        (`late_contacts`, and `app.diagnosis_events` online)."""
+        name = "left" if f == 0 else "right"
+        return _on_ground(touching, gt) and any(e["foot"] == name and t_lo <= e["t"] <= t_td for e in self.early)
+
     def late_contacts(self) -> list[dict]:
         """Planned touchdowns whose foot carried LATE_CONTACT_FORCE_N only more than LATE_CONTACT_MIN_S later.
 
         A touchdown whose foot the early-contact detector caught in the swing before it, and that is still on the
-        ground at the planned touchdown (`on_ground`), is not late: that foot met the ground early and the method
+        ground at the planned touchdown (`held_by_early_contact`), is not late: that foot met the ground early and the method
         holds its load at F_z,ec = 30 N on purpose (on the stiff contact every flat touchdown of new was reported
         86 ms late while this asked for a closed pad switch). One that bounced off after its early contact (in the
         air at the planned touchdown) is timed like any other: step_down/ref's right foot, caught at 7.863 s, was in
@@ -718,8 +726,7 @@ class FallDiagnosis:
             if not len(after):
                 continue
             gt = next((r for r in self.touchdowns if r["f"] == f and abs(r["t"] - t_td) < 1.5 * pat.dt), None)
-            if (on_ground(bool(after[0, 4 + f]), gt)
-                    and any(e["foot"] == name and t_lo <= e["t"] <= t_td for e in self.early)):
+            if self.held_by_early_contact(f, t_lo, t_td, bool(after[0, 4 + f]), gt):
                 continue
             loaded = np.flatnonzero(after[:, 1 + f] > LATE_CONTACT_FORCE_N)
             delay = float(after[loaded[0], 0] - t_td) if len(loaded) else float(h[-1, 0] - t_td)
