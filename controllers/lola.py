@@ -32,6 +32,9 @@ FOOT_COM_BELOW_FT = np.array([0.0, 0.0, -0.045])  # [m], FT site frame
 GRAVITY = 9.81
 _FOOT_WEIGHT, _FOOT_COM_Z = FOOT_MASS_BELOW_FT * GRAVITY, float(FOOT_COM_BELOW_FT[2])  # as Python floats
 
+# Planned patterns by robot, dt, IK gain and pattern parameters (LolaController._plan_pattern).
+_PLAN_CACHE: dict[tuple, tuple] = {}
+
 SECTION_SAFETY = "Safety"
 SECTION_IK = "Inverse kinematics"
 CORE_PARAMS = [
@@ -99,10 +102,7 @@ class LolaController:
     def plan(self) -> None:
         """(Re)plan the whole walk from the current parameters and compute the initial standing pose."""
         p = self.params.values
-        self.pattern = walking_pattern.plan_walk(p, self.kin.mass, self.dt)
-        j0 = np.array([0, 0, -0.5, 1.0, -0.5, 0] * 2, float)
-        q0 = self.kin.full_q(j0, (0.0, 0.0, 1.0))
-        self.q_ik = self.kin.solve_pose(q0, self.pattern.com[0], self.pattern.foot_pos[0], iters=60)
+        self.pattern, self.q_ik, self.plan_zmp_error = self._plan_pattern(p)
         self.hybrid.reset()
         self.early = [EarlyContact(p, self.dt) for _ in range(2)]
         self._contact_prev = [True, True]  # planned contact of each foot at the last tick (lift-off edges)
@@ -121,6 +121,37 @@ class LolaController:
         self._zd_filter = ScalarLowPass2(0.02, self.dt)
         self.com_height = float(self.pattern.com[0, 2])
 
+
+    def _plan_pattern(self, p: dict) -> tuple[walking_pattern.WalkingPattern, np.ndarray, list[float]]:
+        """The ideal pattern, its start pose q_ik and the max |p_ref − p_mb| [m] before each multi-body
+        correction pass (walking_pattern.correct_multibody; `pattern.multibody_iters`): the first is the plain
+        cart-table plan's error.
+
+        Each pass runs the IK over the whole plan (~0.7 s for a 20-step walk), so the result is cached per
+        robot, dt, IK gain and pattern.* values (a sweep over other gains replans for nothing)."""
+        key = (str(self.kin.model.name), self.kin.mass, self.dt, p["ik.gain"],
+               tuple(sorted((k, v) for k, v in p.items() if k.startswith("pattern."))))
+        hit = _PLAN_CACHE.get(key)
+        if hit is not None:
+            return hit[0], hit[1].copy(), list(hit[2])
+        pat = walking_pattern.plan_walk(p, self.kin.mass, self.dt)
+        j0 = np.array([0, 0, -0.5, 1.0, -0.5, 0] * 2, float)
+        q_start = self.kin.full_q(j0, (0.0, 0.0, 1.0))
+        q_ik = self.kin.solve_pose(q_start, pat.com[0], pat.foot_pos[0], iters=60)
+        errors: list[float] = []
+        for _ in range(int(p["pattern.multibody_iters"])):
+            zmp_mb = self.kin.planned_zmp(q_ik, pat.com, pat.com_vel, pat.foot_pos, pat.foot_vel, self.dt,
+                                          p["ik.gain"])
+            errors.append(float(np.abs(pat.zmp - zmp_mb).max()))
+            pat = walking_pattern.correct_multibody(pat, zmp_mb, p["pattern.z_com"])
+            q_ik = self.kin.solve_pose(q_start, pat.com[0], pat.foot_pos[0], iters=60)
+        for v in vars(pat).values():  # shared by every controller with these parameters: read-only
+            if isinstance(v, np.ndarray):
+                v.flags.writeable = False
+        if len(_PLAN_CACHE) >= 8:
+            _PLAN_CACHE.pop(next(iter(_PLAN_CACHE)))
+        _PLAN_CACHE[key] = (pat, q_ik.copy(), list(errors))
+        return pat, q_ik, errors
 
     def _planned_feedforward(self) -> np.ndarray:
         """λ_f,d of the ideal wrench with the planned loads, for every sample of the plan: (n, 2, 3)."""

@@ -125,3 +125,30 @@ class LolaKinematics:
         # updateFramePlacement returns the placement it just stored, i.e. d.oMf[i] (a reference, as before).
         upd, (t0, t1), (f0, f1) = pin.updateFramePlacement, self.tcp_ids, self.ft_ids
         return [upd(m, d, t0), upd(m, d, t1)], [upd(m, d, f0), upd(m, d, f1)], com.copy()
+
+    # ----- multi-body ZMP of a planned motion ---------------------------------------------------------
+    def planned_zmp(self, q0: np.ndarray, com: np.ndarray, com_vel: np.ndarray, foot_pos: np.ndarray,
+                    foot_vel: np.ndarray, dt: float, gain: float) -> np.ndarray:
+        """The multi-body ZMP (n, 2) [m] of a planned motion on flat ground (z = 0), as this IK executes it
+        without modifications (flat feet, upright torso), from q0.
+
+        Per sample the IK step gives q, q̇; pinocchio's centroidal momentum gives the CoM c, ċ and the angular
+        momentum L about the CoM. With c̈ and L̇ by central differences (np.gradient) and F = m (c̈ + g), the
+        ground's torque about the CoM must be L̇, so the point p (p_z = 0) where it acts satisfies
+        (p − c) × F = L̇ in x and y:  p_x = c_x − (L̇_y + c_z F_x) / F_z,  p_y = c_y + (L̇_x − c_z F_y) / F_z.
+        For a point mass (L = 0) this is the cart-table ZMP c − c_z c̈ / (c̈_z + g)."""
+        m, d = self.model, self.model.createData()
+        n = len(com)
+        R = np.repeat(np.eye(3)[None], 2, axis=0)
+        zero = np.zeros((2, 3))
+        c, cd, L = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+        q = q0.copy()
+        for k in range(n):
+            q, qd = self.ik_step(q, com[k], com_vel[k], foot_pos[k], foot_vel[k], R, zero, dt, gain)
+            pin.computeCentroidalMomentum(m, d, q, qd)
+            c[k], cd[k], L[k] = d.com[0], d.vcom[0], d.hg.angular
+        cdd, Ld = np.gradient(cd, dt, axis=0), np.gradient(L, dt, axis=0)
+        F = self.mass * (cdd + np.array([0.0, 0.0, 9.81]))
+        px = c[:, 0] - (Ld[:, 1] + c[:, 2] * F[:, 0]) / F[:, 2]
+        py = c[:, 1] + (Ld[:, 0] - c[:, 2] * F[:, 1]) / F[:, 2]
+        return np.column_stack([px, py])

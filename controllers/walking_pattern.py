@@ -18,15 +18,25 @@ same 3 of 15 claims pass at every a; the step_down and toe_only comparisons chan
 and at 0.05 new drifts 28 cm sideways on step_down (its right foot misses the board). So the default stays 0,
 and the option is there to test a claim's robustness to this choice.
 
-Λ_id is the cart-table wrench: F_id = m (c̈ + g), T_id = (p_zmp − c) × F_id about the CoM. It ignores the swing
-leg's angular momentum (up to ±40 N m of L̇_y on our model). We tried adding L̇ of the IK's planned motion
-(LOLA's own generator is multi-body, Buschmann 2010): computed online from the closed-loop IK it is
-contaminated by the force-control modifications and made the robot fall within two steps, so it is left out;
-balance control (1) absorbs that momentum as a disturbance.
+Λ_id is the cart-table wrench: F_id = m (c̈ + g), T_id = (p_zmp − c) × F_id about the CoM.
+
+Multi-body correction (`pattern.multibody_iters`, our choice; LOLA's own generator is multi-body, Buschmann
+2010). The cart-table CoM ignores the legs' angular momentum. Executed by the IK on our model, the plain plan's
+multi-body ZMP (`LolaKinematics.planned_zmp`) runs up to 6.6 cm ahead of the stance TCP early in single support
+and 7.1 cm behind it late (L̇_y −38 .. +42 N m), and 0.4-1.2 cm outward (L̇_x up to 7 N m): a disturbance of the
+planned size at every step, which balance control (1) had to absorb as torso pitch and roll. `correct_multibody`
+is the second stage of Kajita et al.'s two-stage preview control (ICRA 2003, section IV): the same preview
+controller, driven by the ZMP error p_ref − p_mb, gives a CoM correction Δc; c ← c + Δc, repeated. The ZMP
+reference and the footsteps stay as they were, and Λ_id keeps its formula: with the corrected CoM the
+multi-body ZMP is p_ref, so (p_ref − c) × F_id is the L̇ the motion needs. Measured on the default walk:
+max |p_ref − p_mb| 7.2 cm (x) / 1.2 cm (y) plain, 6.5 / 0.9 mm after one pass, 0.7 / 0.2 mm after two
+(the default; a pass costs ~0.7 s, cached per pattern).
+An earlier attempt added L̇ of the closed-loop IK online; contaminated by the force-control modifications it
+made the robot fall within two steps. The correction here is computed once, from the unmodified plan.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -52,6 +62,9 @@ PARAMS = [
           kind="int"),
     Param("pattern.t_start", 1.0, 0.6, 3.0, "s", "", "our choice", SECTION, "standing time before the first step"),
     Param("pattern.t_stop", 1.0, 0.5, 3.0, "s", "", "our choice", SECTION, "standing time after the last step"),
+    Param("pattern.multibody_iters", 2, 0, 4, "1", "", "our choice (Kajita et al. 2003)", SECTION,
+          "passes of the multi-body ZMP correction of the planned CoM (module docstring); 0: the plain "
+          "cart-table CoM", kind="int"),
     Param("pattern.hold_for_contact", 0.0, 0.0, 1.0, "1", "", "our choice (not in the paper)", SECTION,
           "on: the plan's clock stops in double support while the leading foot has no pad closed (a late "
           "contact), at most hold_max per double support; off: the paper's time-based plan", kind="bool"),
@@ -299,6 +312,25 @@ def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> Walki
     since_td, to_lo, since_lo = _contact_clocks(contact, dt)
     return WalkingPattern(dt, mass, com, com_vel, com_acc, zmp, feet, foot_vel, contact, rho, ds, swing, swing_s,
                           step, np.array(footsteps), np.array(footstep_foot), t_end_walk, since_td, to_lo, since_lo)
+
+
+def correct_multibody(pattern: WalkingPattern, zmp_mb: np.ndarray, z_c: float, horizon: float = 2.5
+                      ) -> WalkingPattern:
+    """One pass of the multi-body correction (module docstring): the pattern with its CoM moved by the
+    cart-table preview response Δc to the ZMP error e = p_ref − p_mb, where zmp_mb (n, 2) is the multi-body ZMP
+    of the pattern's motion. By linearity of the cart-table model, Δc's own cart-table ZMP is e, so the new
+    motion's multi-body ZMP is p_mb + e = p_ref to first order (the legs' momentum changes little with Δc)."""
+    err = np.asarray(pattern.zmp) - np.asarray(zmp_mb)
+    if err.shape != pattern.zmp.shape or not np.all(np.isfinite(err)):
+        raise ValueError(f"multi-body ZMP of shape {np.shape(zmp_mb)} with non-finite values or the wrong shape")
+    dc, dv, da = _preview_com(err, z_c, pattern.dt, horizon)
+    com, com_vel, com_acc = pattern.com.copy(), pattern.com_vel.copy(), pattern.com_acc.copy()
+    com[:, :2] += dc[:, :2]
+    com_vel[:, :2] += dv[:, :2]
+    com_acc[:, :2] += da[:, :2]
+    out = replace(pattern, com=com, com_vel=com_vel, com_acc=com_acc)
+    out.__dict__.pop("_wrench_cache", None)  # replace copies only the fields; Λ_id follows from the new CoM
+    return out
 
 
 def _contact_clocks(contact: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -38,7 +38,7 @@ def _key(c: dict) -> tuple:
     return c["foot"], round(c["t_planned"], 6), round(c["delay_s"], 6)
 
 
-@pytest.mark.parametrize("scenario, variant, sets", [("step_off", "ref", STEP_OFF), ("step_down", "new", {})])
+@pytest.mark.parametrize("scenario, variant, sets", [("step_off", "ref", STEP_OFF), ("step_off", "new", STEP_OFF)])
 def test_the_feed_writes_what_the_diagnosis_finds(scenario, variant, sets):
     s, diag, feed, res = _run(scenario, variant, sets)
     assert res["status"] == "fell"

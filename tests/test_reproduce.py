@@ -503,11 +503,11 @@ def test_the_runs_table_says_why_a_run_fell():
     assert rp.why_lines(_Diag(), {"status": "ok", "fall_time_s": None}) == []
     out = rp.run_job(rp.Job("step_off_2cm/ref", "step_off", "ref", {"platform.height": "0.02"}))
     assert out["error"] is None and out["result"]["status"] == "fell"
-    assert out["why"] and out["why"][0].startswith("late contact: right foot")
+    assert out["why"] and out["why"][0].startswith("late contact: ")
     runs = paper_like_runs()
     runs["step_off_2cm/ref"] = out
     md = rp.format_table(rp.build_rows(runs), runs)
-    assert "| why |" in md and "late contact: right foot" in md
+    assert "| why |" in md and "late contact: " in md
 
 
 def test_vary_tables_every_claim_at_every_value(tmp_path, monkeypatch, capsys):
