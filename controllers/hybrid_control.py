@@ -22,9 +22,9 @@ SECTION = "Hybrid position/force control"
 PARAMS = [
     Param("hybrid.delta", 0.032, 0.02, 0.06, "s", "δ", "(6), (8)", SECTION, "force error time constant"),
     Param("hybrid.K_x", 10.0, 2.0, 30.0, "1/s", "K_x", "(9), (10)", SECTION, "position-control gain in swing"),
-    Param("hybrid.c_z", 4.1e7, 3.0e7, 5.0e7, "N/m^3", "c_z", "(13)", SECTION,
-          "ground stiffness per contact area (calibrated on the simulated contact; a flat walk falls from 6e7, "
-          "1.5 times the measured 4.09e7, on the stiff d = 0.1 contact)"),
+    Param("hybrid.c_z", 1.65e7, 1.0e7, 5.0e7, "N/m^3", "c_z", "(13)", SECTION,
+          "stiffness per contact area of the foot as the force control moves it: the ground (4.09e7 alone) in "
+          "series with the leg's joint servos, measured 1.64e7 (python -m app.calibration)"),
     Param("hybrid.t_blend", 0.04, 0.02, 0.1, "s", "", "b_f in (5)", SECTION,
           "ramp time of b_f after the planned touchdown and around the planned lift-off"),
     Param("hybrid.blend_out_after_liftoff", 0.0, 0.0, 1.0, "1", "", "b_f in (5)", SECTION,

@@ -4,8 +4,9 @@
      each ankle and foot (site *_ft), an IMU on the torso (site imu). The TCP (site *_tcp) is the sole centre.
      Every body carries an explicit <inertial>: pinocchio drops the mass of non-colliding geoms (STACK.md).
      Ground contact: pad solref="-5292 -50.4" (direct stiffness/damping form) with solimp d = 0.1 gives a measured
-     327 kN/m per foot, the paper's 652 kN/m total (app/calibration.py; tests/test_lola_model.py checks it and
-     c_z = 4.09e7 N/m^3, the default of hybrid.c_z). The damping is light (B/K ~ 0.01 s): with the
+     327 kN/m per foot, the paper's 652 kN/m total (app/calibration.py; tests/test_lola_model.py checks it;
+     c_z of the contact alone 4.09e7 N/m^3; the default of hybrid.c_z, 1.65e7, is the ground in series with
+     the leg servos, the stiffness the force control moves a foot against). The damping is light (B/K ~ 0.01 s): with the
      critically damped default contact the contact force followed the foot velocity, not its position, and the
      static-contact force controller (8) went unstable.
      Why d = 0.1: MuJoCo's soft contact works in acceleration space, so at a high impedance d a contact's force for

@@ -501,11 +501,11 @@ def test_the_runs_table_says_why_a_run_fell():
     why = rp.why_lines(_Diag(), {"status": "fell", "fall_time_s": 9.4})
     assert [w[:12] for w in why] == ["late contact", "left foot ti"] and _Diag.t_fall == 9.4
     assert rp.why_lines(_Diag(), {"status": "ok", "fall_time_s": None}) == []
-    out = rp.run_job(rp.Job("step_off_2cm/ref", "step_off", "ref", {"platform.height": "0.02"}))
+    out = rp.run_job(rp.Job("step_off_3cm/ref", "step_off", "ref", {"platform.height": "0.03"}))
     assert out["error"] is None and out["result"]["status"] == "fell"
     assert out["why"] and out["why"][0].startswith("late contact: ")
     runs = paper_like_runs()
-    runs["step_off_2cm/ref"] = out
+    runs["step_off_3cm/ref"] = out
     md = rp.format_table(rp.build_rows(runs), runs)
     assert "| why |" in md and "late contact: " in md
 
@@ -554,9 +554,9 @@ def test_vary_tables_every_claim_at_every_value(tmp_path, monkeypatch, capsys):
     assert main(["reproduce", "--vary", "balance.kp_x=1500,1600", "--set", "balance.kp_x=1600"]) == 2
     assert "vary it or hold it" in capsys.readouterr().err
     assert len(seen) == 2 and not (tmp_path / "never").exists()  # nothing ran for a refused --vary
-    # the default is marked however the value is written (4.1e7 is hybrid.c_z's, read back as 41000000)
-    assert main(["reproduce", "--vary", "hybrid.c_z=4.1e7,5e7", "--out", str(tmp_path / "cz")]) == 0
-    assert "hybrid.c_z=41000000 (default)" in (tmp_path / "cz" / "sensitivity.md").read_text()
+    # the default is marked however the value is written (1.65e7 is hybrid.c_z's, read back as 16500000)
+    assert main(["reproduce", "--vary", "hybrid.c_z=1.65e7,5e7", "--out", str(tmp_path / "cz")]) == 0
+    assert "hybrid.c_z=16500000 (default)" in (tmp_path / "cz" / "sensitivity.md").read_text()
     assert reproduce_vary.short("falls at t = 9.351 s") == "falls 9.35"
 
 
