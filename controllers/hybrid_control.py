@@ -31,6 +31,10 @@ PARAMS = [
           "on: b_f falls to 0 over t_blend after the planned lift-off (position control (9)-(10) takes over "
           "once the foot is in the air); off: over t_blend before it, while the foot is still planned on the "
           "ground", kind="bool"),
+    Param("hybrid.release_load", 100.0, 0.0, 300.0, "N", "", "b_f in (5)", SECTION,
+          "a foot blending out of force control (around its planned lift-off) stays force-controlled while it "
+          "carries more than this, and blends out over t_blend once it carries less (default: F_ec,th, the "
+          "early-contact method's load of a foot in contact; 0: off, b_f by the plan's time alone)"),
     Param("hybrid.max_tilt", 0.25, 0.1, 0.4, "1", "", "(4)", SECTION,
           "limit on |sin γ| of the force-controlled foot tilt (kinematic safety)"),
     Param("hybrid.max_dz", 0.10, 0.04, 0.15, "m", "", "(4)", SECTION,

@@ -106,6 +106,7 @@ class LolaController:
         self.hybrid.reset()
         self.early = [EarlyContact(p, self.dt) for _ in range(2)]
         self._contact_prev = [True, True]  # planned contact of each foot at the last tick (lift-off edges)
+        self._loaded_at: list[float | None] = [None, None]  # last loaded tick of a foot blending out [s]
         self.partial = [PartialFootholdPipeline(self.kin.mass * walking_pattern.GRAVITY, p["hybrid.c_z"],
                                                 self.layout, self.dt, p) for _ in range(2)]
         self.com_accel = ComAcceleration(p, self.dt)
@@ -232,7 +233,8 @@ class LolaController:
         ~500 to ~1000 N in that ramp). Ramping after the lift-off removes that push, but over a grid of step_off
         heights and edge gaps it kept the robot up no more often (`footlab sweep --scenario step_off --grid
         platform.height=0.005:0.03:6 --grid platform.gap=0.15:0.3:4`: ref 7/24 before vs 5/24 after, new 8/24
-        vs 6/24), so it is an option, not the default.
+        vs 6/24), so it is an option, not the default. `hybrid.release_load` (default 100 N) removes the push in
+        either order: a foot still loaded in its blend-out phase stays force-controlled (`_gate_release`).
 
         A copy of row k of the whole plan's b_f, cached per (pattern, t_blend, order)."""
         pat, p = self.pattern, self.params.values
@@ -302,6 +304,8 @@ class LolaController:
 
         # Early contacts (section "Early contacts"): detection, a_ec, b_f and load modification, (12).
         b = self.planned_blend(k)
+        if p["hybrid.release_load"] > 0.0:
+            self._gate_release(p, k, s.t, b, swing, in_window, lam_rows)
         rho = row[self._ROW_RHO:self._ROW_RHO + 2]
         pads = s.pads.tolist()  # [[4 x bool], [4 x bool]]
         dw_ec, w_dot_id = self._dw_ec, self._w_dot_id
@@ -390,6 +394,33 @@ class LolaController:
         stop = self._fall_check(s, max(heights))
         self._record(s, k, row, lam_d, lam, rho_d, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing)
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
+
+    def _gate_release(self, p, k: int, t: float, b: np.ndarray, swing: int, in_window: bool, lam_rows) -> None:
+        """hybrid.release_load: a foot in its blend-out phase (the last t_blend of planned contact, or its swing
+        before the early-contact window) keeps b_f = 1 while its measured F_z exceeds the threshold, then
+        ramps out over t_blend from the last loaded tick: b_f = max(planned, 1 − (t − t_loaded) / t_blend).
+
+        Why: in a late contact the trailing foot still carries the robot at its planned lift-off. With b_f
+        planned by time alone, position control (10) then drives its height modification to the leading foot's
+        (searching downward), so the loaded leg extends by the search depth: step_down 4 cm ref, the trailing
+        foot pushed 1165 N in the 60 ms after its lift-off (CoM 0.85 m/s forward, plan 0.57). Held in force
+        control, its desired load (ρ = 0) retracts it instead and it leaves the ground when unloaded."""
+        thr = p["hybrid.release_load"]
+        if thr <= 0.0:
+            return
+        tb = p["hybrid.t_blend"]
+        pat = self.pattern
+        for f in range(2):
+            releasing = pat.to_liftoff[k, f] < tb or (swing == f and not in_window)
+            if releasing and lam_rows[f][2] > thr:
+                self._loaded_at[f] = t
+            t0 = self._loaded_at[f]
+            if t0 is None:
+                continue
+            if not releasing and t - t0 >= tb:
+                self._loaded_at[f] = None
+                continue
+            b[f] = max(b[f], 1.0 - (t - t0) / tb)
 
     def plan_index(self, t: float) -> int:
         """The plan sample at sensor time t: t − plan_hold on the plan's clock (pat.index, inlined)."""

@@ -23,7 +23,7 @@ from app.runner import LolaSession
 from app.trace import limit_lines, tip_lines
 
 ROOT = Path(__file__).resolve().parents[1]
-STEP_OFF = {"platform.height": 0.03}  # ref and new fall at ~9.2-9.3 s after a late contact (127 / 125 ms)
+STEP_OFF = {"platform.height": 0.05}  # ref and new fall at 9.22 / 9.40 s after a late contact (174 / 165 ms)
 
 
 def _run(scenario: str, variant: str, sets: dict):
@@ -64,7 +64,7 @@ def test_the_feed_writes_what_the_diagnosis_finds(scenario, variant, sets):
 
 def test_a_recorded_fall_carries_the_diagnosis(tmp_path):
     cp = subprocess.run([sys.executable, "-m", "app.cli", "run", "--robot", "lola", "--scenario", "step_off",
-                         "--variant", "ref", "--set", "platform.height=0.03", "--mcap", "--json"], cwd=ROOT,
+                         "--variant", "ref", "--set", "platform.height=0.05", "--mcap", "--json"], cwd=ROOT,
                         capture_output=True, text=True, timeout=300,
                         env={**os.environ, "RERUN_ANALYTICS": "0", "FOOTLAB_RECORDINGS_DIR": str(tmp_path)})
     assert cp.returncode == 0, cp.stderr

@@ -408,3 +408,58 @@ def test_the_plate_counts_as_crossed_only_when_the_feet_stood_on_it():
     assert min(tr.on_plate) > 0 and tr.off_plate == 0
     assert shifted.on_plate == [0, 0] and shifted.off_plate == sum(tr.on_plate)
     assert s.tracker.result()["plate_crossed"] is False  # not past the plate's end at 6.3 s
+
+
+def test_a_foot_blends_out_of_force_control_only_once_unloaded():
+    """hybrid.release_load (controllers/lola.py, LolaController._gate_release): in its blend-out phase (the last
+    t_blend of planned contact, then the swing before the early-contact window) a foot carrying more than the
+    threshold keeps b_f = 1; from its last loaded tick b_f ramps out over t_blend; an unloaded foot gets the
+    planned b_f; 0 switches the gate off."""
+    s = LolaSession("flat", "ref", {}, duration=0.01)
+    ctl, pat, p = s.controller, s.pattern, s.params.values
+    tb, dt = p["hybrid.t_blend"], pat.dt
+    c = pat.contact[:, 1]
+    lo = int(np.flatnonzero(c[:-1] & ~c[1:])[1]) + 1  # the right foot's second lift-off (first air sample)
+
+    def run(loads: dict[int, float], release: float) -> dict[int, float]:
+        ctl._loaded_at = [None, None]
+        out = {}
+        for k in range(lo - 2 * int(tb / dt), lo + 100):
+            b = ctl.planned_blend(k)
+            rows = [(0.0, 0.0, 600.0), (0.0, 0.0, loads.get(k, 0.0))]
+            ctl._gate_release({**p, "hybrid.release_load": release}, k, k * dt, b, int(pat.swing[k]),
+                              bool(pat.swing_s[k] > 0.1), rows)
+            out[k] = float(b[1])
+        return out
+
+    planned = {k: float(ctl.planned_blend(k)[1]) for k in range(lo - 80, lo + 100)}
+    loaded = {k: 400.0 for k in range(lo - 80, lo + 20)}  # still carrying 400 N 20 ms after the lift-off
+    b = run(loaded, 100.0)
+    assert all(b[k] == 1.0 for k in range(lo - 30, lo + 20))  # held: planned falls from 1 to 0 over these
+    assert planned[lo - 10] < 0.3 and planned[lo + 10] == 0.0
+    last = lo + 19
+    assert b[last + int(tb / dt / 2)] == pytest.approx(0.5, abs=0.03)  # then out over t_blend
+    assert b[last + int(tb / dt) + 1] == 0.0 and b[lo + 99] == 0.0
+    free = run({}, 100.0)
+    assert all(free[k] == planned[k] for k in range(lo - 80, lo + 100))  # unloaded: the plan's b_f
+    off = run(loaded, 0.0)
+    assert all(off[k] == planned[k] for k in range(lo - 80, lo + 100))
+
+
+def test_releasing_the_trailing_foot_by_load_walks_an_unplanned_3_cm_step_down():
+    """The reason for hybrid.release_load: stepping off an undetected 3 cm platform (late contact of the leading
+    foot), the trailing foot still carries the robot at its planned lift-off. Released by time (0), position
+    control (10) extends it by the leading foot's search depth and it pushes the robot over; released by load
+    (the default, 100 N), ref walks on."""
+    from app.trace import FallDiagnosis
+
+    out = {}
+    for release in (100.0, 0.0):
+        s = LolaSession("step_off", "ref", {"platform.height": 0.03, "hybrid.release_load": release})
+        diag = FallDiagnosis(s, every=1000)
+        s.observers.append(diag)
+        r = s.run()
+        after_board = [lo["push_off_n"] for lo in diag.all_liftoffs() if 8.1 < lo["t"] < 8.3]  # the left foot
+        out[release] = (r["status"], max(after_board))
+    assert out[100.0][0] == "ok" and out[0.0][0] == "fell", out
+    assert out[100.0][1] < 0.5 * out[0.0][1], out

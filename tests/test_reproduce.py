@@ -501,11 +501,11 @@ def test_the_runs_table_says_why_a_run_fell():
     why = rp.why_lines(_Diag(), {"status": "fell", "fall_time_s": 9.4})
     assert [w[:12] for w in why] == ["late contact", "left foot ti"] and _Diag.t_fall == 9.4
     assert rp.why_lines(_Diag(), {"status": "ok", "fall_time_s": None}) == []
-    out = rp.run_job(rp.Job("step_off_3cm/ref", "step_off", "ref", {"platform.height": "0.03"}))
+    out = rp.run_job(rp.Job("step_off_5cm/ref", "step_off", "ref", {"platform.height": "0.05"}))
     assert out["error"] is None and out["result"]["status"] == "fell"
     assert out["why"] and out["why"][0].startswith("late contact: ")
     runs = paper_like_runs()
-    runs["step_off_3cm/ref"] = out
+    runs["step_off_5cm/ref"] = out
     md = rp.format_table(rp.build_rows(runs), runs)
     assert "| why |" in md and "late contact: " in md
 
