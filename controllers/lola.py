@@ -404,7 +404,9 @@ class LolaController:
         planned by time alone, position control (10) then drives its height modification to the leading foot's
         (searching downward), so the loaded leg extends by the search depth: step_down 4 cm ref, the trailing
         foot pushed 1165 N in the 60 ms after its lift-off (CoM 0.85 m/s forward, plan 0.57). Held in force
-        control, its desired load (ρ = 0) retracts it instead and it leaves the ground when unloaded."""
+        control, its desired load (ρ = 0) retracts it instead and it leaves the ground when unloaded. On flat
+        ground it acts at every step as well (the trailing foot carries ~140-180 N when its blend-out begins;
+        held 77-97 ms more)."""
         thr = p["hybrid.release_load"]
         if thr <= 0.0:
             return
