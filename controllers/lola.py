@@ -89,6 +89,7 @@ class LolaController:
         self.dt = dt
         self.params = params if params is not None else ParamSet.from_decls(lola_param_decls())
         self.kin = LolaKinematics(robot_path)
+        self.robot_path = str(robot_path)
         self.layout = PadLayout.default()
         self.sole_half = (0.11, 0.065)
         self.hybrid = HybridControl(dt)
@@ -129,8 +130,8 @@ class LolaController:
         cart-table plan's error.
 
         Each pass runs the IK over the whole plan (~0.7 s for a 20-step walk), so the result is cached per
-        robot, dt, IK gain and pattern.* values (a sweep over other gains replans for nothing)."""
-        key = (str(self.kin.model.name), self.kin.mass, self.dt, p["ik.gain"],
+        robot file, dt, IK gain and pattern.* values (a sweep over other gains does not replan)."""
+        key = (self.robot_path, self.kin.mass, self.dt, p["ik.gain"],
                tuple(sorted((k, v) for k, v in p.items() if k.startswith("pattern."))))
         hit = _PLAN_CACHE.get(key)
         if hit is not None:

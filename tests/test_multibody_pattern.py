@@ -80,3 +80,29 @@ def test_correct_multibody_rejects_a_non_finite_zmp(setup) -> None:
     bad[10, 0] = np.nan
     with pytest.raises(ValueError, match="non-finite"):
         correct_multibody(pat, bad, p["pattern.z_com"])
+
+
+def test_plans_are_cached_per_pattern_parameters_and_read_only() -> None:
+    """LolaController._plan_pattern: the same pattern parameters give the same (shared, read-only) pattern and
+    its residual record; another pattern value plans anew, another gain does not; multibody_iters 0 is the
+    plain cart-table plan."""
+    from controllers.lola import LolaController, lola_param_decls
+    from controllers.params import ParamSet
+
+    def ctl(**sets):
+        ps = ParamSet.from_decls(lola_param_decls())
+        ps.set("pattern.n_steps", 2)
+        for k, v in sets.items():
+            ps.set(k.replace("__", "."), v)
+        return LolaController(str(LOLA_ROBOT), ps)
+
+    a, b = ctl(), ctl(balance__kp_x=2000.0)
+    assert a.pattern is b.pattern and len(a.plan_zmp_error) == 2 and a.plan_zmp_error[0] > 0.05
+    assert not a.pattern.com.flags.writeable
+    with pytest.raises(ValueError):
+        a.pattern.com[0, 0] = 1.0
+    c = ctl(pattern__h_step=0.06)
+    assert c.pattern is not a.pattern
+    plain = ctl(pattern__multibody_iters=0)
+    assert plain.plan_zmp_error == [] and not np.array_equal(plain.pattern.com, a.pattern.com)
+    np.testing.assert_array_equal(plain.pattern.zmp, a.pattern.zmp)
