@@ -131,7 +131,7 @@ class LolaController:
 
         Each pass runs the IK over the whole plan (~0.7 s for a 20-step walk), so the result is cached per
         robot file, dt, IK gain and pattern.* values (a sweep over other gains does not replan)."""
-        key = (self.robot_path, self.kin.mass, self.dt, p["ik.gain"],
+        key = (self.robot_path, self.dt, p["ik.gain"],
                tuple(sorted((k, v) for k, v in p.items() if k.startswith("pattern."))))
         hit = _PLAN_CACHE.get(key)
         if hit is not None:
@@ -305,8 +305,7 @@ class LolaController:
 
         # Early contacts (section "Early contacts"): detection, a_ec, b_f and load modification, (12).
         b = self.planned_blend(k)
-        if p["hybrid.release_load"] > 0.0:
-            self._gate_release(p, k, s.t, b, swing, in_window, lam_rows)
+        self._gate_release(p, k, s.t, b, swing, in_window, lam_rows)
         rho = row[self._ROW_RHO:self._ROW_RHO + 2]
         pads = s.pads.tolist()  # [[4 x bool], [4 x bool]]
         dw_ec, w_dot_id = self._dw_ec, self._w_dot_id

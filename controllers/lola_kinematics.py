@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from controllers.types import LOLA_JOINTS
+from controllers.walking_pattern import GRAVITY
 
 TCP_FRAMES = ("l_tcp", "r_tcp")
 FT_FRAMES = ("l_ft", "r_ft")
@@ -148,7 +149,7 @@ class LolaKinematics:
             pin.computeCentroidalMomentum(m, d, q, qd)
             c[k], cd[k], L[k] = d.com[0], d.vcom[0], d.hg.angular
         cdd, Ld = np.gradient(cd, dt, axis=0), np.gradient(L, dt, axis=0)
-        F = self.mass * (cdd + np.array([0.0, 0.0, 9.81]))
+        F = self.mass * (cdd + np.array([0.0, 0.0, GRAVITY]))
         px = c[:, 0] - (Ld[:, 1] + c[:, 2] * F[:, 0]) / F[:, 2]
         py = c[:, 1] + (Ld[:, 0] - c[:, 2] * F[:, 1]) / F[:, 2]
         return np.column_stack([px, py])

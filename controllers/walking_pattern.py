@@ -43,6 +43,7 @@ import numpy as np
 from controllers.params import Param
 
 GRAVITY = 9.81
+PREVIEW_HORIZON_S = 2.5  # preview horizon: at 1.6 s the last gain was still 1 % of the first (3.8 mm ZMP error)
 
 SECTION = "Walking pattern (ideal, flat ground)"
 PARAMS = [
@@ -235,7 +236,6 @@ def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> Walki
     t_start, t_stop, z_c = p["pattern.t_start"], p["pattern.t_stop"], p["pattern.z_com"]
     half_w = 0.5 * p["pattern.step_width"]
     t_end_walk = t_start + (n_steps + 1) * T_step
-    horizon = 2.5  # preview horizon [s]: at 1.6 s the last gain was still 1 % of the first (3.8 mm ZMP error)
     n = int(round((t_end_walk + t_stop) / dt))
     t = np.arange(n) * dt
 
@@ -308,14 +308,14 @@ def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> Walki
     rho[~contact[:, 0]] = [0.0, 1.0]
     rho[~contact[:, 1]] = [1.0, 0.0]
 
-    com, com_vel, com_acc = _preview_com(zmp, z_c, dt, horizon)
+    com, com_vel, com_acc = _preview_com(zmp, z_c, dt, PREVIEW_HORIZON_S)
     since_td, to_lo, since_lo = _contact_clocks(contact, dt)
     return WalkingPattern(dt, mass, com, com_vel, com_acc, zmp, feet, foot_vel, contact, rho, ds, swing, swing_s,
                           step, np.array(footsteps), np.array(footstep_foot), t_end_walk, since_td, to_lo, since_lo)
 
 
-def correct_multibody(pattern: WalkingPattern, zmp_mb: np.ndarray, z_c: float, horizon: float = 2.5
-                      ) -> WalkingPattern:
+def correct_multibody(pattern: WalkingPattern, zmp_mb: np.ndarray, z_c: float,
+                      horizon: float = PREVIEW_HORIZON_S) -> WalkingPattern:
     """One pass of the multi-body correction (module docstring): the pattern with its CoM moved by the
     cart-table preview response Δc to the ZMP error e = p_ref − p_mb, where zmp_mb (n, 2) is the multi-body ZMP
     of the pattern's motion. By linearity of the cart-table model, Δc's own cart-table ZMP is e, so the new
@@ -328,9 +328,8 @@ def correct_multibody(pattern: WalkingPattern, zmp_mb: np.ndarray, z_c: float, h
     com[:, :2] += dc[:, :2]
     com_vel[:, :2] += dv[:, :2]
     com_acc[:, :2] += da[:, :2]
-    out = replace(pattern, com=com, com_vel=com_vel, com_acc=com_acc)
-    out.__dict__.pop("_wrench_cache", None)  # replace copies only the fields; Λ_id follows from the new CoM
-    return out
+    # a new instance of the fields only: its Λ_id (`ideal_wrench`'s cache) follows from the new CoM
+    return replace(pattern, com=com, com_vel=com_vel, com_acc=com_acc)
 
 
 def _contact_clocks(contact: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
