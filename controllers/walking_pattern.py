@@ -11,7 +11,17 @@ Gait (paper "Validation setup"): T_step = 0.8 s, h_step = 0.07 m, d_step = 0.4 m
 foot travels"), v = d_step / T_step = 0.5 m/s. The first step is a half step, the last one closes the feet.
 Choices the paper leaves open: double support 20 % of T_step, the swing height profile (quintic rise, flat top,
 quintic descent of 35 % of single support each, which gives ~0.6 m/s foot speed 4 cm above ground, the impact
-speed of the paper's Fig. 6 experiment), a 1.0 s start and a 1.0 s stop. The single-support ZMP stays at the
+speed of the paper's Fig. 6 experiment), a 1.0 s start and a 1.0 s stop.
+The swing foot's horizontal travel (a quintic) completes at `pattern.swing_x_frac` = 0.8 of single support,
+when the descent is at 4.4 cm; the rest of the descent is vertical. Why: the pattern is terrain-blind, so the
+swing foot meets an undetected step-up early, while still descending, and from then on its x/y stay
+position-controlled on a foot that friction holds in place. With the travel spread over all of single support
+(`swing_x_frac` = 1, our earlier choice) the foot still had 10 % of its 0.8 m travel to go at 6 cm and 5 % at
+4 cm: it landed 8.8 cm short of its planned footprint on step_down's 6 cm board (heel pads off its rear edge: a
+toe-only partial foothold the experiment did not ask for, the foot then pitched 17 deg toe-up) and ~4 cm short
+on early_contact's 4 cm board, and the remaining travel was forced through the stance leg as an internal force.
+At 0.8 the foot is 1.3 mm short at 6 cm. The cost: peak horizontal foot speed 2.9 m/s instead of 2.3 m/s (more
+swing-leg momentum, which the multi-body correction below plans for). The single-support ZMP stays at the
 stance TCP by default; `pattern.zmp_shift` = a rolls it from a behind to a ahead of the TCP (heel to toe), which
 shortens the double support's ZMP transfer from d_step to d_step − 2a. Measured with `footlab reproduce --vary pattern.zmp_shift=0:0.05:6` (162 runs): the
 same 3 of 15 claims pass at every a; the step_down and toe_only comparisons change sign from one a to the next,
@@ -54,6 +64,9 @@ PARAMS = [
     Param("pattern.ds_frac", 0.2, 0.1, 0.4, "1", "", "our choice", SECTION, "double-support share of T_step"),
     Param("pattern.fall_frac", 0.35, 0.2, 0.5, "1", "", "our choice", SECTION,
           "share of single support for the swing descent (sets the impact speed)"),
+    Param("pattern.swing_x_frac", 0.8, 0.5, 1.0, "1", "", "our choice", SECTION,
+          "share of single support in which the swing foot's horizontal travel completes; the rest of the "
+          "descent is vertical, onto the planned footprint (module docstring); 1: travel over all of it"),
     Param("pattern.z_com", 0.92, 0.88, 0.95, "m", "z_c", "cart-table", SECTION, "planned CoM height"),
     Param("pattern.step_width", 0.18, 0.16, 0.24, "m", "", "our choice", SECTION, "lateral foot distance"),
     Param("pattern.zmp_shift", 0.0, 0.0, 0.08, "m", "", "our choice", SECTION,
@@ -272,7 +285,9 @@ def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> Walki
         k0 = k_start + i * n_step
         k_ss = slice(k0, k0 + n_ss)
         s = np.arange(n_ss) / n_ss
-        sx, dsx = _quintic(s)
+        xf = p["pattern.swing_x_frac"]
+        sx, dsx = _quintic(s / xf)
+        dsx = dsx / xf
         f = p["pattern.fall_frac"]
         zr, dzr = _quintic(s / f)
         zf, dzf = _quintic((s - (1 - f)) / f)

@@ -463,3 +463,20 @@ def test_releasing_the_trailing_foot_by_load_walks_an_unplanned_3_cm_step_down()
         out[release] = (r["status"], max(after_board))
     assert out[100.0][0] == "ok" and out[0.0][0] == "fell", out
     assert out[100.0][1] < 0.5 * out[0.0][1], out
+
+
+@pytest.mark.parametrize("x_frac, short_min, short_max", [(0.8, -0.01, 0.03), (1.0, 0.07, 0.12)])
+def test_a_foot_stepping_up_early_lands_on_its_planned_footprint(x_frac, short_min, short_max):
+    """pattern.swing_x_frac: step_down's 6 cm board meets the right swing foot early, in its descent. With the
+    horizontal travel complete at 0.8 of single support the foot stands on its footprint (measured 1.5 cm short,
+    the drift before the board), its heel pads on the 0.3 m board; with the travel over all of single support
+    (the plan up to b008e5b) it stood 8.8 cm short, the heel pads off the board's rear edge."""
+    s = LolaSession("step_down", "new", {"board.height": 0.06, "pattern.swing_x_frac": x_frac}, duration=8.5)
+    s.run()
+    m, d = s.sim.model, s.sim.data
+    k = s.controller.plan_index(s.t)
+    short = float(s.controller.pattern.foot_pos[k, 1, 0] - d.site_xpos[m.site("r_tcp").id][0])
+    assert short_min < short < short_max, short
+    board = s.terrain.boards[0]
+    heel_x = min(d.geom_xpos[m.geom(f"r_pad{i}").id][0] for i in range(4))
+    assert (heel_x > board.x - board.length / 2) == (x_frac < 1.0), (heel_x, board.x)

@@ -262,21 +262,23 @@ def test_the_ground_truth_cop_agrees_with_the_ft_cop_on_a_standing_robot():
         assert np.allclose(np.asarray(sg["cop_foot"][f]), truth[f][0], atol=2e-4), (f, sg["cop_foot"][f], truth[f])
 
 
-@pytest.mark.parametrize("contact_d, rule_acts", [(None, True), (0.9, True)])
+@pytest.mark.parametrize("contact_d, rule_acts", [(None, False), (0.9, True)])
 def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_experiment(contact_d, rule_acts):
     """Strategy (iii) with the default margin d: every pad it closes while the right heel lands on the board
     (heel_only/new, 7.8-8.4 s) carries force within 0.1 s. On the soft d = 0.9 contact (the model up to f5e8807,
     with the walking pattern's plain cart-table plan of then) the rule acts in this window (the toe's neighbour pad), and with margin d = 10 mm (the old default) its first
     CoP sample after activation (FT x = -49.7 mm, true -59.8 mm, boundary -50 mm) closed both toe pads 140 ms before
     the toe touched, so the estimator reported full contact through the heel-only phase. On the model's stiff
-    contact it acts too (2 closures with c_z 1.65e7; with the contact-only 4.1e7 of up to 5a959bf it did not,
-    the pad switches closing first)."""
+    contact it acted too with c_z 1.65e7 and the swing foot's travel over all of single support (2 closures, up to
+    b008e5b); with the contact-only 4.1e7 of up to 5a959bf, or now that the heel lands on its planned footprint
+    (pattern.swing_x_frac 0.8), it does not: the pad switches close first."""
     from app.cop_calibration import measure
 
     d = next(p.default for p in PARAMS if p.name == "partial.margin_d")
     # the soft contact with the plain cart-table plan it was found on (tests/test_trace.py, SOFT)
     sets = {} if contact_d is None else {"contact.solimp_d": contact_d, "pattern.multibody_iters": 0,
-                                             "hybrid.c_z": 4.1e7, "hybrid.release_load": 0.0}
+                                             "hybrid.c_z": 4.1e7, "hybrid.release_load": 0.0,
+                                             "pattern.swing_x_frac": 1.0}
     r = measure("heel_only", "new", d, t_end=8.4, t_start=7.8, sets=sets)
     assert r["status"] == "walking"
     assert (r["rule_closures"] >= 1) == rule_acts, r

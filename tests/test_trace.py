@@ -13,11 +13,13 @@ from app.trace import FallDiagnosis
 
 # The soft contact of the model up to f5e8807 (models/lola.xml), with the plain cart-table plan of the walking
 # pattern (pattern.multibody_iters = 0), the contact-only c_z (4.1e7) and the time-only blend-out of b_f
-# (hybrid.release_load = 0) of up to 5a959bf, on which the episodes below were found and measured. These tests
+# (hybrid.release_load = 0) of up to 5a959bf and the swing foot's horizontal travel over all of single support
+# (pattern.swing_x_frac = 1, up to b008e5b), on which the episodes below were found and measured. These tests
 # check the diagnosis against such an episode, not the contact, the plan or the force control; the model's own
 # contact (d = 0.1) walks some of them (step_off 1 cm) or does not produce them (the bounce, the false CoP
 # closure), and the later choices change the rest.
-SOFT = {"contact.solimp_d": 0.9, "pattern.multibody_iters": 0, "hybrid.c_z": 4.1e7, "hybrid.release_load": 0.0}
+SOFT = {"contact.solimp_d": 0.9, "pattern.multibody_iters": 0, "hybrid.c_z": 4.1e7, "hybrid.release_load": 0.0,
+        "pattern.swing_x_frac": 1.0}
 
 
 def test_rows_are_the_controllers_signals():
@@ -231,7 +233,7 @@ def test_late_contacts_under_a_held_plan_start_where_the_plan_reached_the_touchd
     c_z the episode was measured on (on the multi-body corrected plan the same contact is 42 ms late)."""
     s = LolaSession("step_down", "ref", {"pattern.hold_for_contact": 1.0, "board.height": 0.04,
                                          "pattern.multibody_iters": 0, "hybrid.c_z": 4.1e7,
-                                         "hybrid.release_load": 0.0}, duration=10.0)
+                                         "hybrid.release_load": 0.0, "pattern.swing_x_frac": 1.0}, duration=10.0)
     tr = trace.trace(s, every_ms=1000.0)
     assert s.controller.plan_hold > 0.05 and tr.late_contacts
     td = s.tracker.series()["touchdowns"]

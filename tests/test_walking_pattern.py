@@ -167,3 +167,38 @@ def test_zmp_shift_rolls_the_single_support_zmp_from_heel_to_toe():
     zmp_cart = w.com[:, :2] - w.com_acc[:, :2] * p["pattern.z_com"] / GRAVITY
     assert np.abs(zmp_cart - w.zmp).max() < 1e-3
     assert np.array_equal(plan_walk({**p, "pattern.zmp_shift": 0.0}, 60.0).zmp, base.zmp)
+
+
+def test_swing_foot_is_over_its_footprint_before_the_last_of_its_descent(pattern):
+    """pattern.swing_x_frac: the horizontal travel completes at 0.8 of single support (the foot then 4.4 cm up),
+    so an undetected step-up of up to ~6 cm meets a foot within 2 mm of its footprint; and foot_vel is the time
+    derivative of foot_pos (finite differences)."""
+    p, w = pattern
+    xf, f = p["pattern.swing_x_frac"], p["pattern.fall_frac"]
+    for i in range(1, 5):
+        k = np.flatnonzero(w.step == i)
+        k = k[w.swing[k] >= 0]
+        sw = w.swing[k[0]]
+        xy = w.foot_pos[k, sw, :2]
+        target = w.footsteps[i, :2]
+        done = w.swing_s[k] >= xf
+        np.testing.assert_allclose(xy[done], np.broadcast_to(target, xy[done].shape), atol=1e-12)
+        assert np.all(np.linalg.norm(xy[~done] - target, axis=1) > 0)
+        z = w.foot_pos[k, sw, 2]
+        at6 = np.flatnonzero((z < 0.06) & (w.swing_s[k] > 1 - f))[0]
+        assert np.linalg.norm(xy[at6] - target) < 2e-3  # 1.3 mm at 6 cm
+        assert z[done][0] == pytest.approx(0.044, abs=2e-3)
+        v_fd = np.gradient(w.foot_pos[k, sw], w.dt, axis=0)
+        np.testing.assert_allclose(w.foot_vel[k[1:-1], sw], v_fd[1:-1], atol=2e-3)
+
+
+def test_swing_x_frac_one_spreads_the_travel_over_all_of_single_support():
+    p = {q.name: q.default for q in PARAMS}
+    p["pattern.n_steps"], p["pattern.swing_x_frac"] = 4, 1.0
+    w = plan_walk(p, 60.0)
+    k = np.flatnonzero((w.step == 2) & (w.swing >= 0))
+    sw = w.swing[k[0]]
+    z = w.foot_pos[k, sw, 2]
+    at6 = np.flatnonzero((z < 0.06) & (w.swing_s[k] > 0.5))[0]
+    short = np.linalg.norm(w.foot_pos[k[at6], sw, :2] - w.footsteps[2, :2])
+    assert short == pytest.approx(0.08, abs=0.01)  # 10 % of the 0.8 m travel left at 6 cm
