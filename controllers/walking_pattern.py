@@ -17,10 +17,11 @@ when the descent is at 4.4 cm; the rest of the descent is vertical. Why: the pat
 swing foot meets an undetected step-up early, while still descending, and from then on its x/y stay
 position-controlled on a foot that friction holds in place. With the travel spread over all of single support
 (`swing_x_frac` = 1, our earlier choice) the foot still had 10 % of its 0.8 m travel to go at 6 cm and 5 % at
-4 cm: it landed 8.8 cm short of its planned footprint on step_down's 6 cm board (heel pads off its rear edge: a
-toe-only partial foothold the experiment did not ask for, the foot then pitched 17 deg toe-up) and ~4 cm short
-on early_contact's 4 cm board, and the remaining travel was forced through the stance leg as an internal force.
-At 0.8 the foot is 1.3 mm short at 6 cm. The cost: peak horizontal foot speed 2.9 m/s instead of 2.3 m/s (more
+4 cm: on step_down's 6 cm board it landed 4.7 cm further back than at 0.8 (measured with MuJoCo's noslip
+solver, the model's friction; with the creeping soft friction of up to b008e5b 8.8 cm short of its footprint,
+its heel pads off the board's rear edge: a toe-only partial foothold the experiment did not ask for, the foot
+then pitched 17 deg toe-up), and the remaining travel was forced through the legs as an internal force.
+At 0.8 the planned foot is 1.3 mm short at 6 cm. The cost: peak horizontal foot speed 2.9 m/s instead of 2.3 m/s (more
 swing-leg momentum, which the multi-body correction below plans for). The single-support ZMP stays at the
 stance TCP by default; `pattern.zmp_shift` = a rolls it from a behind to a ahead of the TCP (heel to toe), which
 shortens the double support's ZMP transfer from d_step to d_step − 2a. Measured with `footlab reproduce --vary pattern.zmp_shift=0:0.05:6` (162 runs): the

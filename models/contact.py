@@ -20,7 +20,14 @@ Friction creep, `contact.noslip_iterations`. MuJoCo's soft friction lets a loade
 tangential load: the standing robot turns 4.9° in 0.5 s under a 10 N m yaw torque on its torso, 15.2° under
 30 N m (at d 0.9: 3.4° and 10.6°; tests/test_lola_model.py). MuJoCo's noslip solver (option noslip_iterations, a
 post-processing of the friction forces) removes most of it: 0.05° under 10 N m, 0.47° under 30 N m (at d 0.9 it
-slipped only past the friction limit, 44° under 60 N m, with or without it). Default 0, the model file as written.
+slipped only past the friction limit, 44° under 60 N m, with or without it).
+The model's setting is 5 iterations (after b008e5b; it was 0, off). Walking flat ground with the creep, by step 8
+both feet landed 4 cm left of the plan and by step 16 8 cm (flat/new), so the boards of the partial-foothold
+experiments, planned 1.5 cm clear of the right sole's inner edge, stood under a foot hanging over that edge
+(heel_only/new 0.83 s up to 3.6 cm; step_down 6 cm/new 0.75 s up to 7.1 cm): a partial foothold no experiment
+asked for. With 5 iterations the feet land within 3 mm of the plan sideways over 16 s, and no board run
+overhangs. Cost: the real-time factor of a flat walk falls from 5.0 to 4.1 (one core). `footlab reproduce`: 5
+pass / 5 miss / 5 n/a either way, with other rows (model choices in the README).
 Measured at d 0.9 (before the model's d became 0.1): it cost ~15 % of the run time and changed no claim (3 of 15
 with 5 iterations too, `footlab reproduce --vary contact.noslip_iterations=0,5`). Walking, the stance foot
 itself turns and slides on the floor: flat ground, the right foot's single support from 1.9 to 2.3 s, 2.6° and
@@ -42,6 +49,7 @@ if TYPE_CHECKING:  # no mujoco import at run time: controllers/lola.py lists the
 
 SECTION = "Simulated ground contact (models/lola.xml, not the controller)"
 MODEL_D = 0.1  # the impedance models/lola.xml carries
+MODEL_NOSLIP = 5  # the noslip solver iterations models/lola.xml carries
 K_TIMES_ONE_MINUS_D = 5880.0  # [1/s^2]: k (1 - d) measured constant at 327 kN/m standing
 B_OVER_K = 5.6 / 588.0  # [s]: the model's damping over stiffness
 
@@ -49,9 +57,9 @@ PARAMS: list[Param] = [
     Param("contact.solimp_d", MODEL_D, 0.1, 0.9, "1", "d", "models/lola.xml", SECTION,
           "MuJoCo impedance of the pad contacts (stiffness recalibrated to keep 327 kN/m per foot standing); lower: "
           "a swing foot's contact nearly as stiff as the stance foot's; applies at the next Reset"),
-    Param("contact.noslip_iterations", 0, 0, 20, "1", "", "MuJoCo option noslip_iterations", SECTION,
-          "iterations of MuJoCo's noslip solver, which removes the soft friction's creep (0: off, the model file's "
-          "setting); applies at the next Reset", kind="int"),
+    Param("contact.noslip_iterations", MODEL_NOSLIP, 0, 20, "1", "", "MuJoCo option noslip_iterations", SECTION,
+          "iterations of MuJoCo's noslip solver, which removes the soft friction's creep (5: the model file's "
+          "setting; 0: off, the soft friction creeps); applies at the next Reset", kind="int"),
 ]
 
 
@@ -81,12 +89,12 @@ def apply_pad_contact(spec: mujoco.MjSpec, d: float) -> int:
 
 
 def apply_noslip(spec: mujoco.MjSpec, iterations: int) -> bool:
-    """Set MuJoCo's noslip solver iterations in `spec` (before compile); returns whether anything changed. 0, the
-    model file's setting, touches nothing."""
+    """Set MuJoCo's noslip solver iterations in `spec` (before compile); returns whether anything changed. The
+    model file's own setting (MODEL_NOSLIP) touches nothing."""
     n = int(iterations)
     if n < 0:
         raise ValueError(f"noslip iterations must be >= 0, got {iterations}")
-    if n == 0:
+    if n == spec.option.noslip_iterations:
         return False
     spec.option.noslip_iterations = n
     return True

@@ -28,11 +28,15 @@
      contact.solimp_d=0.9` reruns the old contact.
      A hard-stop solimp (0.62 -> 0.999 past 3 mm) was tried at d 0.9 and not adopted. A mass-independent
      compliant-pad model (sole pads on spring slide joints) is on branch proto/compliant-pads.
+     Friction: noslip_iterations = 5 (MuJoCo's noslip solver). MuJoCo's soft friction lets a loaded contact creep
+     under any tangential load: walking flat ground without it, the stance foot slid 16 mm and turned 2.6 deg in
+     one single support, and by step 8 both feet landed 4 cm left of the plan (8 cm by step 16), under a board's
+     inner edge; with it they land within 3 mm of the plan sideways over 16 s (models/contact.py has the figures).
      Joint servos: kp = 2e4 N m/rad, kv = 110 N m s/rad, armature 0.1: the servo mode (~430 rad/s) is resolved
      by the 1 kHz target updates; with kp = 5e5 each 1 ms target step rang the servo and shook the feet. -->
 <mujoco model="lola">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.001" integrator="implicitfast"/>
+  <option timestep="0.001" integrator="implicitfast" noslip_iterations="5"/>
   <default>
     <joint type="hinge" armature="0.1" damping="0.5"/>
     <geom contype="0" conaffinity="0" density="0"/>

@@ -86,7 +86,8 @@ def test_contact_impedance_keeps_the_standing_stiffness_and_stiffens_the_swing_f
         # c_z of the contact alone, as when this was measured: with the series value the soft contact's
         # force control is unstable (early_contact/new falls at 2.7 s)
         # and the swing foot's horizontal travel of then (over all of single support)
-        s = LolaSession("early_contact", "new", {"contact.solimp_d": d, "hybrid.c_z": 4.1e7, "pattern.swing_x_frac": 1.0},
+        s = LolaSession("early_contact", "new", {"contact.solimp_d": d, "hybrid.c_z": 4.1e7, "pattern.swing_x_frac": 1.0,
+                                                          "contact.noslip_iterations": 0},
                         duration=8.05)
         g, deepest = GroundTruth(s.sim), (1.0, 0.0)
         while s.tick():
@@ -134,13 +135,14 @@ def _yaw_under_torque(torque: float, sets: dict) -> float:
 def test_noslip_removes_the_soft_frictions_creep():
     """MuJoCo's soft friction creeps under a small tangential load: the standing robot turns by degrees under a
     10 N m yaw torque (the friction limit is near 70 N m on two feet). contact.noslip_iterations = 5 holds it to
-    hundredths of a degree; the model file is untouched at 0."""
-    from models.contact import apply_noslip
+    hundredths of a degree; that is the model file's setting, which the default leaves untouched."""
+    from models.contact import MODEL_NOSLIP, apply_noslip
 
-    creep, held = _yaw_under_torque(10.0, {}), _yaw_under_torque(10.0, {"contact.noslip_iterations": 5})
+    creep, held = _yaw_under_torque(10.0, {"contact.noslip_iterations": 0}), _yaw_under_torque(10.0, {})
     assert creep > 1.5 and abs(held) < 0.2, (creep, held)
     spec = mujoco.MjSpec.from_file(str(LOLA_SCENE))
-    assert not apply_noslip(spec, 0) and spec.option.noslip_iterations == 0
-    assert apply_noslip(spec, 5) and spec.option.noslip_iterations == 5
+    assert MODEL_NOSLIP == 5 and spec.option.noslip_iterations == MODEL_NOSLIP
+    assert not apply_noslip(spec, MODEL_NOSLIP) and spec.option.noslip_iterations == 5
+    assert apply_noslip(spec, 0) and spec.option.noslip_iterations == 0
     with pytest.raises(ValueError, match="noslip"):
         apply_noslip(spec, -1)

@@ -465,18 +465,25 @@ def test_releasing_the_trailing_foot_by_load_walks_an_unplanned_3_cm_step_down()
     assert out[100.0][1] < 0.5 * out[0.0][1], out
 
 
-@pytest.mark.parametrize("x_frac, short_min, short_max", [(0.8, -0.01, 0.03), (1.0, 0.07, 0.12)])
-def test_a_foot_stepping_up_early_lands_on_its_planned_footprint(x_frac, short_min, short_max):
-    """pattern.swing_x_frac: step_down's 6 cm board meets the right swing foot early, in its descent. With the
-    horizontal travel complete at 0.8 of single support the foot stands on its footprint (measured 1.5 cm short,
-    the drift before the board), its heel pads on the 0.3 m board; with the travel over all of single support
-    (the plan up to b008e5b) it stood 8.8 cm short, the heel pads off the board's rear edge."""
+def _step_up_shortfall(x_frac: float) -> tuple[float, bool]:
+    """step_down 6 cm/new at 8.5 s: how far the right (board) foot's TCP stands behind its planned footprint [m],
+    and whether its heel pads lie on the board."""
     s = LolaSession("step_down", "new", {"board.height": 0.06, "pattern.swing_x_frac": x_frac}, duration=8.5)
     s.run()
     m, d = s.sim.model, s.sim.data
     k = s.controller.plan_index(s.t)
     short = float(s.controller.pattern.foot_pos[k, 1, 0] - d.site_xpos[m.site("r_tcp").id][0])
-    assert short_min < short < short_max, short
     board = s.terrain.boards[0]
     heel_x = min(d.geom_xpos[m.geom(f"r_pad{i}").id][0] for i in range(4))
-    assert (heel_x > board.x - board.length / 2) == (x_frac < 1.0), (heel_x, board.x)
+    return short, bool(heel_x > board.x - board.length / 2)
+
+
+def test_a_foot_stepping_up_early_lands_on_its_planned_footprint():
+    """pattern.swing_x_frac: step_down's 6 cm board meets the right swing foot early, in its descent. With the
+    horizontal travel complete at 0.8 of single support the foot stands on its footprint (measured 2.0 cm ahead
+    of it: the walk runs ~2 cm ahead of the plan by step 8), its heel pads on the 0.3 m board; with the travel
+    over all of single support (the plan up to b008e5b; 10 % of it left at 6 cm) it stands 4.7 cm further back
+    (2.7 cm short; 8.8 cm short, the heel pads off the board, with the creeping friction of then)."""
+    (short_new, heel_on), (short_old, _) = _step_up_shortfall(0.8), _step_up_shortfall(1.0)
+    assert abs(short_new) < 0.03 and heel_on, (short_new, heel_on)
+    assert 0.03 < short_old - short_new < 0.09, (short_old, short_new)

@@ -278,7 +278,7 @@ def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_exp
     # the soft contact with the plain cart-table plan it was found on (tests/test_trace.py, SOFT)
     sets = {} if contact_d is None else {"contact.solimp_d": contact_d, "pattern.multibody_iters": 0,
                                              "hybrid.c_z": 4.1e7, "hybrid.release_load": 0.0,
-                                             "pattern.swing_x_frac": 1.0}
+                                             "pattern.swing_x_frac": 1.0, "contact.noslip_iterations": 0}
     r = measure("heel_only", "new", d, t_end=8.4, t_start=7.8, sets=sets)
     assert r["status"] == "walking"
     assert (r["rule_closures"] >= 1) == rule_acts, r

@@ -14,12 +14,13 @@ from app.trace import FallDiagnosis
 # The soft contact of the model up to f5e8807 (models/lola.xml), with the plain cart-table plan of the walking
 # pattern (pattern.multibody_iters = 0), the contact-only c_z (4.1e7) and the time-only blend-out of b_f
 # (hybrid.release_load = 0) of up to 5a959bf and the swing foot's horizontal travel over all of single support
-# (pattern.swing_x_frac = 1, up to b008e5b), on which the episodes below were found and measured. These tests
+# (pattern.swing_x_frac = 1, up to b008e5b), without MuJoCo's noslip solver (contact.noslip_iterations = 0, up to
+# b008e5b), on which the episodes below were found and measured. These tests
 # check the diagnosis against such an episode, not the contact, the plan or the force control; the model's own
 # contact (d = 0.1) walks some of them (step_off 1 cm) or does not produce them (the bounce, the false CoP
 # closure), and the later choices change the rest.
 SOFT = {"contact.solimp_d": 0.9, "pattern.multibody_iters": 0, "hybrid.c_z": 4.1e7, "hybrid.release_load": 0.0,
-        "pattern.swing_x_frac": 1.0}
+        "pattern.swing_x_frac": 1.0, "contact.noslip_iterations": 0}
 
 
 def test_rows_are_the_controllers_signals():
@@ -78,7 +79,7 @@ def test_workbench_sessions_carry_the_fall_diagnosis():
     from app.sessions import make_session
     from app.workbench.server import _attach_fall_diagnosis
 
-    s = LolaSession("step_off", "ref", {"platform.height": 0.04})
+    s = LolaSession("step_off", "ref", {"platform.height": 0.05})  # 4 cm now falls 1.63 s after its late contact
     _attach_fall_diagnosis(s)
     r = s.run()
     assert r["status"] == "fell"
@@ -233,7 +234,8 @@ def test_late_contacts_under_a_held_plan_start_where_the_plan_reached_the_touchd
     c_z the episode was measured on (on the multi-body corrected plan the same contact is 42 ms late)."""
     s = LolaSession("step_down", "ref", {"pattern.hold_for_contact": 1.0, "board.height": 0.04,
                                          "pattern.multibody_iters": 0, "hybrid.c_z": 4.1e7,
-                                         "hybrid.release_load": 0.0, "pattern.swing_x_frac": 1.0}, duration=10.0)
+                                         "hybrid.release_load": 0.0, "pattern.swing_x_frac": 1.0,
+                                         "contact.noslip_iterations": 0}, duration=10.0)
     tr = trace.trace(s, every_ms=1000.0)
     assert s.controller.plan_hold > 0.05 and tr.late_contacts
     td = s.tracker.series()["touchdowns"]

@@ -113,7 +113,7 @@ def test_taking_the_pitch_rate_away_after_the_late_contact_rescues_step_off():
     # blend-out of then (up to 5a959bf), where this fall was found; the model's d = 0.1 walks it.
     cp = _footlab("whatif", "--scenario", "step_off", "--variant", "ref", "--set", "platform.height=0.01",
                   "contact.solimp_d=0.9", "pattern.multibody_iters=0", "hybrid.c_z=4.1e7", "hybrid.release_load=0",
-                  "pattern.swing_x_frac=1",
+                  "pattern.swing_x_frac=1", "contact.noslip_iterations=0",
                   "--at", "8.2", "--remove", "pitch", "yaw", "--json")
     assert cp.returncode == 0, cp.stderr
     out = json.loads(cp.stdout.strip().splitlines()[-1])
