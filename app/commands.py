@@ -9,6 +9,19 @@ import numpy as np
 from app import cli, scenarios
 
 
+# Subcommands implemented in a module of their own, imported only when used (viser, rerun and matplotlib are slow
+# to import): the command's dataclass -> the module whose main(cmd) runs it.
+_MODULE_COMMANDS = {
+    cli.Bench: "app.bench",
+    cli.Serve: "app.workbench",
+    cli.Reproduce: "app.reproduce",
+    cli.Replay: "app.replay",
+    cli.Trace: "app.trace",
+    cli.Sweep: "app.sweep",
+    cli.Whatif: "app.whatif",
+}
+
+
 def dispatch(cmd) -> int:
     if isinstance(cmd, cli.Run):
         return run(cmd)
@@ -16,35 +29,12 @@ def dispatch(cmd) -> int:
         return params(cmd)
     if isinstance(cmd, cli.Scenarios):
         return list_scenarios(cmd)
-    if isinstance(cmd, cli.Bench):
-        from app import bench
+    module = _MODULE_COMMANDS.get(type(cmd))
+    if module is None:
+        raise cli.CliError(f"unknown command {cmd!r}")
+    import importlib
 
-        return bench.main(cmd)
-    if isinstance(cmd, cli.Serve):
-        from app import workbench
-
-        return workbench.main(cmd)
-    if isinstance(cmd, cli.Reproduce):
-        from app import reproduce
-
-        return reproduce.main(cmd)
-    if isinstance(cmd, cli.Replay):
-        from app import replay
-
-        return replay.main(cmd)
-    if isinstance(cmd, cli.Trace):
-        from app import trace
-
-        return trace.main(cmd)
-    if isinstance(cmd, cli.Sweep):
-        from app import sweep
-
-        return sweep.main(cmd)
-    if isinstance(cmd, cli.Whatif):
-        from app import whatif
-
-        return whatif.main(cmd)
-    raise cli.CliError(f"unknown command {cmd!r}")
+    return importlib.import_module(module).main(cmd)
 
 
 def run(cmd: cli.Run) -> int:
