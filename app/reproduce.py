@@ -21,7 +21,9 @@ Runs (job key: scenario, variant, --set):
     step_down_{1,2,3}cm/{ref,new} the rest of the board-height ladder (with 4 and 6 cm: the largest board each
                                  variant walks on and off; the paper's ref walks 4 cm and falls at 6, new walks 6)
     toe_only/{ref,new}           Fig. 17
-    uneven/{ref,new}             Fig. 1
+    uneven/{ref,new}             Fig. 1 (plate.seed 1, the scenario's plate)
+    uneven_plate{0,2..9}/{ref,new} nine more plates (plate.seed): how many of ten plates each variant crosses
+                                 (not in quick mode)
     impact_sweep/{ref,new}       "up to 1.08 m/s", only if the scenario is registered (its custom_run)
 
 Every run carries an `app.trace.FallDiagnosis` observer; the Runs table gives, for a run that fell, its last
@@ -90,6 +92,7 @@ class Job:
 
 
 STEP_OFF_CM = (1, 2)  # heights of the diagnostic step_off rows [cm]
+UNEVEN_PLATE_SEEDS = tuple(range(10))  # plate.seed of the plates row; the scenario's own plate runs as uneven/{v}
 STEP_DOWN_LADDER_CM = (1, 2, 3, 4, 6)  # board heights of the step_down ladder row [cm]; 4 and 6 are the Fig. 16 runs
 PAPER_SCENARIOS = ("early_contact", "heel_only", "toe_only", "step_down", "uneven")
 
@@ -137,6 +140,9 @@ def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | N
     q = {**(QUICK_SETS if quick else {}), **(sets or {})}
     jobs = [Job("uneven/ref", "uneven", "ref", q), Job("uneven/new", "uneven", "new", q),
             Job("flat/ref", "flat", "ref", q)]
+    if not quick:
+        jobs += [Job(f"uneven_plate{seed}/{v}", "uneven", v, {**q, "plate.seed": str(seed)})
+                 for seed in _extra_plate_seeds() for v in ("ref", "new")]
     if "flat" in available:
         jobs += [Job(f"flat/ref_as_{name}", "flat", "ref", {**sw, **q})
                  for name, sw in reference_switch_sets(available).items()]
@@ -151,6 +157,43 @@ def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | N
         for cm in STEP_OFF_CM:  # diagnostic, not a paper claim: the late contact alone
             jobs.append(Job(f"step_off_{cm}cm/{v}", "step_off", v, {**q, "platform.height": f"{cm / 100:g}"}))
     return [j for j in jobs if j.scenario in available]
+
+
+def _extra_plate_seeds() -> list[int]:
+    """The plates of the plates row other than the uneven scenario's own (its plate.seed default)."""
+    from app import scenarios
+
+    own = next((p.default for p in scenarios.get("uneven").params if p.name == "plate.seed"), None)
+    return [seed for seed in UNEVEN_PLATE_SEEDS if seed != own]
+
+
+def _plates_row(runs: dict, crossed) -> dict:
+    """How many of the plates (UNEVEN_PLATE_SEEDS) each variant crossed: the uneven claim over more than the one
+    plate the scenario draws (a crossing can hinge on one tile). Information, like the ladder: no pass or miss."""
+    own = [s for s in UNEVEN_PLATE_SEEDS if s not in _extra_plate_seeds()]
+    count, seeds = {}, {}
+    for v in ("ref", "new"):
+        keys = {s: f"uneven/{v}" if s in own else f"uneven_plate{s}/{v}" for s in UNEVEN_PLATE_SEEDS}
+        done = {s: crossed(_res(runs, k)) for s, k in keys.items()}
+        done = {s: c for s, c in done.items() if c is not None}
+        count[v] = (sum(done.values()), len(done)) if done else None
+        seeds[v] = [s for s, c in done.items() if c]
+
+    def shown(v):
+        if count[v] is None:
+            return "not run"
+        k, n = count[v]
+        return f"{k} of {n}" + (f" (plate.seed {', '.join(map(str, seeds[v]))})" if seeds[v] else "")
+
+    direction = (None if count["ref"] is None or count["new"] is None or count["ref"][0] == count["new"][0]
+                 else count["new"][0] > count["ref"][0])
+    return _row("uneven_plates", f"uneven: plates crossed of {len(UNEVEN_PLATE_SEEDS)} (plate.seed "
+                f"{UNEVEN_PLATE_SEEDS[0]}-{UNEVEN_PLATE_SEEDS[-1]}), all off (ref) vs combined (new)",
+                "not reported", "crosses the plate", shown("ref"), shown("new"), direction,
+                "report per variant (new > ref expected)", None, "",
+                {"ref_crossed": seeds["ref"], "new_crossed": seeds["new"],
+                 "ref_of": None if count["ref"] is None else count["ref"][1],
+                 "new_of": None if count["new"] is None else count["new"][1]})
 
 
 def select_jobs(jobs: list[Job], only: list[str]) -> list[Job]:
@@ -572,6 +615,7 @@ def build_rows(runs: dict) -> list[dict]:
                      "not reported", "crosses the plate", cross_text(un_r), cross_text(un_n), cn,
                      "new crosses the plate without falling", cn, "",
                      {"ref_crossed": crossed(un_r), "new_crossed": cn}))
+    rows.append(_plates_row(runs, crossed))
 
     if "impact_sweep/ref" in runs or "impact_sweep/new" in runs:
         sw_r, sw_n = _res(runs, "impact_sweep/ref"), _res(runs, "impact_sweep/new")
@@ -674,6 +718,8 @@ def _ladder_row(runs: dict) -> dict:
 
 
 def _row_uses(rid: str, key: str) -> bool:
+    if rid == "uneven_plates":
+        return key.startswith("uneven")
     if rid == "step_down_ladder":
         return any(key.startswith(f"step_down_{cm}cm/") for cm in STEP_DOWN_LADDER_CM)
     prefix = {"ec_sagittal": "early_contact/", "ec_frontal": "early_contact/", "ec_force_peaks": "early_contact/",

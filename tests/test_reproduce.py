@@ -94,8 +94,8 @@ def paper_like_runs(with_sweep: bool = True) -> dict:
 
 
 IDS = ["ec_sagittal", "ec_frontal", "ec_force_peaks", "ec_impact_velocity", "heel_only", "step_down_6cm",
-       "step_down_4cm_forward", "step_down_4cm_left", "toe_only_sagittal", "uneven", "impact_sweep",
-       "step_down_ladder", "step_off_1cm", "step_off_2cm", "flat_ref"]
+       "step_down_4cm_forward", "step_down_4cm_left", "toe_only_sagittal", "uneven", "uneven_plates",
+       "impact_sweep", "step_down_ladder", "step_off_1cm", "step_off_2cm", "flat_ref"]
 
 
 def test_rows_of_a_paper_like_result_all_pass():
@@ -239,7 +239,10 @@ def test_plan_jobs_and_the_optional_sweep():
     names = {"flat", "early_contact", "heel_only", "toe_only", "step_down", "uneven"}
     jobs = rp.plan_jobs(False, dict.fromkeys(names))
     keys = [j.key for j in jobs]
-    assert len(keys) == 19 and len(set(keys)) == 19 and "flat/ref" in keys and "flat/new" not in keys
+    assert len(keys) == 37 and len(set(keys)) == 37 and "flat/ref" in keys and "flat/new" not in keys
+    plates = {j.key: j.sets for j in jobs if j.key.startswith("uneven_plate")}  # 9 plates besides seed 1's
+    assert plates == {f"uneven_plate{s}/{v}": {"plate.seed": str(s)} for s in (0, 2, 3, 4, 5, 6, 7, 8, 9)
+                      for v in ("ref", "new")}
     sd = {j.key: j.sets for j in jobs if j.scenario == "step_down"}
     assert sd["step_down_6cm/ref"] == {"board.height": "0.06"} and sd["step_down_4cm/new"] == {"board.height": "0.04"}
     assert {k: v["board.height"] for k, v in sd.items() if k.split("/")[0] in ("step_down_1cm", "step_down_3cm")} == {
@@ -542,7 +545,7 @@ def test_vary_tables_every_claim_at_every_value(tmp_path, monkeypatch, capsys):
     data = json.loads((tmp_path / "sensitivity.json").read_text())
     heel = next(r for r in data["rows"] if r["id"] == "heel_only")
     assert (heel["passes"], heel["misses"], data["default"]) == (1, 1, "0")
-    assert "Passes per value: pattern.zmp_shift=0: 10/15, pattern.zmp_shift=0.02: 9/15" in md  # heel_only
+    assert "Passes per value: pattern.zmp_shift=0: 10/16, pattern.zmp_shift=0.02: 9/16" in md  # heel_only
     assert (tmp_path / "fig_sensitivity.png").stat().st_size > 10_000
     capsys.readouterr()
     for bad, why in (("board.height=0,1", "--vary board.height: not a LOLA robot parameter"),
@@ -614,3 +617,28 @@ def test_whatif_probes_every_fallen_single_run_and_the_table_shows_it(monkeypatc
     assert runs["step_off_1cm/ref"]["whatif"]["cell"] == "rescued by pitch at 8.200 s"
     assert runs["heel_only/new"]["whatif"]["cell"] == "no lift-off to probe"
     assert "what if" not in rp.format_table([], {k: v for k, v in runs.items() if k == "flat/ref"})
+
+
+def test_the_plates_row_counts_the_plates_each_variant_crossed():
+    """uneven over plate.seed 0-9: the scenario's own plate (seed 1) is uneven/{v}, the others
+    uneven_plate{seed}/{v}; a plate counts as crossed only with plate_crossed and no fall; plates not run are
+    left out of the count, and with equal counts there is no direction."""
+    runs = {"uneven/ref": fake_run("uneven/ref", fall=6.0, series=False, plate_crossed=False),
+            "uneven/new": fake_run("uneven/new", series=False, plate_crossed=True)}
+    for seed in (0, 2, 3):
+        runs[f"uneven_plate{seed}/ref"] = fake_run(f"uneven_plate{seed}/ref", fall=5.5, series=False,
+                                                   plate_crossed=False)
+        runs[f"uneven_plate{seed}/new"] = fake_run(f"uneven_plate{seed}/new", series=False,
+                                                   plate_crossed=seed != 2)
+    runs["uneven_plate3/new"]["result"].update(status="fell", fall_time_s=11.0)  # crossed, then fell: no
+    row = {r["id"]: r for r in rp.build_rows(runs)}["uneven_plates"]
+    assert row["ours_ref"] == "0 of 4" and row["ours_new"] == "2 of 4 (plate.seed 0, 1)"
+    assert row["direction_match"] is True and row["result"] == "n/a"
+    assert row["values"] == {"ref_crossed": [], "new_crossed": [0, 1], "ref_of": 4, "new_of": 4}
+    for seed in (0, 2, 3):
+        runs[f"uneven_plate{seed}/ref"]["result"].update(status="ok", fall_time_s=None, plate_crossed=True)
+    runs["uneven/ref"]["result"].update(status="ok", fall_time_s=None, plate_crossed=True)
+    runs["uneven_plate0/ref"]["result"]["plate_crossed"] = False
+    runs["uneven_plate2/ref"]["result"]["plate_crossed"] = False
+    row = {r["id"]: r for r in rp.build_rows(runs)}["uneven_plates"]
+    assert row["ours_ref"] == "2 of 4 (plate.seed 1, 3)" and row["direction_match"] is None
