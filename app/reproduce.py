@@ -5,7 +5,8 @@ that cannot walk is no reference), in 2 worker processes with a tqdm progress ba
 and writes `DIR/table.md` (one row per paper claim: the paper's ref and new values, ours, whether the
 direction matches, and the bar of issue 3 with pass/miss), `DIR/results.json` (every raw run result) and
 PNG figures in the spirit of the paper's Figs 4, 5, 7, 8, 12, 13, 14, 16 and 17, ref and new on the same axes,
-and one of ours, fig_late_contacts.png: every late contact of every run against the capture point at the lift-off
+fig01_uneven_plates.png (Fig. 1's experiment over the ten plates of the plates row: crossed or fallen, ref and
+new), and one of ours, fig_late_contacts.png: every late contact of every run against the capture point at the lift-off
 that ends its double support.
 
 Runs (job key: scenario, variant, --set):
@@ -1028,6 +1029,46 @@ def _fig17(plt, runs):
                         "Fig. 17 — toe only: dynamic contact only (ref) vs combined (new)", "toe contact")
 
 
+def _fig_uneven_plates(plt, runs: dict):
+    """In the spirit of Fig. 1 (one plate in the paper): every plate of the plates row (plate.seed), ref and new,
+    one cell each: crossed (green), fell (red, with the fall time; "past the plate" when the CoM had walked beyond
+    its far edge, i.e. the fall followed the step down off it) or walked on without crossing (orange)."""
+    own = [s for s in UNEVEN_PLATE_SEEDS if s not in _extra_plate_seeds()]
+    cells = {}
+    for seed in UNEVEN_PLATE_SEEDS:
+        for row, v in enumerate(("ref", "new")):
+            r = _res(runs, f"uneven/{v}" if seed in own else f"uneven_plate{seed}/{v}")
+            if r is not None:
+                cells[seed, row] = r
+    if not cells:
+        return None
+    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(UNEVEN_PLATE_SEEDS), 2.6))
+    for (seed, row), r in cells.items():
+        fell = r.get("status") == "fell"
+        crossed = bool(r.get("plate_crossed")) and not fell
+        color = "#4caf50" if crossed else "#e53935" if fell else "#ffa726"
+        past = fell and (r.get("distance_m") or 0.0) > (r.get("plate_end_x_m") or math.inf)  # walk starts at x = 0
+        text = ("crossed" if crossed else f"fell\n{r['fall_time_s']:.2f} s\npast plate" if past
+                else f"fell\n{r['fall_time_s']:.2f} s" if fell else "not\ncrossed")
+        col = UNEVEN_PLATE_SEEDS.index(seed)
+        ax.add_patch(plt.Rectangle((col, row), 0.94, 0.9, color=color))
+        ax.text(col + 0.47, row + 0.45, text, ha="center", va="center", fontsize=8)
+    ax.set_xlim(0, len(UNEVEN_PLATE_SEEDS))
+    ax.set_ylim(0, 2)
+    ax.set_xticks([i + 0.47 for i in range(len(UNEVEN_PLATE_SEEDS))],
+                  [f"{s}*" if s in own else str(s) for s in UNEVEN_PLATE_SEEDS])
+    ax.set_yticks([0.45, 1.45], ["ref (all off)", "new (combined)"])
+    ax.set_xlabel("plate.seed (* the uneven scenario's own plate)")
+    for side in ("top", "right", "left", "bottom"):
+        ax.spines[side].set_visible(False)
+    n = {v: sum(1 for (_, row), r in cells.items() if row == i and r.get("plate_crossed") and r.get("status") != "fell")
+         for i, v in enumerate(("ref", "new"))}
+    ax.set_title(f"Fig. 1 — uneven plates, 6 cm variation at 0.5 m/s: crossed by ref {n['ref']}, new {n['new']} "
+                 f"of {len(UNEVEN_PLATE_SEEDS)}", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 def _fig_late_contacts(plt, runs: dict):
     """Not a paper figure: every late contact of every run (`FallDiagnosis.late_contact_aftermath`): the foot's height
     over the ground at the planned touchdown against the delay to 100 N; the delay against the capture point at
@@ -1088,6 +1129,7 @@ def _fig_late_contacts(plt, runs: dict):
 
 
 FIGURES = {
+    "fig01_uneven_plates.png": _fig_uneven_plates,
     "fig04_early_contact_feedforward.png": _fig04,
     "fig05_early_contact_blend_load.png": _fig05,
     "fig07_early_contact_sagittal.png": _fig07,

@@ -642,3 +642,9 @@ def test_the_plates_row_counts_the_plates_each_variant_crossed():
     runs["uneven_plate2/ref"]["result"]["plate_crossed"] = False
     row = {r["id"]: r for r in rp.build_rows(runs)}["uneven_plates"]
     assert row["ours_ref"] == "2 of 4 (plate.seed 1, 3)" and row["direction_match"] is None
+    plt = rp.pyplot()
+    fig = rp._fig_uneven_plates(plt, runs)  # one cell per run: 4 plates x 2 variants
+    assert fig is not None and len(fig.axes[0].patches) == 8
+    assert "crossed by ref 2, new 2 of 10" in fig.axes[0].get_title()
+    plt.close(fig)
+    assert rp._fig_uneven_plates(plt, {"toe_only/new": runs["uneven/new"]}) is None
