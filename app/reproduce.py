@@ -168,15 +168,27 @@ def _extra_plate_seeds() -> list[int]:
     return [seed for seed in UNEVEN_PLATE_SEEDS if seed != own]
 
 
-def _plates_row(runs: dict, crossed) -> dict:
+def _crossed(r: dict | None) -> bool | None:
+    """An uneven run crossed its plate: plate_crossed and no fall (None: not run)."""
+    if r is None:
+        return None
+    return bool(r.get("plate_crossed")) and r.get("status") != "fell"
+
+
+def _plate_results(runs: dict, variant: str) -> dict[int, dict]:
+    """The results of the plates row's runs of one variant that ran, by plate.seed: the scenario's own plate is
+    uneven/{variant}, the others uneven_plate{seed}/{variant}."""
+    extra = _extra_plate_seeds()
+    keys = {s: f"uneven_plate{s}/{variant}" if s in extra else f"uneven/{variant}" for s in UNEVEN_PLATE_SEEDS}
+    return {s: r for s, r in ((s, _res(runs, k)) for s, k in keys.items()) if r is not None}
+
+
+def _plates_row(runs: dict) -> dict:
     """How many of the plates (UNEVEN_PLATE_SEEDS) each variant crossed: the uneven claim over more than the one
     plate the scenario draws (a crossing can hinge on one tile). Information, like the ladder: no pass or miss."""
-    own = [s for s in UNEVEN_PLATE_SEEDS if s not in _extra_plate_seeds()]
     count, seeds = {}, {}
     for v in ("ref", "new"):
-        keys = {s: f"uneven/{v}" if s in own else f"uneven_plate{s}/{v}" for s in UNEVEN_PLATE_SEEDS}
-        done = {s: crossed(_res(runs, k)) for s, k in keys.items()}
-        done = {s: c for s, c in done.items() if c is not None}
+        done = {s: _crossed(r) for s, r in _plate_results(runs, v).items()}
         count[v] = (sum(done.values()), len(done)) if done else None
         seeds[v] = [s for s, c in done.items() if c]
 
@@ -602,21 +614,16 @@ def build_rows(runs: dict) -> list[dict]:
 
     un_r, un_n = _res(runs, "uneven/ref"), _res(runs, "uneven/new")
 
-    def crossed(r):
-        if r is None:
-            return None
-        return bool(r.get("plate_crossed")) and r.get("status") != "fell"
-
     def cross_text(r):
-        c = crossed(r)
+        c = _crossed(r)
         return "not run" if c is None else ("crosses the plate" if c else "does not cross: " + _outcome(r))
 
-    cn = crossed(un_n)
+    cn = _crossed(un_n)
     rows.append(_row("uneven", "uneven: 6 cm irregular plate at 0.5 m/s, all off (ref) vs combined (new) (Fig. 1)",
                      "not reported", "crosses the plate", cross_text(un_r), cross_text(un_n), cn,
                      "new crosses the plate without falling", cn, "",
-                     {"ref_crossed": crossed(un_r), "new_crossed": cn}))
-    rows.append(_plates_row(runs, crossed))
+                     {"ref_crossed": _crossed(un_r), "new_crossed": cn}))
+    rows.append(_plates_row(runs))
 
     if "impact_sweep/ref" in runs or "impact_sweep/new" in runs:
         sw_r, sw_n = _res(runs, "impact_sweep/ref"), _res(runs, "impact_sweep/new")
@@ -1033,19 +1040,13 @@ def _fig_uneven_plates(plt, runs: dict):
     """In the spirit of Fig. 1 (one plate in the paper): every plate of the plates row (plate.seed), ref and new,
     one cell each: crossed (green), fell (red, with the fall time; "past the plate" when the CoM had walked beyond
     its far edge, i.e. the fall followed the step down off it) or walked on without crossing (orange)."""
-    own = [s for s in UNEVEN_PLATE_SEEDS if s not in _extra_plate_seeds()]
-    cells = {}
-    for seed in UNEVEN_PLATE_SEEDS:
-        for row, v in enumerate(("ref", "new")):
-            r = _res(runs, f"uneven/{v}" if seed in own else f"uneven_plate{seed}/{v}")
-            if r is not None:
-                cells[seed, row] = r
+    cells = {(seed, row): r for row, v in enumerate(("ref", "new")) for seed, r in _plate_results(runs, v).items()}
     if not cells:
         return None
+    extra = _extra_plate_seeds()
     fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(UNEVEN_PLATE_SEEDS), 2.6))
     for (seed, row), r in cells.items():
-        fell = r.get("status") == "fell"
-        crossed = bool(r.get("plate_crossed")) and not fell
+        fell, crossed = r.get("status") == "fell", _crossed(r)
         color = "#4caf50" if crossed else "#e53935" if fell else "#ffa726"
         past = fell and (r.get("distance_m") or 0.0) > (r.get("plate_end_x_m") or math.inf)  # walk starts at x = 0
         text = ("crossed" if crossed else f"fell\n{r['fall_time_s']:.2f} s\npast plate" if past
@@ -1056,13 +1057,12 @@ def _fig_uneven_plates(plt, runs: dict):
     ax.set_xlim(0, len(UNEVEN_PLATE_SEEDS))
     ax.set_ylim(0, 2)
     ax.set_xticks([i + 0.47 for i in range(len(UNEVEN_PLATE_SEEDS))],
-                  [f"{s}*" if s in own else str(s) for s in UNEVEN_PLATE_SEEDS])
+                  [str(s) if s in extra else f"{s}*" for s in UNEVEN_PLATE_SEEDS])
     ax.set_yticks([0.45, 1.45], ["ref (all off)", "new (combined)"])
     ax.set_xlabel("plate.seed (* the uneven scenario's own plate)")
     for side in ("top", "right", "left", "bottom"):
         ax.spines[side].set_visible(False)
-    n = {v: sum(1 for (_, row), r in cells.items() if row == i and r.get("plate_crossed") and r.get("status") != "fell")
-         for i, v in enumerate(("ref", "new"))}
+    n = {v: sum(1 for (_, row), r in cells.items() if row == i and _crossed(r)) for i, v in enumerate(("ref", "new"))}
     ax.set_title(f"Fig. 1 — uneven plates, 6 cm variation at 0.5 m/s: crossed by ref {n['ref']}, new {n['new']} "
                  f"of {len(UNEVEN_PLATE_SEEDS)}", fontsize=10)
     fig.tight_layout()

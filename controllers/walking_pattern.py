@@ -277,6 +277,7 @@ def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> Walki
     zmp[k_s] = mid + s[:, None] * (first - mid)
     footsteps, footstep_foot = [], []
     n_step, n_ss = int(round(T_step / dt)), int(round(T_ss / dt))
+    xf = p["pattern.swing_x_frac"]  # share of single support of the swing foot's horizontal travel
     k_start = int(round(t_start / dt))
     for i in range(n_steps + 1):
         sw = 1 if i % 2 == 0 else 0
@@ -286,7 +287,6 @@ def plan_walk(p: dict, mass: float, dt: float = 0.001, x0: float = 0.0) -> Walki
         k0 = k_start + i * n_step
         k_ss = slice(k0, k0 + n_ss)
         s = np.arange(n_ss) / n_ss
-        xf = p["pattern.swing_x_frac"]
         sx, dsx = _quintic(s / xf)
         dsx = dsx / xf
         f = p["pattern.fall_frac"]

@@ -86,9 +86,9 @@ def test_contact_impedance_keeps_the_standing_stiffness_and_stiffens_the_swing_f
         # c_z of the contact alone, as when this was measured: with the series value the soft contact's
         # force control is unstable (early_contact/new falls at 2.7 s)
         # and the swing foot's horizontal travel of then (over all of single support)
-        s = LolaSession("early_contact", "new", {"contact.solimp_d": d, "hybrid.c_z": 4.1e7, "pattern.swing_x_frac": 1.0,
-                                                          "contact.noslip_iterations": 0},
-                        duration=8.05)
+        sets = {"contact.solimp_d": d, "hybrid.c_z": 4.1e7, "pattern.swing_x_frac": 1.0,
+                "contact.noslip_iterations": 0}
+        s = LolaSession("early_contact", "new", sets, duration=8.05)
         g, deepest = GroundTruth(s.sim), (1.0, 0.0)
         while s.tick():
             if s.t > 7.85:
