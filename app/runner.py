@@ -16,6 +16,7 @@ from controllers.lola import LolaController, lola_param_decls
 from controllers.params import ParamSet
 from models import LOLA_ROBOT, LOLA_SCENE, model_hash
 from models.contact import apply_noslip, apply_pad_contact
+from models.servos import apply_servos
 from models.terrain import build_spec
 
 __all__ = ["LolaSession", "SessionEdits", "TickTimes", "build_params"]  # the latter two re-exported
@@ -42,6 +43,7 @@ class LolaSession(SessionEdits):
         self.spec = build_spec(str(LOLA_SCENE), self.terrain)
         apply_pad_contact(self.spec, float(self.params["contact.solimp_d"]))  # models/contact.py
         apply_noslip(self.spec, int(self.params["contact.noslip_iterations"]))
+        apply_servos(self.spec, float(self.params["servo.kp"]))  # models/servos.py
         self.sim = LolaSim(self.spec.compile())
         bp, bq, j = self.controller.initial_configuration()
         bp[2] += self.terrain.start_height - self.sim.static_sink()  # start_height: on a platform (step_off)

@@ -47,15 +47,15 @@ CORE_PARAMS = [
 
 
 def lola_param_decls() -> list[Param]:
-    """Every LOLA parameter, in slider order; last the simulated contact's (models/contact.py), which the
-    session applies to the scene and the controller never reads."""
+    """Every LOLA parameter, in slider order; last the simulated contact's and servos' (models/contact.py,
+    models/servos.py), which the session applies to the scene and the controller never reads."""
     from controllers import com_acceleration, early_contact, partial_footholds
-    from models import contact
+    from models import contact, servos
 
     decls: list[Param] = []
     for mod in (walking_pattern, balance, hybrid_control, early_contact, partial_footholds, com_acceleration):
         decls += mod.PARAMS
-    return decls + CORE_PARAMS + contact.PARAMS
+    return decls + CORE_PARAMS + contact.PARAMS + servos.PARAMS
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -165,24 +165,25 @@ class LolaController:
                                 self.sole_half).lambda_d_torso
         return out
 
-    # Columns of `_plan_rows`: what a tick reads from the plan, as one (n, 38) float array (one tolist a tick).
+    # Columns of `_plan_rows`: what a tick reads from the plan, as one (n, 40) float array (one tolist a tick).
     _ROW_CONTACT, _ROW_SWING, _ROW_WINDOW, _ROW_WDOT, _ROW_RHO, _ROW_COM, _ROW_TCP, _ROW_F, _ROW_T = (
         0, 2, 3, 4, 6, 8, 11, 15, 18)
-    _ROW_COM_VEL, _ROW_FOOT_POS, _ROW_FOOT_VEL, _ROW_STEP, _ROW_DS = 21, 24, 30, 36, 37
+    _ROW_COM_VEL, _ROW_FOOT_POS, _ROW_FOOT_VEL, _ROW_STEP, _ROW_DS, _ROW_TO_LIFTOFF = 21, 24, 30, 36, 37, 38
 
     def _pack_plan(self) -> np.ndarray:
-        """The plan samples a tick needs, packed per sample k (n, 38), in the column order of the `_ROW_*` indices:
+        """The plan samples a tick needs, packed per sample k (n, 40), in the column order of the `_ROW_*` indices:
         contact (2), swing foot, early-contact window (swing foot in the air, DS not begun: swing_s > 0.1),
         ż_id of each foot relative to the CoM (2), ρ (2), CoM (3), TCP xy (4), F_id (3), T_id (3), CoM velocity (3),
-        TCP positions (2 x 3) and velocities (2 x 3), step index, double support."""
+        TCP positions (2 x 3) and velocities (2 x 3), step index, double support, time to each foot's lift-off (2)."""
         pat = self.pattern
         F, T = pat.ideal_wrench(slice(None))  # a slice indexes every sample
         n = pat.n
         rows = np.column_stack([pat.contact, pat.swing, pat.swing_s > 0.1,
                                 pat.foot_vel[:, :, 2] - pat.com_vel[:, 2:3], pat.rho, pat.com,
                                 pat.foot_pos[:, :, :2].reshape(n, 4), F, T, pat.com_vel,
-                                pat.foot_pos.reshape(n, 6), pat.foot_vel.reshape(n, 6), pat.step, pat.ds]).astype(float)
-        assert rows.shape == (n, self._ROW_DS + 1), rows.shape  # the _ROW_* indices match the columns
+                                pat.foot_pos.reshape(n, 6), pat.foot_vel.reshape(n, 6), pat.step, pat.ds,
+                                pat.to_liftoff]).astype(float)
+        assert rows.shape == (n, self._ROW_TO_LIFTOFF + 2), rows.shape  # the _ROW_* indices match the columns
         return rows
 
     def initial_configuration(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -305,7 +306,8 @@ class LolaController:
 
         # Early contacts (section "Early contacts"): detection, a_ec, b_f and load modification, (12).
         b = self.planned_blend(k)
-        self._gate_release(p, k, s.t, b, swing, in_window, lam_rows)
+        to_liftoff = row[self._ROW_TO_LIFTOFF:self._ROW_TO_LIFTOFF + 2]
+        self._gate_release(p, to_liftoff, s.t, b, swing, in_window, lam_rows)
         rho = row[self._ROW_RHO:self._ROW_RHO + 2]
         pads = s.pads.tolist()  # [[4 x bool], [4 x bool]]
         dw_ec, w_dot_id = self._dw_ec, self._w_dot_id
@@ -395,7 +397,8 @@ class LolaController:
         self._record(s, k, row, lam_d, lam, rho_d, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing)
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
 
-    def _gate_release(self, p, k: int, t: float, b: np.ndarray, swing: int, in_window: bool, lam_rows) -> None:
+    def _gate_release(self, p, to_liftoff: list, t: float, b: np.ndarray, swing: int, in_window: bool,
+                      lam_rows) -> None:
         """hybrid.release_load: a foot in its blend-out phase (the last t_blend of planned contact, or its swing
         before the early-contact window) keeps b_f = 1 while its measured F_z exceeds the threshold, then
         ramps out over t_blend from the last loaded tick: b_f = max(planned, 1 − (t − t_loaded) / t_blend).
@@ -406,14 +409,13 @@ class LolaController:
         foot pushed 1165 N in the 60 ms after its lift-off (CoM 0.85 m/s forward, plan 0.57). Held in force
         control, its desired load (ρ = 0) retracts it instead and it leaves the ground when unloaded. On flat
         ground it acts at every step as well (the trailing foot carries ~140-180 N when its blend-out begins;
-        held 77-97 ms more)."""
+        held 77-97 ms more). to_liftoff: the plan's time to each foot's lift-off at this tick [s]."""
         thr = p["hybrid.release_load"]
         if thr <= 0.0:
             return
         tb = p["hybrid.t_blend"]
-        pat = self.pattern
         for f in range(2):
-            releasing = pat.to_liftoff[k, f] < tb or (swing == f and not in_window)
+            releasing = to_liftoff[f] < tb or (swing == f and not in_window)
             if releasing and lam_rows[f][2] > thr:
                 self._loaded_at[f] = t
             t0 = self._loaded_at[f]

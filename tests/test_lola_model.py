@@ -146,3 +146,26 @@ def test_noslip_removes_the_soft_frictions_creep():
     assert apply_noslip(spec, 0) and spec.option.noslip_iterations == 0
     with pytest.raises(ValueError, match="noslip"):
         apply_noslip(spec, -1)
+
+
+def test_servo_stiffness_is_untouched_at_the_model_default_and_stiffens_the_commanded_contact():
+    """models/servos.py: servo.kp at the model's 2e4 compiles the file as written; a stiffer servo leaves the
+    contact's own 327 kN/m per foot alone and raises the stiffness the force control works against (the ground in
+    series with the legs) towards it; kv keeps the model's damping ratio; a bad kp is refused."""
+    from models.servos import MODEL_KP, MODEL_KV, apply_servos, servo_gains
+
+    spec = mujoco.MjSpec.from_file(str(LOLA_SCENE))
+    written = {(a.gainprm[0], -a.biasprm[1], -a.biasprm[2]) for a in spec.actuators}
+    assert written == {(MODEL_KP, MODEL_KP, MODEL_KV)}  # the model file's own servos, every joint the same
+    assert apply_servos(spec, MODEL_KP) == 0
+    assert apply_servos(spec, 8e4) == 12
+    assert {(a.gainprm[0], -a.biasprm[1], -a.biasprm[2]) for a in spec.actuators} == {(8e4, 8e4, 220.0)}
+    assert servo_gains(5e3)[1] == pytest.approx(MODEL_KV / 2)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="kp"):
+            servo_gains(bad)
+
+    soft, stiff = measure_foot_stiffness(), measure_foot_stiffness(sets={"servo.kp": 1e5})
+    assert stiff["k_foot_n_per_m"] == pytest.approx(soft["k_foot_n_per_m"], rel=0.02)
+    assert soft["k_commanded_n_per_m"] < 0.5 * soft["k_foot_n_per_m"]
+    assert 1.5 * soft["k_commanded_n_per_m"] < stiff["k_commanded_n_per_m"] < stiff["k_foot_n_per_m"]

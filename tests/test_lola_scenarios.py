@@ -427,8 +427,8 @@ def test_a_foot_blends_out_of_force_control_only_once_unloaded():
         for k in range(lo - 2 * int(tb / dt), lo + 100):
             b = ctl.planned_blend(k)
             rows = [(0.0, 0.0, 600.0), (0.0, 0.0, loads.get(k, 0.0))]
-            ctl._gate_release({**p, "hybrid.release_load": release}, k, k * dt, b, int(pat.swing[k]),
-                              bool(pat.swing_s[k] > 0.1), rows)
+            ctl._gate_release({**p, "hybrid.release_load": release}, pat.to_liftoff[k].tolist(), k * dt, b,
+                              int(pat.swing[k]), bool(pat.swing_s[k] > 0.1), rows)
             out[k] = float(b[1])
         return out
 

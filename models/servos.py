@@ -1,0 +1,64 @@
+"""LOLA's simulated joint servos as a parameter: the stiffness kp of the position servos (models/lola.xml).
+
+The paper's robot has position-controlled joints far stiffer than its ground; the model's servos (kp = 2e4 N m/rad,
+kv = 110 N m s/rad, armature 0.1) are not: the force control (8) moves a foot through the joint targets, and the
+legs give way in series with the 327 kN/m ground, so the stiffness the controller works against, read at the
+torso, is 133 kN/m per foot (c_z 1.67e7; `python -m app.calibration`). This parameter measures how much of a
+result is that compliance. kv follows kp at the model's damping ratio, kv = 110 sqrt(kp / 2e4).
+
+Measured, standing (`python -m app.calibration servo.kp=K`): the commanded stiffness per foot is 133 / 198 / 241 /
+270 kN/m at kp 2e4 / 5e4 / 1e5 / 2e5 (c_z_commanded 1.67e7 / 2.47e7 / 3.01e7 / 3.38e7), the contact's own
+327 kN/m at every kp. A run on other servos should set hybrid.c_z to its c_z_commanded, as the model's default
+does for its own servos (controllers/hybrid_control.py).
+
+Why the model keeps 2e4: with kp = 5e5 each 1 ms target step rang the servo and shook the feet (models/lola.xml).
+Stiffer servos are closer to LOLA, but they do not bring the paper's results closer: `footlab reproduce --set
+servo.kp=1e5 hybrid.c_z=3.01e7` (README, "How robust") has fewer passes than the default.
+
+Read when the scene is built (a run's start, the workbench's Reset); a live edit applies at the next Reset.
+"""
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from controllers.params import Param
+
+if TYPE_CHECKING:  # no mujoco import at run time: controllers/lola.py lists these parameters (numpy + pinocchio only)
+    import mujoco
+
+SECTION = "Simulated joint servos (models/lola.xml, not the controller)"
+MODEL_KP = 2.0e4  # [N m/rad], the stiffness models/lola.xml gives every leg servo
+MODEL_KV = 110.0  # [N m s/rad], its damping
+
+PARAMS: list[Param] = [
+    Param("servo.kp", MODEL_KP, 1.0e4, 2.0e5, "N m/rad", "k_p", "models/lola.xml", SECTION,
+          "stiffness of every joint's position servo (kv follows at the model's damping ratio); stiffer: closer "
+          "to LOLA, set hybrid.c_z to `python -m app.calibration servo.kp=...`'s c_z_commanded; applies at the "
+          "next Reset"),
+]
+
+
+def servo_gains(kp: float) -> tuple[float, float]:
+    """(kp, kv) of a servo of stiffness kp [N m/rad] at the model's damping ratio: kv = 110 sqrt(kp / 2e4)."""
+    if not (math.isfinite(kp) and kp > 0.0):
+        raise ValueError(f"servo stiffness kp must be a positive number, got {kp}")
+    return float(kp), MODEL_KV * math.sqrt(kp / MODEL_KP)
+
+
+def apply_servos(spec: "mujoco.MjSpec", kp: float) -> int:
+    """Set every position actuator of `spec` to stiffness kp (before compile); returns the number set. At the
+    model's own kp nothing is touched, so default runs compile the model file exactly as written."""
+    kp, kv = servo_gains(float(kp))
+    if kp == MODEL_KP:
+        return 0
+    n = 0
+    for a in spec.actuators:
+        # a position actuator: force = kp (ctrl - q) - kv qdot, i.e. gainprm[0] = kp, biasprm[1:3] = (-kp, -kv)
+        a.gainprm[0] = kp
+        a.biasprm[1] = -kp
+        a.biasprm[2] = -kv
+        n += 1
+    if n == 0:
+        raise ValueError("the scene has no actuators to set the servo gains of")
+    return n
