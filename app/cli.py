@@ -112,6 +112,9 @@ class Reproduce:
     vary: str | None = None
     """KEY=a,b,c or KEY=start:stop:n: rerun everything at each value of one robot parameter (ref and new alike)
     and write DIR/sensitivity.md, every claim at every value (app/reproduce_vary.py)."""
+    vary_with: str | None = None
+    """KEY=a,b,c: a second robot parameter set with --vary's, value for value (as many values), e.g. --vary
+    servo.kp=2e4,5e4,1e5 --vary-with hybrid.c_z=1.65e7,2.47e7,3.01e7: each servo with the c_z it measures."""
     whatif: bool = False
     """also probe every fallen run with `footlab whatif` (its last lift-offs x roll, pitch, yaw, rotation: about 8
     runs per fall) and add a "what if" column to the Runs table."""

@@ -1193,8 +1193,9 @@ def main(cmd) -> int:
             print("footlab: error: reproduce --robot hume is not available yet (no app/hume_reproduce.py)",
                   file=sys.stderr)
             return 2
-        if getattr(cmd, "only", None) or getattr(cmd, "vary", None) or getattr(cmd, "whatif", False):
-            print("footlab: error: reproduce --only, --vary and --whatif are for LOLA's runs; --robot hume runs its "
+        if (getattr(cmd, "only", None) or getattr(cmd, "vary", None) or getattr(cmd, "vary_with", None)
+                or getattr(cmd, "whatif", False)):
+            print("footlab: error: reproduce --only, --vary(-with) and --whatif are for LOLA's runs; --robot hume runs its "
                   "experiments whole", file=sys.stderr)
             return 2
         from app import hume_reproduce
@@ -1206,6 +1207,8 @@ def main(cmd) -> int:
     try:
         sets = robot_sets(getattr(cmd, "set", []) or [])
         only = list(getattr(cmd, "only", []) or [])
+        if getattr(cmd, "vary_with", None) and not getattr(cmd, "vary", None):
+            raise ValueError("--vary-with sets a second parameter alongside --vary's values: give --vary too")
         if getattr(cmd, "vary", None):
             if getattr(cmd, "whatif", False):
                 raise ValueError("--whatif probes one table's falls: run `reproduce --set KEY=VALUE --whatif` per "

@@ -10,6 +10,11 @@ one column per value (result, our ref / our new), and how many values pass and h
 KEY must be a robot parameter (`footlab params`): the runs set their scenario parameters themselves. Every value
 is checked against the registry before anything runs. ref and new differ only in their method switches at
 every value; the value is the same for both.
+
+`--vary-with KEY2=x,y,z` sets a second robot parameter alongside, value for value: a value of KEY is then the
+pair (a, x), for parameters that belong together, e.g. the leg servos' stiffness and the c_z it measures
+(`--vary servo.kp=2e4,5e4,1e5 --vary-with hybrid.c_z=1.65e7,2.47e7,3.01e7`, models/servos.py). The folders
+and columns stay named by KEY's value; every table's head lists both.
 """
 from __future__ import annotations
 
@@ -22,27 +27,42 @@ from pathlib import Path
 from app.reproduce_io import jsonable, pyplot, save_figure
 
 
-def parse_vary(spec: str, sets: dict[str, str]) -> tuple[str, list[str]]:
+def parse_vary(spec: str, sets: dict[str, str], flag: str = "--vary") -> tuple[str, list[str]]:
     """`KEY=a,b,c` or `KEY=start:stop:n` -> (KEY, values as the registry reads them). Raises ValueError with a
-    one-line reason: not KEY=..., not numbers, not a robot parameter, a value out of range, KEY also in --set."""
+    one-line reason: not KEY=..., not numbers, not a robot parameter, a value out of range, KEY also in --set.
+    `flag` names the option in the message (--vary, --vary-with)."""
     from app.reproduce import robot_sets
     from app.sweep import SweepError, format_value, parse_axis
 
     try:
         key, values = parse_axis(spec)
     except SweepError as e:
-        raise ValueError(str(e).replace("--grid", "--vary")) from None
+        raise ValueError(str(e).replace("--grid", flag)) from None
     if key in sets:
-        raise ValueError(f"--vary {key}: also given with --set; vary it or hold it, not both")
+        raise ValueError(f"{flag} {key}: also given with --set; vary it or hold it, not both")
     texts = [format_value(v) for v in values]
     if len(set(texts)) != len(texts):
-        raise ValueError(f"--vary {key}: a value is given twice ({spec.split('=', 1)[1]})")
+        raise ValueError(f"{flag} {key}: a value is given twice ({spec.split('=', 1)[1]})")
     for v in texts:
         try:
             robot_sets([f"{key}={v}"])  # not a robot parameter, out of range, not a boolean: ValueError
         except ValueError as e:
-            raise ValueError(str(e).replace(f"--set {key}:", f"--vary {key}:")) from None
+            raise ValueError(str(e).replace(f"--set {key}:", f"{flag} {key}:")) from None
     return key, texts
+
+
+def parse_vary_with(spec: str | None, key: str, values: list[str], sets: dict[str, str]) -> dict[str, dict[str, str]]:
+    """`--vary-with KEY2=x,y,z` -> {value of KEY: {KEY2: its x}} (empty dicts without one). Raises ValueError: as
+    parse_vary, or KEY2 is KEY, or the counts differ."""
+    if not spec:
+        return {v: {} for v in values}
+    key2, values2 = parse_vary(spec, sets, "--vary-with")
+    if key2 == key:
+        raise ValueError(f"--vary-with {key2}: the parameter --vary already varies")
+    if len(values2) != len(values):
+        raise ValueError(f"--vary-with {key2}: {len(values2)} values for --vary {key}'s {len(values)}; give one per "
+                         "value, in its order")
+    return {v: {key2: w} for v, w in zip(values, values2)}
 
 
 _FALL = re.compile(r"falls at t = ([0-9.]+) s")
@@ -80,13 +100,16 @@ def sensitivity_rows(key: str, values: list[str], rows_by_value: dict[str, list[
 
 
 def format_sensitivity(key: str, values: list[str], default: str, srows: list[dict], sets: dict[str, str],
-                       quick: bool, only: list[str]) -> str:
+                       quick: bool, only: list[str], with_: dict[str, dict[str, str]] | None = None) -> str:
     from app.reproduce import _cell
 
+    paired = {k2 for w in (with_ or {}).values() for k2 in w}
     head = (f"# footlab reproduce --robot lola --vary {key}={','.join(values)}"
+            + "".join(f" --vary-with {k2}={','.join(with_[v][k2] for v in values)}" for k2 in sorted(paired))
             + (" --quick (shortened runs)" if quick else "")
             + "".join(f" --set {k}={v}" for k, v in sets.items()) + (" --only " + " ".join(only) if only else ""))
-    cols = [f"{key}={v}" + (" (default)" if v == default else "") for v in values]
+    cols = [f"{key}={v}" + "".join(f" {k2}={w}" for k2, w in (with_ or {}).get(v, {}).items())
+            + (" (default)" if v == default else "") for v in values]
     lines = [head, "",
              f"Every claim of `footlab reproduce` at each value of {key} (ref and new alike); a cell is the result "
              "and our ref / our new. Each value's whole table, notes and figures: DIR/KEY=VALUE/.", "",
@@ -139,14 +162,18 @@ def main(cmd, sets: dict[str, str], only: list[str]) -> int:
 
     try:
         key, values = parse_vary(cmd.vary, sets)
-        plans = {v: rp.select_jobs(rp.plan_jobs(cmd.quick, sets={**sets, key: v}), only) for v in values}
+        with_ = parse_vary_with(getattr(cmd, "vary_with", None), key, values, sets)
+        plans = {v: rp.select_jobs(rp.plan_jobs(cmd.quick, sets={**sets, key: v, **with_[v]}), only) for v in values}
     except ValueError as e:
         print(f"footlab: error: reproduce: {e}", file=sys.stderr)
         return 2
     from app.sweep import format_value
 
     # as the values are written (3.0 -> '3'; :g wrote 4.1e7 as '4.1e+07', so hybrid.c_z's default went unmarked)
-    default = next(format_value(d.default) for d in lola_param_decls() if d.name == key)
+    defaults = {d.name: format_value(d.default) for d in lola_param_decls()}
+    default = defaults[key]
+    if default in with_ and any(w != defaults[k2] for k2, w in with_[default].items()):
+        default = ""  # KEY at its default, but paired with another value of KEY2: not the defaults' run
     out = Path(cmd.out)
     t0 = time.perf_counter()
     rows_by_value, errors = {}, []
@@ -154,14 +181,16 @@ def main(cmd, sets: dict[str, str], only: list[str]) -> int:
         print(f"{key}={v}:", file=sys.stderr)
         runs = rp.run_all(plans[v], rp.WORKERS)
         rows_by_value[v] = rp.build_rows(runs)
-        rp.write_outputs(runs, rows_by_value[v], out / f"{key}={v}", cmd.quick, plans[v], {**sets, key: v}, only)
+        rp.write_outputs(runs, rows_by_value[v], out / f"{key}={v}", cmd.quick, plans[v], {**sets, key: v, **with_[v]},
+                         only)
         errors += [f"{key}={v}: {k}" for k, o in runs.items() if o.get("error")]
     srows = sensitivity_rows(key, values, rows_by_value)
-    text = format_sensitivity(key, values, default, srows, sets, cmd.quick, only)
+    text = format_sensitivity(key, values, default, srows, sets, cmd.quick, only, with_)
     out.mkdir(parents=True, exist_ok=True)
     (out / "sensitivity.md").write_text(text)
     (out / "sensitivity.json").write_text(json.dumps(jsonable(
-        {"robot": "lola", "vary": key, "values": values, "default": default, "quick": cmd.quick, "sets": sets,
+        {"robot": "lola", "vary": key, "values": values, "vary_with": with_, "default": default, "quick": cmd.quick,
+         "sets": sets,
          "only": only, "rows": srows, "errors": errors}), indent=1))
     fig = plot_sensitivity(key, values, srows, out / "fig_sensitivity.png")
     summary = (f"\n{sum(len(p) for p in plans.values())} runs at {len(values)} values of {key} in "

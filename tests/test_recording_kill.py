@@ -120,8 +120,7 @@ def test_ctrl_c_on_serve_closes_the_recording_before_the_viewer(tmp_path):
     assert "may be incomplete" not in err and "Traceback" not in err, err
     (path,) = tmp_path.glob("*.rrd")
     assert verify(path).returncode == 0
-    out = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
-    assert f"--port {port + 1}" not in out, "the rerun server outlived serve"
+    assert not _rerun_servers_on(port + 2), "the rerun server outlived serve"
 
 
 def test_a_live_viewer_that_does_not_answer_still_leaves_the_file(tmp_path):
@@ -140,3 +139,40 @@ def test_a_live_viewer_that_does_not_answer_still_leaves_the_file(tmp_path):
     assert "may be incomplete" not in cp.stderr
     assert verify(tmp_path / "r.rrd").returncode == 0
     assert recording.read_recording(tmp_path / "r.rrd").result["status"] == "ok"
+
+
+def _rerun_servers_on(web_port: int) -> list[str]:
+    """Command lines of the rerun CLIs serving web_port (ps -ww: whole lines; plain ps cuts them at 80 columns
+    when COLUMNS is set, as under pytest)."""
+    out = subprocess.run(["ps", "-eww", "-o", "args"], capture_output=True, text=True).stdout
+    return [ln for ln in out.splitlines() if f"--web-viewer-port {web_port}" in ln and "rerun" in ln]
+
+
+def test_a_sigkilled_owner_takes_its_rerun_server_with_it():
+    """The rerun server lives in its own session (for Ctrl-C, above), so a SIGKILL of the process that started it
+    used to leave it running, holding its ports. Its keeper (app/recording/servers.py) sees its pipe close and
+    stops it: within seconds no rerun CLI serves that port. stop_process stops it the same way."""
+    base = _free_base_port()
+    code = ("import sys, time\nfrom app.recording.servers import start_rerun_server\n"
+            f"start_rerun_server({base + 2}, {base + 1})\nprint('up', flush=True)\ntime.sleep(600)\n")
+    owner = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE, text=True, env=ENV)
+    try:
+        assert owner.stdout.readline().strip() == "up"
+        assert _rerun_servers_on(base + 1), "the server did not start"
+        owner.kill()  # SIGKILL: no handler, no atexit
+        owner.wait(10)
+        t_end = time.monotonic() + 20
+        while _rerun_servers_on(base + 1) and time.monotonic() < t_end:
+            time.sleep(0.2)
+        assert not _rerun_servers_on(base + 1), "the rerun server outlived a SIGKILL of its owner"
+    finally:
+        if owner.poll() is None:
+            owner.kill()
+    proc = recording.start_rerun_server(base + 2, base + 1)
+    assert _rerun_servers_on(base + 1)
+    recording.stop_process(proc)
+    assert proc.returncode is not None and proc.keeper_fd is None
+    t_end = time.monotonic() + 10
+    while _rerun_servers_on(base + 1) and time.monotonic() < t_end:
+        time.sleep(0.2)
+    assert not _rerun_servers_on(base + 1)

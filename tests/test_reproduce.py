@@ -563,6 +563,47 @@ def test_vary_tables_every_claim_at_every_value(tmp_path, monkeypatch, capsys):
     assert reproduce_vary.short("falls at t = 9.351 s") == "falls 9.35"
 
 
+def test_vary_with_sets_a_second_parameter_value_for_value(tmp_path, monkeypatch, capsys):
+    """`--vary servo.kp=... --vary-with hybrid.c_z=...`: every job of a value carries both of its pair, the heads
+    and columns name both, the defaults' pair alone is marked default; refused: unequal counts, the same key, a
+    --vary-with without --vary, and a Hume run (synthetic runs, as above)."""
+    from app.cli import main
+
+    seen = []
+
+    def fake_run_all(jobs, workers=2, show_progress=True):
+        seen.append(jobs)
+        return paper_like_runs()
+
+    monkeypatch.setattr(rp, "run_all", fake_run_all)
+    assert main(["reproduce", "--vary", "servo.kp=2e4,1e5", "--vary-with", "hybrid.c_z=1.65e7,3.01e7",
+                 "--out", str(tmp_path)]) == 0
+    assert [{(j.sets["servo.kp"], j.sets["hybrid.c_z"]) for j in jobs} for jobs in seen] == [
+        {("20000", "16500000")}, {("100000", "30100000")}]
+    md = (tmp_path / "sensitivity.md").read_text()
+    assert md.startswith("# footlab reproduce --robot lola --vary servo.kp=20000,100000 --vary-with "
+                         "hybrid.c_z=16500000,30100000")
+    assert "servo.kp=20000 hybrid.c_z=16500000 (default) |" in md and "servo.kp=100000 hybrid.c_z=30100000 |" in md
+    assert "--set servo.kp=100000 --set hybrid.c_z=30100000" in (tmp_path / "servo.kp=100000" / "table.md").read_text()
+    data = json.loads((tmp_path / "sensitivity.json").read_text())
+    assert data["vary_with"] == {"20000": {"hybrid.c_z": "16500000"}, "100000": {"hybrid.c_z": "30100000"}}
+    # kp at its default but paired with another c_z: not the defaults' run
+    assert main(["reproduce", "--vary", "servo.kp=2e4,1e5", "--vary-with", "hybrid.c_z=3e7,3.01e7",
+                 "--out", str(tmp_path / "b")]) == 0
+    assert "(default)" not in (tmp_path / "b" / "sensitivity.md").read_text()
+    capsys.readouterr()
+    n = len(seen)
+    for args, why in ((["--vary", "servo.kp=2e4,1e5", "--vary-with", "hybrid.c_z=1.65e7"], "1 values for"),
+                      (["--vary", "servo.kp=2e4,1e5", "--vary-with", "servo.kp=3e4,4e4"], "already varies"),
+                      (["--vary", "servo.kp=2e4,1e5", "--vary-with", "hybrid.c_z=1.65e7,9e7"], "out of range"),
+                      (["--vary-with", "hybrid.c_z=1.65e7,3e7"], "give --vary too"),
+                      (["--robot", "hume", "--vary-with", "hybrid.c_z=1.65e7"], "for LOLA's runs")):
+        assert main(["reproduce", *args, "--out", str(tmp_path / "never")]) == 2, args
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and why in err[0], err
+    assert len(seen) == n and not (tmp_path / "never").exists()
+
+
 def test_a_step_down_foot_over_the_boards_side_edge_is_named():
     """step_down rows name a board foot that stood partly off the side of its board (information: the result is
     not changed), and only above 50 ms."""

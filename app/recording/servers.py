@@ -29,24 +29,68 @@ def viewer_url(web_port: int, grpc_uri: str) -> str:
     return f"http://127.0.0.1:{web_port}/?url={quote(grpc_uri, safe='')}"
 
 
+# The rerun server's keeper: a small Python process between footlab and the rerun CLI. It starts the CLI, then
+# waits on a pipe whose other end only footlab holds; the pipe closes when footlab exits however it exits, even
+# by SIGKILL, and the keeper then stops the CLI. A SIGTERM (stop_process) stops it the same way. Without it a
+# killed footlab left the server running, holding its ports, in its own session (below).
+_KEEPER = r"""
+import os, signal, subprocess, sys, threading
+fd = int(sys.argv[1])
+child = subprocess.Popen(sys.argv[2:], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+done = threading.Event()
+signal.signal(signal.SIGTERM, lambda *_: done.set())
+def watch():
+    while os.read(fd, 64):
+        pass
+    done.set()
+def reap():
+    child.wait()
+    done.set()
+for f in (watch, reap):
+    threading.Thread(target=f, daemon=True).start()
+while not done.wait(0.5):
+    pass
+if child.poll() is None:
+    child.terminate()
+    try:
+        child.wait(5)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        child.wait()
+sys.exit(max(child.returncode, 0))
+"""
+
+
 def start_rerun_server(grpc_port: int, web_port: int, files: tuple = (), memory_limit: str = "1GiB",
                        timeout_s: float = 20.0):
     """The rerun CLI as a loopback gRPC proxy (127.0.0.1:grpc_port) plus web viewer (127.0.0.1:web_port)
     connected to it, serving `files` (.rrd) and whatever SDK streams send to `rr.GrpcSink(grpc_uri(grpc_port))`.
-    Returns the Popen."""
+    Returns the Popen of its keeper (`_KEEPER`): the server ends with this process, even when it is SIGKILLed."""
     import os
     import subprocess
+    import sys
     import urllib.request
 
     env = dict(os.environ, RERUN_ANALYTICS="0")
-    proc = subprocess.Popen([rerun_binary(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
-                             "--web-viewer-port", str(web_port), "--server-memory-limit", memory_limit,
-                             *[str(f) for f in files]],
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
-                            # its own session: a terminal's Ctrl-C (SIGINT to the whole foreground group) reaches
-                            # footlab only, which closes its recorders first and then stops this server
-                            # (stop_process); before, the server died first and every recorder's last flush failed
-                            start_new_session=True)
+    read_end, write_end = os.pipe()
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", _KEEPER, str(read_end), rerun_binary(), "--serve-web",
+                                 "--bind", "127.0.0.1", "--port", str(grpc_port), "--web-viewer-port", str(web_port),
+                                 "--server-memory-limit", memory_limit, *[str(f) for f in files]],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                env=env, pass_fds=(read_end,),
+                                # its own session: a terminal's Ctrl-C (SIGINT to the whole foreground group)
+                                # reaches footlab only, which closes its recorders first and then stops this
+                                # server (stop_process); before, the server died first and every recorder's
+                                # last flush failed
+                                start_new_session=True)
+    except BaseException:
+        os.close(write_end)
+        raise
+    finally:
+        os.close(read_end)
+    proc.keeper_fd = write_end  # held for the process's life; closed by stop_process (or by the OS at exit)
     t_end = time.monotonic() + timeout_s
     while time.monotonic() < t_end:
         if proc.poll() is not None:
@@ -83,12 +127,21 @@ def grpc_reachable(url: str, timeout_s: float = 2.0) -> bool:
 
 
 def stop_process(proc, timeout_s: float = 5.0) -> None:
-    """Terminate a child we started, then kill it if it does not exit."""
-    if proc is None or proc.poll() is not None:
+    """Terminate a child we started, then kill it if it does not exit; close a rerun keeper's pipe."""
+    if proc is None:
         return
-    proc.terminate()
     try:
-        proc.wait(timeout_s)
-    except Exception:
-        proc.kill()
-        proc.wait(timeout_s)
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout_s)
+            except Exception:
+                proc.kill()
+                proc.wait(timeout_s)
+    finally:
+        fd = getattr(proc, "keeper_fd", None)
+        if fd is not None:
+            proc.keeper_fd = None
+            import os
+
+            os.close(fd)
