@@ -1031,6 +1031,36 @@ def _fig16(plt, runs):
     return fig
 
 
+def _fig16_com_height(plt, runs):
+    """Not a paper figure: why the step off the board is late. Per board height, ref against new: the CoM height
+    over the loaded feet minus its reference (the input of (25); the method's loop, new, overshoots the step up:
+    ζ ≈ 0.13 at the paper's K, D, g_c), and the height of the other foot's TCP over the floor, which should meet
+    the floor (0) at t_down."""
+    bases = [b for b in ("step_down_4cm", "step_down_6cm")
+             if any(_series(runs, f"{b}/{v}") is not None and "zc" in _series(runs, f"{b}/{v}") for v in ("ref", "new"))]
+    if not bases:
+        return None
+    fig, axes = plt.subplots(len(bases), 2, figsize=(12, 3.2 * len(bases)), sharex=True, squeeze=False)
+    for (ax_z, ax_f), b in zip(axes, bases):
+        t_imp = _impact(runs, f"{b}/new", f"{b}/ref")
+        lim = _lim(t_imp, 0.3, 1.6)
+        _compare(ax_z, runs, b, lambda s: 100 * (np.asarray(s["zc"])[:, 0] - np.asarray(s["zc"])[:, 1]), lim,
+                 "z_c - z_c,ref [cm]")
+        _compare(ax_f, runs, b, lambda s: 100 * np.asarray(s["foot_z"])[:, 1 - int(s.get("foot", 1))], lim,
+                 "other foot's TCP over the floor [cm]")
+        ax_f.axhline(0.0, color="k", lw=0.8)
+        for ax in (ax_z, ax_f):
+            _mark_impact(ax, t_imp, "t_up")
+            _mark_impact(ax, _t_down(runs, b, t_imp), "t_down (planned)")
+        ax_z.set_title(b.split("_")[-1].replace("cm", " cm") + " board: CoM height over the loaded feet", fontsize=10)
+        ax_f.set_title("the other foot, due on the floor at t_down", fontsize=10)
+        ax_z.legend(fontsize=8, loc="lower right")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle("step down: the CoM-height loop (25) against the late contact (CoM dynamics off: ref, on: new)")
+    return fig
+
+
 def _fig17(plt, runs):
     return _fig_compare(plt, runs, "toe_only", _sagittal, 0.5, 2.5, "sagittal inclination φy [deg] (+ forward)",
                         "Fig. 17 — toe only: dynamic contact only (ref) vs combined (new)", "toe contact")
@@ -1138,6 +1168,7 @@ FIGURES = {
     "fig13_heel_only_sagittal.png": _fig13,
     "fig14_heel_only_foot_tilt.png": _fig14,
     "fig16_step_down_sagittal.png": _fig16,
+    "fig16b_step_down_com_height.png": _fig16_com_height,
     "fig17_toe_only_sagittal.png": _fig17,
     "fig_late_contacts.png": _fig_late_contacts,
 }

@@ -111,6 +111,7 @@ class ImpactTracker:
         self.rho = np.zeros((n, 2))
         self.ddz = np.zeros(n)
         self.foot_z = np.zeros((n, 2))
+        self.zc = np.zeros((n, 2))  # the CoM height over the loaded feet and its reference (the inputs of (25))
         self.k = np.zeros(n, dtype=np.int64)  # the controller's plan sample (behind t when the plan's clock held)
         self.n = 0
         self.t_impact: float | None = None
@@ -147,6 +148,7 @@ class ImpactTracker:
         self.rho[i] = sig["rho"]
         self.ddz[i] = sig["ddz_c"]
         self.foot_z[i] = z
+        self.zc[i] = sig["com_height"], sig["com_height_ref"]
         f = self.foot
         k = self.k[i] = sig["k"]
         pat = s.pattern
@@ -252,7 +254,8 @@ class ImpactTracker:
         n = self.n
         return {"t": self.t[:n], "incl": self.incl[:n], "fz": self.fz[:n], "fz_d": self.fz_d[:n],
                 "code": self.code[:n], "dw": self.dw[:n], "a_ec": self.a_ec[:n], "b": self.b[:n],
-                "rho": self.rho[:n], "ddz": self.ddz[:n], "foot_z": self.foot_z[:n], "foot": self.foot,
+                "rho": self.rho[:n], "ddz": self.ddz[:n], "foot_z": self.foot_z[:n], "zc": self.zc[:n],
+                "foot": self.foot,
                 "touchdowns": planned_on_sensor_clock(self.s.pattern.touchdowns(), self.t[:n], self.k[:n],
                                                       self.s.sim.dt)}
 

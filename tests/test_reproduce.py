@@ -44,6 +44,7 @@ def fake_series(t_imp: float, fall: float | None, amp: float, foot: int = 1, t_e
           "foot": foot}
     return {"t": t, "incl": incl, "fz": fz, "fz_d": fz * 0.9, "code": code, "dw": dw, "a_ec": a_ec, "b": b,
             "rho": rho, "ddz": np.zeros(n), "foot_z": np.zeros((n, 2)), "foot": foot,
+            "zc": np.column_stack([0.92 + 0.03 * bump, np.full(n, 0.92)]),
             "touchdowns": np.array([[t_imp - 0.1, 1.0], [t_imp + 0.7, 0.0]]), "ec": ec}
 
 
@@ -210,7 +211,8 @@ def test_the_late_contact_figure_needs_a_late_contact_with_its_liftoff(tmp_path)
     assert rp._fig_late_contacts(rp.pyplot(), {"step_down_6cm/ref": dict(runs["step_down_6cm/ref"],
                                                                           late=no_liftoff)}) is None
     written = rp.write_figures({"step_down_6cm/ref": runs["step_down_6cm/ref"]}, tmp_path)
-    assert [p.name for p in written] == ["fig16_step_down_sagittal.png", "fig_late_contacts.png"]
+    assert [p.name for p in written] == ["fig16_step_down_sagittal.png", "fig16b_step_down_com_height.png",
+                                         "fig_late_contacts.png"]
     # The CoP limit line: sole half length 11 cm minus balance.cop_margin, the runs' --set value when there is one.
     fig = rp._fig_late_contacts(rp.pyplot(), {"step_down_6cm/ref": runs["step_down_6cm/ref"]})
     assert fig.axes[1].lines[0].get_ydata()[0] == pytest.approx(9.0)
@@ -223,6 +225,19 @@ def test_the_late_contact_figure_needs_a_late_contact_with_its_liftoff(tmp_path)
     old = [{k: v for k, v in c.items() if k not in ("gap_m", "foot_vz")} for c in runs["step_down_6cm/ref"]["late"]]
     fig = rp._fig_late_contacts(rp.pyplot(), {"step_down_6cm/ref": dict(runs["step_down_6cm/ref"], late=old)})
     assert not fig.axes[0].collections and fig.axes[1].collections
+
+
+def test_the_step_down_com_height_figure_plots_the_height_error_and_the_other_foot():
+    """fig16b: left, z_c - z_c,ref [cm] of each variant over the step (the bump of the synthetic series: 3 cm at
+    most); right, the other foot's TCP height [cm]; a results.json from before the series had "zc" draws nothing."""
+    runs = {k: v for k, v in paper_like_runs().items() if k.startswith("step_down_6cm/")}
+    fig = rp._fig16_com_height(rp.pyplot(), runs)
+    ax_z, ax_f = fig.axes[:2]
+    ys = [ln.get_ydata() for ln in ax_z.lines if len(ln.get_ydata()) > 2]
+    assert len(ys) == 2 and all(max(y) == pytest.approx(3.0, abs=0.05) and min(y) >= 0.0 for y in ys)
+    assert any(len(ln.get_ydata()) > 2 and max(abs(np.asarray(ln.get_ydata()))) == 0.0 for ln in ax_f.lines)
+    old = {k: dict(r, series={n: v for n, v in r["series"].items() if n != "zc"}) for k, r in runs.items()}
+    assert rp._fig16_com_height(rp.pyplot(), old) is None
 
 
 def test_figures_skip_missing_runs(tmp_path):
