@@ -178,7 +178,7 @@ def main(cmd, sets: dict[str, str], only: list[str]) -> int:
     t0 = time.perf_counter()
     rows_by_value, errors = {}, []
     for v in values:
-        print(f"{key}={v}:", file=sys.stderr)
+        print(f"{key}={v}" + "".join(f" {k2}={w}" for k2, w in with_[v].items()) + ":", file=sys.stderr)
         runs = rp.run_all(plans[v], rp.WORKERS)
         rows_by_value[v] = rp.build_rows(runs)
         rp.write_outputs(runs, rows_by_value[v], out / f"{key}={v}", cmd.quick, plans[v], {**sets, key: v, **with_[v]},
