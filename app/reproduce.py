@@ -1033,11 +1033,12 @@ def _fig16(plt, runs):
 
 def _fig16_com_height(plt, runs):
     """Not a paper figure: why the step off the board is late. Per board height, ref against new: the CoM height
-    over the loaded feet minus its reference (the input of (25); the method's loop, new, overshoots the step up:
-    ζ ≈ 0.13 at the paper's K, D, g_c), and the height of the other foot's TCP over the floor, which should meet
+    over the loaded feet minus the plan's (solid; (25)'s input with com_accel.own_offset = 0, where new's loop
+    overshoots the step up: ζ ≈ 0.13 at the paper's K, D, g_c) and new's own CoM offset Δz_c (dashed; (25)'s input
+    with own_offset = 1, the default), and the height of the other foot's TCP over the floor, which should meet
     the floor (0) at t_down."""
     bases = [b for b in ("step_down_4cm", "step_down_6cm")
-             if any(_series(runs, f"{b}/{v}") is not None and "zc" in _series(runs, f"{b}/{v}") for v in ("ref", "new"))]
+             if any("zc" in (_series(runs, f"{b}/{v}") or {}) for v in ("ref", "new"))]
     if not bases:
         return None
     fig, axes = plt.subplots(len(bases), 2, figsize=(12, 3.2 * len(bases)), sharex=True, squeeze=False)
@@ -1046,6 +1047,11 @@ def _fig16_com_height(plt, runs):
         lim = _lim(t_imp, 0.3, 1.6)
         _compare(ax_z, runs, b, lambda s: 100 * (np.asarray(s["zc"])[:, 0] - np.asarray(s["zc"])[:, 1]), lim,
                  "z_c - z_c,ref [cm]")
+        s_new = _series(runs, f"{b}/new")
+        if s_new is not None and np.asarray(s_new["zc"]).shape[1] > 2:  # results from before 3 columns: none
+            m = _window(s_new, *lim)
+            ax_z.plot(np.asarray(s_new["t"])[m], 100 * np.asarray(s_new["zc"])[m, 2], ls="--", color=NEW_STYLE["color"],
+                      lw=1.2, label="new: its own CoM offset Δz_c")
         _compare(ax_f, runs, b, lambda s: 100 * np.asarray(s["foot_z"])[:, 1 - int(s.get("foot", 1))], lim,
                  "other foot's TCP over the floor [cm]")
         ax_f.axhline(0.0, color="k", lw=0.8)
@@ -1226,8 +1232,8 @@ def main(cmd) -> int:
             return 2
         if (getattr(cmd, "only", None) or getattr(cmd, "vary", None) or getattr(cmd, "vary_with", None)
                 or getattr(cmd, "whatif", False)):
-            print("footlab: error: reproduce --only, --vary(-with) and --whatif are for LOLA's runs; --robot hume runs its "
-                  "experiments whole", file=sys.stderr)
+            print("footlab: error: reproduce --only, --vary(-with) and --whatif are for LOLA's runs; --robot hume "
+                  "runs its experiments whole", file=sys.stderr)
             return 2
         from app import hume_reproduce
 

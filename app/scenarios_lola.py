@@ -111,7 +111,9 @@ class ImpactTracker:
         self.rho = np.zeros((n, 2))
         self.ddz = np.zeros(n)
         self.foot_z = np.zeros((n, 2))
-        self.zc = np.zeros((n, 2))  # the CoM height over the loaded feet and its reference (the inputs of (25))
+        # the CoM height over the loaded feet, the plan's, and the CoM offset the CoM method commanded (Δz_c):
+        # (25)'s inputs with com_accel.own_offset 0 (the first two) and 1 (the third)
+        self.zc = np.zeros((n, 3))
         self.k = np.zeros(n, dtype=np.int64)  # the controller's plan sample (behind t when the plan's clock held)
         self.n = 0
         self.t_impact: float | None = None
@@ -148,7 +150,7 @@ class ImpactTracker:
         self.rho[i] = sig["rho"]
         self.ddz[i] = sig["ddz_c"]
         self.foot_z[i] = z
-        self.zc[i] = sig["com_height"], sig["com_height_ref"]
+        self.zc[i] = sig["com_height"], sig["com_height_ref"], sig["com_accel_offset"]
         f = self.foot
         k = self.k[i] = sig["k"]
         pat = s.pattern

@@ -22,6 +22,16 @@ Other notes on the PDF text:
 - (27) m Δz̈_c + D Δż_c + K Δz_c = e_z holds for g_c = 1. With the gain g_c of (26) the closed loop is
   m Δz̈_c + g_c D Δż_c + g_c K Δz_c = g_c e_z (effective mass m / g_c); the static compliance 1/K is
   unchanged. The test compares against this g_c form.
+- What z_c of (25) is (`com_accel.own_offset`). The text calls it "the actual vertical CoM position", in the torso
+  frame; (27) then says that adding (25) to (23) gives m Δz̈_c + D Δż_c + K Δz_c = e_z "for z_c,ref = 0". That
+  identity holds only if z_c - z_c,ref is Δz_c itself, the CoM displacement whose acceleration (23) commands, i.e. the
+  method's own offset, ∫∫ of its output (the feet in contact stand still, so the commanded foot velocity -integral
+  is the CoM's, and offset = ∫ integral dτ), with z_c,ref = 0; an absolute height could not have the reference 0,
+  and a measured height would add every other modification (terrain, (8), the early-contact hold) to the spring.
+  The default follows (27): own_offset = 1 (from this stop on; 0, the reading up to 080a38b, is the measured CoM
+  height over the loaded feet, `LolaController._com_height_error`, against the plan's). Measured effect in
+  `footlab reproduce` (ref unchanged: every ref has the method off): 5 pass / 5 miss / 6 n/a at 0, 6 / 4 / 6 at 1;
+  README "How robust" has the rows. The paragraphs below were measured at 0.
 - Damping of the paper's gains (K = 4500 N/m, D = 300 N s/m, m = 62 kg, g_c = 0.26): for an exogenous e_z the loop
   above has ζ = sqrt(g_c) D / (2 sqrt(K m)) = 0.145. On a real contact e_z also carries the CoM's own inertia
   (F_z = m (g + z̈_c), so e_z = -m Δz̈_c at F_z,d = m g): m (1 + g_c) / g_c Δz̈_c + D Δż_c + K Δz_c = 0, ζ = 0.129,
@@ -32,9 +42,10 @@ Other notes on the PDF text:
   stance foot, so it is 7.4 cm over the floor then against 3.6 cm in ref (`footlab trace --scenario step_down`,
   ground truth: app/trace.py GroundTruth.foot_gap); it carries 100 N 295 ms later (ref: 232 ms). Where the
   paper's (27) sets z_c,ref = 0, z_c could also be read as the method's own CoM offset (∫∫ of its output)
-  instead of the measured height over the loaded feet used here (`LolaController._com_height_error`, the
-  reading of "the actual vertical CoM position"); tried on step_down: 6 cm and 4 cm still fall (9.47 / 9.64 s,
-  against 9.52 / 9.80 s), so the measured reading is kept.
+  instead of the measured height over the loaded feet (`LolaController._com_height_error`, the reading of "the
+  actual vertical CoM position" up to 080a38b); tried then, on older defaults, on step_down: 6 cm and 4 cm still
+  fell (9.47 / 9.64 s, against 9.52 / 9.80 s), and the measured reading was kept. On this stop's defaults the own
+  offset walks 4 cm (see the first note; it is now the default, for (27)).
 - The rate limiter on a_f makes a_f continuous (C^0), not C^2 as the text says; Δẇ_f,3 is then C^0 and
   the foot position C^1.
 - Choice: g_c is applied inside the integral (∫ g_c (...) dτ), identical for a constant g_c, so that a
@@ -64,6 +75,9 @@ PARAMS: list[Param] = [
           "Gain limiting the bandwidth of the CoM dynamics feedback"),
     Param("com_accel.dt_ramp", 0.02, 0.01, 0.05, "s", "1/max|ȧ|", "(23) text", SECTION,
           "Rate limit of the contact activations a_l, a_r: full 0 -> 1 change takes dt_ramp"),
+    Param("com_accel.own_offset", 1.0, 0.0, 1.0, "1", "z_c", "(25), (27)", SECTION,
+          "what z_c of (25) is: 1 = the CoM offset Δz_c this method produced (∫∫ of its output, z_c,ref = 0: "
+          "(27) exactly); 0 = the measured CoM height over the loaded feet against the plan's", kind="bool"),
 ]
 
 
@@ -93,6 +107,8 @@ class ComAcceleration:
         ddz_c: Δz̈_c = e_z / m in [m/s^2], (23).
         ddz_c_h: Δz̈_c,h of (25) in [m/s^2].
         integral: ∫ g_c (e_z/m + Δz̈_c,h) dτ in [m/s] (g_c inside, see module notes); 0 while a_l = a_r = 0.
+            The feet in contact stand still, so this is the CoM velocity the method commands, Δż_c.
+        offset: Δz_c = ∫ integral dτ in [m], the CoM displacement the method has commanded; 0 with integral.
         dw_l3, dw_r3: outputs Δẇ_f,λ,3 = -a_f * integral in [m/s], (26).
     """
 
@@ -102,6 +118,7 @@ class ComAcceleration:
     ddz_c: float
     ddz_c_h: float
     integral: float
+    offset: float
     dw_l3: float
     dw_r3: float
 
@@ -126,11 +143,17 @@ class ComAcceleration:
     def enabled(self) -> bool:
         return self._enabled
 
+    def own_height_error(self) -> tuple[float, float]:
+        """(z_c,ref − z_c, ż_c,ref − ż_c) of (25) read as in (27): z_c the CoM offset Δz_c this method has
+        commanded so far, z_c,ref = 0 (com_accel.own_offset = 1). Uses the state before this tick's `step`."""
+        return -self.offset, -self.integral
+
     def reset(self) -> None:
         """No contact, integrator at zero."""
         self.a_l = self.a_r = 0.0
         self.e_z = self.ddz_c = self.ddz_c_h = 0.0
         self.integral = 0.0
+        self.offset = 0.0
         self.dw_l3 = self.dw_r3 = 0.0
 
     def step(self, e_l3: float, e_r3: float, contact_l: bool, contact_r: bool,
@@ -158,9 +181,10 @@ class ComAcceleration:
         self.ddz_c = self.e_z / m                                                           # (23)
         self.ddz_c_h = (p["com_accel.K"] * float(z_err) + p["com_accel.D"] * float(dz_err)) / m  # (25)
         if self.a_l == 0.0 and self.a_r == 0.0:
-            self.integral = 0.0  # no contact: reset (text after (24))
+            self.integral = self.offset = 0.0  # no contact: reset (text after (24))
         else:
             self.integral += p["com_accel.g_c"] * (self.ddz_c + self.ddz_c_h) * self.dt    # (26), Euler
+            self.offset += self.integral * self.dt                                         # Δz_c of (27)
         self.dw_l3 = -self.a_l * self.integral                                              # (26)
         self.dw_r3 = -self.a_r * self.integral
         return ComAccelerationOutput(self.dw_l3, self.dw_r3)
@@ -168,4 +192,5 @@ class ComAcceleration:
     def signals(self) -> dict[str, float]:
         """The named signals of the last tick, for telemetry."""
         return {"a_l": self.a_l, "a_r": self.a_r, "e_z": self.e_z, "ddz_c": self.ddz_c,
-                "ddz_c_h": self.ddz_c_h, "integral": self.integral, "dw_l3": self.dw_l3, "dw_r3": self.dw_r3}
+                "ddz_c_h": self.ddz_c_h, "integral": self.integral, "offset": self.offset, "dw_l3": self.dw_l3,
+                "dw_r3": self.dw_r3}

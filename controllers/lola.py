@@ -372,7 +372,9 @@ class LolaController:
                 V[f] = control_matrix(V_f, V_full[f], p["partial.g_p"])
 
         # Contact forces through CoM acceleration (23)-(26), added to ẇ_f,λ of (8).
-        ca = self.com_accel.step(Fz0 - lam_rows[0][2], Fz1 - lam_rows[1][2], any(pads[0]), any(pads[1]), z_err, zd_err)
+        # z_c of (25): the measured height over the loaded feet, or the method's own offset Δz_c (27)
+        zh = self.com_accel.own_height_error() if p["com_accel.own_offset"] else (z_err, zd_err)
+        ca = self.com_accel.step(Fz0 - lam_rows[0][2], Fz1 - lam_rows[1][2], any(pads[0]), any(pads[1]), *zh)
         extra_lambda = self._extra_lambda
         extra_lambda[0, 2], extra_lambda[1, 2] = ca.dw_l3, ca.dw_r3
 
@@ -477,7 +479,7 @@ class LolaController:
             "cop_foot": (p0.cop.out.cop_foot_xy, p1.cop.out.cop_foot_xy),
             "boundaries": (est[0].boundary_segments, est[1].boundary_segments),
             "a_ec": (e0.a_ec, e1.a_ec), "ec_detected": (e0.detected, e1.detected), "a_contact": (ca.a_l, ca.a_r),
-            "ddz_c": ca.ddz_c, "ddz_c_h": ca.ddz_c_h, "com_accel_integral": ca.integral,
+            "ddz_c": ca.ddz_c, "ddz_c_h": ca.ddz_c_h, "com_accel_integral": ca.integral, "com_accel_offset": ca.offset,
             "com_height": self.com_height, "com_height_ref": row[self._ROW_COM + 2],
             "step": int(row[self._ROW_STEP]), "swing": swing, "ds": row[self._ROW_DS] != 0.0, "status": self.status,
         }

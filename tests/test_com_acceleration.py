@@ -105,6 +105,32 @@ def test_closed_loop_matches_admittance_27(g_c):
     assert zs[-1] == pytest.approx(e / K, rel=2e-2)  # static compliance 1/K: the CoM is lowered 2.7 cm
 
 
+def test_the_own_offset_reading_of_25_is_27_itself():
+    """com_accel.own_offset: z_c of (25) is the CoM displacement the method commanded (offset = ∫ integral dτ, with
+    z_c,ref = 0), so feeding own_height_error back each tick is the same closed loop (27) as the test above, with
+    no outside estimate of the CoM at all; the offset is the feet-fixed CoM displacement, and resets with the
+    integrator."""
+    c = ComAcceleration()
+    c.a_l = c.a_r = 1.0
+    e, n = -120.0, 12000
+    offs, z = [], 0.0
+    for _ in range(n):
+        out = c.step(e / 2, e / 2, True, True, *c.own_height_error())
+        z += -out.dw_l3 * DT  # the CoM moves opposite to the feet in contact
+        offs.append(c.offset)
+        assert c.own_height_error() == (-c.offset, -c.integral)
+    assert c.offset == pytest.approx(z, abs=1e-12)
+    t = np.arange(1, n + 1) * DT
+    ode = solve_ivp(lambda _t, x: [x[1], G_C * (e - K * x[0] - D * x[1]) / M], (0.0, t[-1]), [0.0, 0.0],
+                    t_eval=t, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(offs, ode.y[0], atol=5e-3 * abs(e) / K)
+    assert c.offset == pytest.approx(e / K, rel=2e-2)
+    c.step(0.0, 0.0, False, False, 0.0, 0.0)
+    for _ in range(40):  # a_l, a_r ramp to 0 within 20 ms: no contact resets both
+        c.step(0.0, 0.0, False, False, *c.own_height_error())
+    assert c.integral == 0.0 and c.offset == 0.0
+
+
 def test_the_inertia_in_the_force_error_lowers_the_damping_to_0_13():
     """With the contact force of a point mass on the stance foot in the loop (e_z = m g - m (g + z̈_c) = -m z̈_c),
     a 2 cm height error rings as m (1 + g_c)/g_c z̈ + D ż + K z = 0 (module notes): ζ = 0.129, overshoot 66 %,

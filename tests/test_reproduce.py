@@ -44,7 +44,7 @@ def fake_series(t_imp: float, fall: float | None, amp: float, foot: int = 1, t_e
           "foot": foot}
     return {"t": t, "incl": incl, "fz": fz, "fz_d": fz * 0.9, "code": code, "dw": dw, "a_ec": a_ec, "b": b,
             "rho": rho, "ddz": np.zeros(n), "foot_z": np.zeros((n, 2)), "foot": foot,
-            "zc": np.column_stack([0.92 + 0.03 * bump, np.full(n, 0.92)]),
+            "zc": np.column_stack([0.92 + 0.03 * bump, np.full(n, 0.92), -0.01 * bump]),
             "touchdowns": np.array([[t_imp - 0.1, 1.0], [t_imp + 0.7, 0.0]]), "ec": ec}
 
 
@@ -234,7 +234,8 @@ def test_the_step_down_com_height_figure_plots_the_height_error_and_the_other_fo
     fig = rp._fig16_com_height(rp.pyplot(), runs)
     ax_z, ax_f = fig.axes[:2]
     ys = [ln.get_ydata() for ln in ax_z.lines if len(ln.get_ydata()) > 2]
-    assert len(ys) == 2 and all(max(y) == pytest.approx(3.0, abs=0.05) and min(y) >= 0.0 for y in ys)
+    assert len(ys) == 3 and all(max(y) == pytest.approx(3.0, abs=0.05) and min(y) >= 0.0 for y in ys[:2])
+    assert min(ys[2]) == pytest.approx(-1.0, abs=0.02)  # new's own offset, dashed
     assert any(len(ln.get_ydata()) > 2 and max(abs(np.asarray(ln.get_ydata()))) == 0.0 for ln in ax_f.lines)
     old = {k: dict(r, series={n: v for n, v in r["series"].items() if n != "zc"}) for k, r in runs.items()}
     assert rp._fig16_com_height(rp.pyplot(), old) is None
