@@ -28,7 +28,7 @@ Other notes on the PDF text:
   method's own offset, ∫∫ of its output (the feet in contact stand still, so the commanded foot velocity -integral
   is the CoM's, and offset = ∫ integral dτ), with z_c,ref = 0; an absolute height could not have the reference 0,
   and a measured height would add every other modification (terrain, (8), the early-contact hold) to the spring.
-  The default follows (27): own_offset = 1 (from this stop on; 0, the reading up to 080a38b, is the measured CoM
+  The default follows (27): own_offset = 1 (since 63747b9; 0, the reading up to 080a38b, is the measured CoM
   height over the loaded feet, `LolaController._com_height_error`, against the plan's). Measured effect in
   `footlab reproduce` (ref unchanged: every ref has the method off): 5 pass / 5 miss / 6 n/a at 0, 6 / 4 / 6 at 1;
   README "How robust" has the rows. The paragraphs below were measured at 0.
@@ -44,8 +44,8 @@ Other notes on the PDF text:
   paper's (27) sets z_c,ref = 0, z_c could also be read as the method's own CoM offset (∫∫ of its output)
   instead of the measured height over the loaded feet (`LolaController._com_height_error`, the reading of "the
   actual vertical CoM position" up to 080a38b); tried then, on older defaults, on step_down: 6 cm and 4 cm still
-  fell (9.47 / 9.64 s, against 9.52 / 9.80 s), and the measured reading was kept. On this stop's defaults the own
-  offset walks 4 cm (see the first note; it is now the default, for (27)).
+  fell (9.47 / 9.64 s, against 9.52 / 9.80 s), and the measured reading was kept. On 080a38b's defaults the own
+  offset walks 4 cm (the note on what z_c is, above: it is the default now, for (27)).
 - The rate limiter on a_f makes a_f continuous (C^0), not C^2 as the text says; Δẇ_f,3 is then C^0 and
   the foot position C^1.
 - Choice: g_c is applied inside the integral (∫ g_c (...) dτ), identical for a constant g_c, so that a
