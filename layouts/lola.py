@@ -29,6 +29,7 @@ def v_matrices() -> rrb.Vertical:
 
 def com() -> rrb.Vertical:
     return rrb.Vertical(series("Δz̈_c [m/s²]", "com/ddz_c"), series("CoM height [m]", "com/height"),
+                        series("Δz_c, the method's CoM offset [m]", "com/offset"),
                         series("desired CoP [m]", "com/cop_desired"), series("ΔT_CoM [N m]", "torso/delta_T_com"),
                         name="CoM")
 
@@ -73,7 +74,8 @@ def step_down() -> rrb.Blueprint:
     """Fig. 16: an unexpected step down: inclination, normal forces, CoM acceleration and height."""
     fig16 = rrb.Horizontal(rrb.Vertical(robot3d(), events()), rrb.Vertical(
         series("sagittal inclination φy [rad]", "torso/incl/sagittal"), per_foot("F_z", "F_z [N]"),
-        series("Δz̈_c [m/s²]", "com/ddz_c"), series("CoM height [m]", "com/height")), name="Fig. 16 step down")
+        series("Δz̈_c [m/s²]", "com/ddz_c"), series("CoM height [m]", "com/height"),
+        series("Δz_c [m]", "com/offset")), name="Fig. 16 step down")
     return blueprint(fig16, forces(), com(), contact_codes())
 
 

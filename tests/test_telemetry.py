@@ -56,7 +56,7 @@ def test_every_signal_is_recorded(early):
     _, chunks, _ = early
     comps = recording.entity_components(chunks)
     sc = "Scalars:scalars"
-    want = {"/torso/incl/sagittal": sc, "/torso/incl/frontal": sc, "/com/ddz_c": sc, "/com/height": sc,
+    want = {"/torso/incl/sagittal": sc, "/torso/incl/frontal": sc, "/com/ddz_c": sc, "/com/height": sc, "/com/offset": sc,
             "/timing/controller_step": sc, "/gait/phase": sc}
     for f in FEET:
         for q in ("F_z", "T_x", "T_y", "a_ec", "b", "rho", "code", "pads", "V/elements", "ec_detected"):
