@@ -94,6 +94,7 @@ def start_rerun_server(grpc_port: int, web_port: int, files: tuple = (), memory_
     t_end = time.monotonic() + timeout_s
     while time.monotonic() < t_end:
         if proc.poll() is not None:
+            stop_process(proc)  # closes the keeper's pipe
             raise RuntimeError(f"the rerun web viewer exited at start (ports {grpc_port}/{web_port} in use?)")
         try:
             urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=1).close()
