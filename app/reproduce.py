@@ -1048,7 +1048,7 @@ def _fig16_com_height(plt, runs):
         _compare(ax_z, runs, b, lambda s: 100 * (np.asarray(s["zc"])[:, 0] - np.asarray(s["zc"])[:, 1]), lim,
                  "z_c - z_c,ref [cm]")
         s_new = _series(runs, f"{b}/new")
-        if s_new is not None and np.asarray(s_new["zc"]).shape[1] > 2:  # results from before 3 columns: none
+        if s_new is not None and "zc" in s_new:
             m = _window(s_new, *lim)
             ax_z.plot(np.asarray(s_new["t"])[m], 100 * np.asarray(s_new["zc"])[m, 2], ls="--", color=NEW_STYLE["color"],
                       lw=1.2, label="new: its own CoM offset Δz_c")

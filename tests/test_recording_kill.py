@@ -148,6 +148,14 @@ def _rerun_servers_on(web_port: int) -> list[str]:
     return [ln for ln in out.splitlines() if f"--web-viewer-port {web_port}" in ln and "rerun" in ln]
 
 
+def _rerun_servers_gone(web_port: int, timeout_s: float) -> bool:
+    """Whether no rerun CLI serves web_port within timeout_s."""
+    t_end = time.monotonic() + timeout_s
+    while _rerun_servers_on(web_port) and time.monotonic() < t_end:
+        time.sleep(0.2)
+    return not _rerun_servers_on(web_port)
+
+
 def test_a_sigkilled_owner_takes_its_rerun_server_with_it():
     """The rerun server lives in its own session (for Ctrl-C, above), so a SIGKILL of the process that started it
     used to leave it running, holding its ports. Its keeper (app/recording/servers.py) sees its pipe close and
@@ -161,10 +169,7 @@ def test_a_sigkilled_owner_takes_its_rerun_server_with_it():
         assert _rerun_servers_on(base + 1), "the server did not start"
         owner.kill()  # SIGKILL: no handler, no atexit
         owner.wait(10)
-        t_end = time.monotonic() + 20
-        while _rerun_servers_on(base + 1) and time.monotonic() < t_end:
-            time.sleep(0.2)
-        assert not _rerun_servers_on(base + 1), "the rerun server outlived a SIGKILL of its owner"
+        assert _rerun_servers_gone(base + 1, 20.0), "the rerun server outlived a SIGKILL of its owner"
     finally:
         if owner.poll() is None:
             owner.kill()
@@ -172,7 +177,4 @@ def test_a_sigkilled_owner_takes_its_rerun_server_with_it():
     assert _rerun_servers_on(base + 1)
     recording.stop_process(proc)
     assert proc.returncode is not None and proc.keeper_fd is None
-    t_end = time.monotonic() + 10
-    while _rerun_servers_on(base + 1) and time.monotonic() < t_end:
-        time.sleep(0.2)
-    assert not _rerun_servers_on(base + 1)
+    assert _rerun_servers_gone(base + 1, 10.0)

@@ -58,9 +58,9 @@ class GainsPanel:
     def _build_presets(self) -> None:
         srv, g, G = self.server, self._gui, self.guard
         srv.gui.add_markdown("<small>A change applies at the next control tick and is kept in the history with "
-                             "its sim time. Values read only when a run is built (LOLA's walking pattern, the simulated "
-                             "contact and servos) apply at the next Reset. Hover a control for its meaning, range and paper value."
-                             "</small>")
+                             "its sim time. Values read only when a run is built (LOLA's walking pattern, the "
+                             "simulated contact and servos) apply at the next Reset. Hover a control for its "
+                             "meaning, range and paper value.</small>")
         g["set_text"] = srv.gui.add_text("Set KEY=VALUE", "", hint="e.g. hybrid.delta=0.04; applies at the next tick")
         g["history"] = srv.gui.add_markdown("*no edits yet*")
         with srv.gui.add_folder("Presets", expand_by_default=False):
