@@ -30,8 +30,8 @@ def parse_sets(items: list[str]) -> dict[str, str]:
 
 
 @dataclass
-class Run:
-    """Run one scenario headless and report its metrics."""
+class _OneScenario:
+    """The fields every one-scenario command shares (run, trace, whatif)."""
 
     robot: Robot = "lola"
     scenario: str = "flat"
@@ -41,9 +41,15 @@ class Run:
     """simulated seconds (default: the whole scenario)."""
     set: list[str] = field(default_factory=list)
     """KEY=VALUE overrides of robot or scenario parameters."""
+    seed: int = 0
+
+
+@dataclass
+class Run(_OneScenario):
+    """Run one scenario headless and report its metrics."""
+
     json: bool = False
     """print one JSON object as the last line of stdout."""
-    seed: int = 0
     no_record: bool = False
     """do not write a recording under recordings/."""
     mcap: bool = False
@@ -121,15 +127,10 @@ class Reproduce:
 
 
 @dataclass
-class Trace:
+class Trace(_OneScenario):
     """Why did a step fail? A tick table of the controller's signals around the fall, and a short diagnosis."""
 
-    robot: Robot = "lola"
     scenario: str = "step_down"
-    variant: str | None = None
-    set: list[str] = field(default_factory=list)
-    """KEY=VALUE overrides of robot or scenario parameters."""
-    duration: float | None = None
     start: float | None = None
     """window start [s] (default: 1 s before the fall, or before the end)."""
     end: float | None = None
@@ -139,7 +140,6 @@ class Trace:
     csv: str | None = None
     """also write the table to this CSV file."""
     json: bool = False
-    seed: int = 0
 
 
 @dataclass
@@ -168,12 +168,10 @@ class Sweep:
 
 
 @dataclass
-class Whatif:
+class Whatif(_OneScenario):
     """Would the robot have walked on? Rerun a fall with one rotation (roll, pitch, yaw) taken away at an instant."""
 
-    robot: Robot = "lola"
     scenario: str = "step_off"
-    variant: str | None = None
     set: list[str] = field(default_factory=list)
     """KEY=VALUE overrides of robot or scenario parameters (the baseline's and every probe's)."""
     at: list[str] = field(default_factory=list)
@@ -181,8 +179,6 @@ class Whatif:
     step times before the fall)."""
     remove: list[str] = field(default_factory=lambda: ["roll", "pitch", "yaw", "rotation"])
     """what to take away at each instant: roll, pitch, yaw (about the stance foot, heading frame) or rotation."""
-    duration: float | None = None
-    seed: int = 0
     workers: int | None = None
     """worker processes (default: one per core)."""
     plot: str | None = None
