@@ -54,12 +54,13 @@ def bench_lola(seconds: float) -> dict:
     sess = LolaSession("flat", "new", {"pattern.n_steps": max(2, int(seconds / 0.8) + 1)},
                        duration=seconds + 1.0)
     n = int(round(seconds / sess.sim.dt))
-    physics = Timed(mujoco.mj_step, n)
+    k = sess.sim.substeps  # 1 at the model's servos
+    physics = Timed(mujoco.mj_step, n * k)
     sess.sim.physics_step = physics
     loop = time_ticks(sess, n)
     del sess.sim.physics_step
     ctrl_med, ctrl_p99 = sess.times.stats()
-    loop_us, bare_us = float(np.mean(loop) * 1e6), float(np.mean(physics.times()) * 1e6)
+    loop_us, bare_us = float(np.mean(loop) * 1e6), float(np.mean(physics.times()) * 1e6 * k)
     return {
         "robot": "lola", "sim_seconds": float(len(loop) * sess.sim.dt), "status": sess.status,
         "servo_period_us": sess.sim.dt * 1e6,

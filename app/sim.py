@@ -15,6 +15,7 @@ import numpy as np
 
 from controllers.types import LOLA_JOINTS, SensorFrame
 from models import LOLA_SCENE
+from models.servos import CONTROL_DT
 
 
 def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
@@ -123,7 +124,10 @@ class LolaSim:
         self._act_slice = _as_slice(self.act)
         d = self.data  # views on the MjData buffers (valid for its lifetime), for read() and step()
         self._qacc, self._qpos, self._qvel, self._sd, self._ctrl = d.qacc, d.qpos, d.qvel, d.sensordata, d.ctrl
-        self.dt = float(m.opt.timestep)
+        # Physics steps per control tick: models/servos.py shortens the timestep for stiff servos
+        # (physics_substeps); dt stays the control tick.
+        self.substeps = max(1, round(CONTROL_DT / float(m.opt.timestep)))
+        self.dt = float(m.opt.timestep) * self.substeps
 
     def replace_model(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Swap in a recompiled model (boards added) that kept the state."""
@@ -177,7 +181,10 @@ class LolaSim:
     physics_step = staticmethod(mujoco.mj_step)  # the bench times it in place (app/bench.py)
 
     def step(self) -> None:
+        """One control tick of physics: `substeps` mj_step calls (one at the model's own servos)."""
         self.physics_step(self.model, self.data)
+        for _ in range(self.substeps - 1):
+            self.physics_step(self.model, self.data)
         qa, qp = self._qacc, self._qpos
         # NaN or Inf anywhere; np.vdot is the same BLAS ddot as qa @ qa at under half the call cost.
         if not (math.isfinite(np.vdot(qa, qa)) and math.isfinite(np.vdot(qp, qp))):

@@ -107,7 +107,7 @@ class Intervene:
         self.t, self.axes, self.component = t, COMPONENTS[component], component
         m = session.sim.model
         self.tcp = [m.site("l_tcp").id, m.site("r_tcp").id]
-        self.n = max(1, int(round(window_s / m.opt.timestep)))
+        self.n = max(1, int(round(window_s / session.sim.dt)))
         self._q: list[tuple[float, np.ndarray]] = []
         self.done: dict | None = None
 

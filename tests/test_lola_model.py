@@ -1,11 +1,13 @@
 """LOLA model: MuJoCo (scene) and pinocchio (bare robot file) describe the same robot; the ground is sized to
 the paper's stiffness. Does not test the controller."""
+import math
+
 import mujoco
 import numpy as np
 import pytest
 
 from app.calibration import measure_foot_stiffness
-from app.sim import FOOT_STIFFNESS_N_PER_M
+from app.sim import FOOT_STIFFNESS_N_PER_M, LolaSim
 from controllers.hybrid_control import PARAMS as HYBRID_PARAMS
 from models import LOLA_ROBOT, LOLA_SCENE
 
@@ -169,3 +171,40 @@ def test_servo_stiffness_is_untouched_at_the_model_default_and_stiffens_the_comm
     assert stiff["k_foot_n_per_m"] == pytest.approx(soft["k_foot_n_per_m"], rel=0.02)
     assert soft["k_commanded_n_per_m"] < 0.5 * soft["k_foot_n_per_m"]
     assert 1.5 * soft["k_commanded_n_per_m"] < stiff["k_commanded_n_per_m"] < stiff["k_foot_n_per_m"]
+
+
+def _max_torso_yaw_deg(sets: dict, until: float) -> float:
+    from app.runner import LolaSession
+
+    s = LolaSession("flat", "ref", sets, duration=until)
+    worst = 0.0
+    while s.tick():
+        w, x, y, z = s.sim.data.qpos[3:7]
+        worst = max(worst, abs(math.degrees(math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))))
+    assert s.status != "fell"
+    return worst
+
+
+def test_stiff_servos_are_stepped_finely_enough_to_walk_straight(monkeypatch):
+    """models/servos.py physics_substeps: MuJoCo's implicitfast takes kp explicitly, so a stiff servo needs a
+    shorter physics step. kp 1e5 in one 1 ms step per tick yawed the whole robot ±4-7 deg at every step (its stance
+    foot turning on the ground) and walked 37 cm off the plan; in two steps per tick it walks as straight as the
+    model's own servos. The control tick stays 1 ms either way."""
+    import models.servos as servos
+    from models.servos import CONTROL_DT, physics_substeps
+
+    assert [physics_substeps(k) for k in (1e4, 2e4, 5e4, 1e5, 2e5)] == [1, 1, 2, 2, 3]
+    spec = mujoco.MjSpec.from_file(str(LOLA_SCENE))
+    servos.apply_servos(spec, 1e5)
+    assert spec.option.timestep == pytest.approx(CONTROL_DT / 2)
+    sim = LolaSim(spec.compile())
+    assert (sim.substeps, sim.dt) == (2, pytest.approx(CONTROL_DT))
+    t0 = sim.time
+    sim.step()
+    assert sim.time - t0 == pytest.approx(CONTROL_DT)
+
+    fine = _max_torso_yaw_deg({"servo.kp": 1e5}, 3.0)
+    assert fine < 1.0, f"torso yaw {fine:.2f} deg at kp 1e5 in two physics steps per tick"
+    monkeypatch.setattr(servos, "physics_substeps", lambda kp, dt=CONTROL_DT: 1)  # the old one step per tick
+    coarse = _max_torso_yaw_deg({"servo.kp": 1e5}, 3.0)
+    assert coarse > 3.0, f"torso yaw {coarse:.2f} deg at kp 1e5 in one physics step per tick"

@@ -74,7 +74,7 @@ class SimLoop:
             if self.paused or s.done:
                 self._anchor = None
                 return 0.005
-            dt = self._tick_dt or float(s.sim.model.opt.timestep)
+            dt = self._tick_dt or float(getattr(s.sim, "dt", s.sim.model.opt.timestep))
             now = time.perf_counter()
             if math.isinf(self.speed):
                 n, self._anchor = 20, None
