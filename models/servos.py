@@ -23,8 +23,9 @@ method off: the loss of stability the paper's Discussion warns of for the double
 the model uncertainties like the contact stiffness and the joint controllers".
 
 Why the model keeps 2e4: with kp = 5e5 each 1 ms target step rang the servo and shook the feet (models/lola.xml).
-Stiffer servos are closer to LOLA, but they do not bring the paper's results closer: `footlab reproduce --set
-servo.kp=1e5 hybrid.c_z=3.01e7` (README, "How robust") has fewer passes than the default.
+Stiffer servos are closer to LOLA, but they do not bring the paper's results closer: `footlab reproduce --vary
+servo.kp=2e4,5e4,1e5 --vary-with hybrid.c_z=1.65e7,2.47e7,3.01e7` passes 6 / 5 / 5 of 16 (finely stepped; heel_only/new
+falls on the stiffer two, uneven/new too; README, "How robust").
 
 Read when the scene is built (a run's start, the workbench's Reset); a live edit applies at the next Reset.
 """
