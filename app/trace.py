@@ -745,12 +745,20 @@ class FallDiagnosis:
         """The lines that say why a run fell at a glance: its latest late contact, its latest foot modification at a
         kinematic limit and its longest foot-on-an-edge episode (`longest_tip`), each only if it falls within the
         last `cause_window_s` before `t_fall` [s] (two step times: a late contact seconds before the fall, walked
-        off since, is no cause). With none of them in the window, the last lift-off before the fall: the capture
-        point and CoM speed against the plan's."""
+        off since, is no cause); the late contact's line goes on with the lift-off that ended the double support it
+        shortened (capture point and CoM speed against the plan's), if that came before `t_fall`. With none of them
+        in the window, the last lift-off before the fall: the capture point and CoM speed against the plan's."""
         lo = t_fall - self.cause_window_s
         late = [c for c in self.late_contacts() if c["t_planned"] >= lo]
         lim = [e for e in self.limits if e["t_start"] + e["duration_s"] >= lo]
-        lines = summary_lines(late[-1:], [], {}) + limit_lines(lim[-1:]) + tip_lines(self.longest_tip(lo, t_fall))
+        late_lines = summary_lines(late[-1:], [], {})
+        if late_lines:  # what the late contact did: the capture point where the double support it shortened ended
+            nxt = next((c for c in self.all_liftoffs() if late[-1]["t_planned"] < c["t"] <= t_fall), None)
+            if nxt is not None:
+                late_lines[0] += (f"; at the planned end of that double support (the {nxt['foot']} foot's lift-off, "
+                                  f"t={nxt['t']:.3f} s) the capture point was {_capture_text(nxt)}, CoM "
+                                  f"{nxt['v']:.2f} m/s (plan {nxt['v_plan']:.2f})")
+        lines = late_lines + limit_lines(lim[-1:]) + tip_lines(self.longest_tip(lo, t_fall))
         if lines:
             return lines
         lifts = [c for c in self.all_liftoffs() if c["t"] <= t_fall]

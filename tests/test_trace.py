@@ -86,9 +86,13 @@ def test_workbench_sessions_carry_the_fall_diagnosis():
     lines = s.diagnosis.summary(s.t, True, last=1)
     assert lines[0].startswith("late contact:") and any("sole limit" in ln for ln in lines[1:-1])
     # causes(): the summary's late-contact, limit and foot-on-an-edge lines only (what reproduce's Runs table
-    # shows); this fall follows its late contact within two steps
-    assert s.diagnosis.causes(s.t) == [ln for ln in lines if ln.startswith("late contact")
-                                    or " modification at its limit " in ln or " on an edge of its sole " in ln]
+    # shows), the late contact's with the capture point at the planned end of its double support; this fall
+    # follows its late contact within two steps
+    want = [ln for ln in lines if ln.startswith("late contact")
+            or " modification at its limit " in ln or " on an edge of its sole " in ln]
+    got = s.diagnosis.causes(s.t)
+    assert got[1:] == want[1:]
+    assert got[0].startswith(want[0] + "; at the planned end of that double support (the left foot's lift-off")
     assert any(" on an edge of its sole " in ln for ln in lines)
     assert lines[-1].startswith("lift-off of the") and "capture point" in lines[-1]
     assert len([x for x in lines if x.startswith("late contact")]) == 1
@@ -114,7 +118,11 @@ def test_causes_name_only_what_happened_within_two_steps_of_the_fall():
                  "duration_s": 0.1}]
     d.liftoffs = [{"t": 9.0, "f": 1, "foot": "right", "stance": "left", "v": 0.46, "v_plan": 0.61,
                    "cp": [-0.004, -0.181], "cp_plan": [0.038, -0.017]}]
-    assert d.causes(9.5) == ["late contact: left foot, planned touchdown t=8.840 s, carried 100 N only 190 ms later"]
+    assert d.causes(9.5) == ["late contact: left foot, planned touchdown t=8.840 s, carried 100 N only 190 ms later; "
+                             "at the planned end of that double support (the right foot's lift-off, t=9.000 s) the "
+                             "capture point was -0.4 cm forward, -18.1 cm left of the left TCP (plan +3.8, -1.7), CoM "
+                             "0.46 m/s (plan 0.61)"]
+    assert d.causes(8.95)[0].endswith("190 ms later")  # a fall before that lift-off: nothing to add
     late.pop()
     why = d.causes(9.5)  # the late contact at 3.24 s and the limit episode at 5.0 s are outside the window
     assert why == ["no late contact, no foot modification at a limit and no foot on an edge in the last 1.6 s; at "
