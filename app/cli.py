@@ -130,7 +130,8 @@ class Reproduce:
 class Trace(_OneScenario):
     """Why did a step fail? A tick table of the controller's signals around the fall, and a short diagnosis."""
 
-    scenario: str = "step_down"
+    scenario: str | None = None
+    """(default: step_down for lola, balance for hume)."""
     start: float | None = None
     """window start [s] (default: 1 s before the fall, or before the end)."""
     end: float | None = None

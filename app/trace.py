@@ -839,8 +839,13 @@ def main(cmd) -> int:
     from app import cli, scenarios
     from app.sessions import make_session
 
-    if cmd.robot != "lola":
-        raise cli.CliError("trace supports --robot lola (Hume: use `footlab run` and the recording)")
+    if cmd.scenario is None:
+        cmd.scenario = "step_down" if cmd.robot == "lola" else "balance"
+    if scenarios.get(cmd.scenario).robot != cmd.robot:
+        raise cli.CliError(f"scenario {cmd.scenario} is for robot {scenarios.get(cmd.scenario).robot}, not "
+                           f"{cmd.robot} (`footlab scenarios` lists them)")
+    if cmd.robot == "hume":
+        return _main_hume(cmd)
     sc = scenarios.get(cmd.scenario)
     sets = cli.parse_sets(cmd.set)
     if sc.custom_run is not None and not sets:  # with --set: one run of the sweep's setup, as the sweep runs it
@@ -863,4 +868,34 @@ def main(cmd) -> int:
                           "liftoffs": tr.liftoffs, "limits": tr.limits, "false_closures": tr.false_closures,
                           "tips": tr.tips,
                           "columns": [c.name for c in COLUMNS], "n_rows": len(tr.rows)}, default=float))
+    return 0
+
+
+def _main_hume(cmd) -> int:
+    """`footlab trace --robot hume` (app/trace_hume.py)."""
+    import csv as _csv
+    import json
+
+    from app import cli
+    from app.sessions import make_session
+    from app.trace_hume import COLUMNS as HUME_COLUMNS, format_table as hume_table, trace_hume
+
+    session = make_session("hume", cmd.scenario, cmd.variant, cli.parse_sets(cmd.set), seed=cmd.seed,
+                           duration=cmd.duration)
+    tr = trace_hume(session, cmd.start, cmd.end, cmd.every_ms)
+    r = tr.result
+    print(hume_table(tr.rows))
+    print(f"{r['scenario']} [{r['variant']}]: {r['status']}"
+          + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else ""))
+    print("\n".join(tr.why))
+    if cmd.csv:
+        with open(cmd.csv, "w", newline="") as fh:
+            w = _csv.writer(fh)
+            w.writerow(HUME_COLUMNS)
+            w.writerows(tr.rows)
+        print(f"table written to {cmd.csv}")
+    if cmd.json:
+        print(json.dumps({"result": r, "window_s": list(tr.window), "why": tr.why,
+                          "episodes": [vars(e) for e in tr.episodes], "columns": list(HUME_COLUMNS),
+                          "n_rows": len(tr.rows)}, default=float))
     return 0

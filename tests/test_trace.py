@@ -67,8 +67,8 @@ def test_step_off_diagnosis_names_the_late_contact(tmp_path):
 
 
 def test_cli_errors_are_one_line(capsys):
-    assert main(["trace", "--robot", "hume"]) == 2
-    assert "trace supports --robot lola" in capsys.readouterr().err
+    assert main(["trace", "--robot", "lola", "--scenario", "balance"]) == 2
+    assert "scenario balance is for robot hume, not lola" in capsys.readouterr().err
     assert main(["trace", "--scenario", "flat", "--start", "5", "--end", "1", "--duration", "0.2"]) == 2
     assert "window is empty" in capsys.readouterr().err
 
