@@ -1,5 +1,6 @@
-"""Check the promise of every declared range: the robot keeps walking with each force-control gain at either
-end of its range (all other values at their defaults, all methods on, flat ground).
+"""Check the promise of every declared range: the robot keeps walking with each force-control gain, and the
+simulated leg servos' stiffness, at either end of its range (all other values at their defaults, all methods on,
+flat ground).
 
     python -m app.range_check [--steps N]     # prints one line per (parameter, end)
 """
@@ -9,7 +10,8 @@ import argparse
 from concurrent.futures import ProcessPoolExecutor
 
 SECTIONS = ("Hybrid position/force control", "Balance control and force distribution", "Early contacts",
-            "Unplanned partial footholds", "Contact forces through CoM acceleration")
+            "Unplanned partial footholds", "Contact forces through CoM acceleration",
+            "Simulated joint servos (models/lola.xml, not the controller)")  # models/servos.py SECTION
 
 
 def force_control_params() -> list:
