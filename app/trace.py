@@ -802,15 +802,22 @@ def trace(session, start: float | None = None, end: float | None = None, every_m
     session.observers.append(obs)
     res = session.run(until=end)
     stopped = not session.done  # stopped at the window end, before the scenario's end
-    t_end = res["fall_time_s"] if res["status"] == "fell" and res["fall_time_s"] is not None else res["sim_time_s"]
+    t_end, window, rows = window_rows(res, obs.rows, start, end)
+    sat = obs.saturation(t_end) if res["status"] == "fell" else {}
+    return TraceResult(res, rows, window, obs.late_contacts(), obs.early, sat, stopped, obs.all_liftoffs(),
+                       obs.limits, obs.false_closures, obs.all_tips())
+
+
+def window_rows(res: dict, rows: list[list], start: float | None, end: float | None
+                ) -> tuple[float, tuple[float, float], list[list]]:
+    """(t_end, (lo, hi), the rows in it): t_end the fall or the run's end [s]; the window [start, end], by default
+    the last second before t_end. Rows start with their time."""
+    t_end = res["fall_time_s"] if res["status"] == "fell" and res.get("fall_time_s") is not None else res["sim_time_s"]
     lo = t_end - 1.0 if start is None else start
     hi = t_end if end is None else end
     if hi < lo:
         raise ValueError(f"trace window is empty: start {lo:.3f} s > end {hi:.3f} s")
-    rows = [r for r in obs.rows if lo - 1e-9 <= r[0] <= hi + 1e-9]
-    sat = obs.saturation(t_end) if res["status"] == "fell" else {}
-    return TraceResult(res, rows, (lo, hi), obs.late_contacts(), obs.early, sat, stopped, obs.all_liftoffs(),
-                       obs.limits, obs.false_closures, obs.all_tips())
+    return t_end, (lo, hi), [r for r in rows if lo - 1e-9 <= r[0] <= hi + 1e-9]
 
 
 def format_table(rows: list[list]) -> str:

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from app.trace import window_rows
 from controllers.hume import FOOT_RADIUS
 from controllers.hume_types import LEFT, RIGHT
 
@@ -183,13 +184,8 @@ def trace_hume(session, start: float | None = None, end: float | None = None,
     obs = HumeTraceObserver(session, max(1, round(every_ms * 1e-3 / dt)))
     session.observers.append(obs)
     res = session.run(until=end)
-    t_end = res["fall_time_s"] if res["status"] == "fell" and res.get("fall_time_s") is not None else res["sim_time_s"]
-    lo = t_end - 1.0 if start is None else start
-    hi = t_end if end is None else end
-    if hi < lo:
-        raise ValueError(f"trace window is empty: start {lo:.3f} s > end {hi:.3f} s")
-    rows = [r for r in obs.rows if lo - 1e-9 <= r[0] <= hi + 1e-9]
-    return HumeTraceResult(res, rows, (lo, hi), obs.why(t_end), [*obs.saturated.all(), *obs.slips.all()])
+    t_end, window, rows = window_rows(res, obs.rows, start, end)
+    return HumeTraceResult(res, rows, window, obs.why(t_end), [*obs.saturated.all(), *obs.slips.all()])
 
 
 def format_table(rows: list[list]) -> str:
