@@ -34,7 +34,8 @@ class _OneScenario:
     """The fields every one-scenario command shares (run, trace, whatif)."""
 
     robot: Robot = "lola"
-    scenario: str = "flat"
+    scenario: str | None = None
+    """(default: flat for lola, balance for hume)."""
     variant: str | None = None
     """ref or new (default: the scenario's own)."""
     duration: float | None = None

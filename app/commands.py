@@ -50,6 +50,8 @@ def run(cmd: cli.Run) -> int:
     from app.sessions import make_session
 
     sets = cli.parse_sets(cmd.set)
+    if cmd.scenario is None:
+        cmd.scenario = "flat" if cmd.robot == "lola" else "balance"
     sc = scenarios.get(cmd.scenario)
     if sc.custom_run is not None and not cmd.from_recording:  # a sweep of several runs (impact_sweep)
         res = sc.custom_run(cmd.variant or sc.default_variant, sets, cmd.seed, cmd.duration)
@@ -60,10 +62,16 @@ def run(cmd: cli.Run) -> int:
     else:
         session = make_session(cmd.robot, cmd.scenario, cmd.variant, sets, seed=cmd.seed, duration=cmd.duration)
     diag = None
+    hume_why = None
     if getattr(session, "robot", "") == "lola":  # the diagnosis, as events in the recording and as `why`
         from app import diagnosis_events
 
         diag = diagnosis_events.attach(session)
+    elif getattr(session, "robot", "") == "hume":  # Hume's why lines (app/trace_hume.py), no table
+        from app.trace_hume import HumeTraceObserver
+
+        hume_why = HumeTraceObserver(session, every=None)
+        session.observers.append(hume_why)
     rec = None
     if not cmd.no_record:
         rec = recording.Recorder(session, recording.recording_path(session), mcap=cmd.mcap)
@@ -89,6 +97,8 @@ def run(cmd: cli.Run) -> int:
             from app.reproduce import why_lines
 
             res["why"] = why_lines(diag, res)
+        if hume_why is not None and res["status"] == "fell":
+            res["why"] = hume_why.why(res["fall_time_s"] if res.get("fall_time_s") is not None else res["sim_time_s"])
         if stop:
             res["interrupted"] = signal.Signals(stop[0]).name
         if cmd.from_recording:

@@ -23,6 +23,7 @@ CoM position minus the actual [cm]; vR, vL: the horizontal speed of each foot sp
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 
 import mujoco
@@ -84,14 +85,16 @@ class HumeTraceObserver:
     """Session observer: the table rows (every `every` ticks) and the episodes, from the controller's signals and
     the simulator's ground truth (never fed back)."""
 
-    def __init__(self, session, every: int = 15):
-        self.s, self.every = session, max(1, int(every))
+    def __init__(self, session, every: int | None = 15):
+        """every: table row spacing in ticks; None: no table (the why lines only, as `footlab run` keeps them)."""
+        self.s, self.every = session, (None if every is None else max(1, int(every)))
         sim = session.sim
         self.dt = float(sim.dt_phys * sim.substeps)
         self.rows: list[list] = []
         self.saturated = _Episodes("motor torque at its limit")
         self.slips = _Episodes("foot in contact sliding")
-        self.history: list[tuple[float, float, float, float]] = []  # t, est err [deg], |pip x err|, |pip y err| [m]
+        # t, est err [deg], |pip x err|, |pip y err| [m] over the last WINDOW_S (why() looks no further back)
+        self.history: deque[tuple[float, float, float, float]] = deque(maxlen=int(WINDOW_S / self.dt) + 2)
         self._vel = np.zeros(6)
 
     def __call__(self, s) -> None:
@@ -115,7 +118,7 @@ class HumeTraceObserver:
         ax, ay = sig["pip_act_x"], sig["pip_act_y"]
         ex, ey = float(px[0] - ax[0]), float(py[0] - ay[0])
         self.history.append((t, est, abs(ex), abs(ey)))
-        if s.ticks % self.every:
+        if self.every is None or s.ticks % self.every:
             return
         fz = sim.contact_forces()
         r20, r21, r22 = R[2].tolist()

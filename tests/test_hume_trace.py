@@ -72,3 +72,13 @@ def test_the_slip_speed_is_the_foot_spheres_lowest_point_not_its_centre():
     v_low = v + np.cross(w, low[0] - p_base)
     v_centre = v + np.cross(w, d.site_xpos[s.sim.foot_sites][0] - p_base)
     assert v_centre[0] - v_low[0] == pytest.approx(2.0 * FOOT_RADIUS, rel=1e-9)  # omega_y r: rolling is not slip
+
+
+def test_footlab_run_gives_hume_falls_their_why_lines(capsys):
+    assert cli.main(["run", "--robot", "hume", "--scenario", "balance", "--set", "sea.torque_limit=40", "--duration", "2",
+                     "--no-record",
+                     "--json"]) == 0
+    out = capsys.readouterr().out
+    res = json.loads(out.strip().splitlines()[-1])
+    assert res["status"] == "fell" and res["why"][0].startswith("motor torque at its limit: r_knee")
+    assert f"why: {res['why'][0]}" in out
