@@ -143,6 +143,10 @@ class HumeTraceObserver:
             out[f] = math.hypot(v[0] + w[1] * -FOOT_RADIUS, v[1] - w[0] * -FOOT_RADIUS)  # (omega x (0, 0, -r))_xy
         return out
 
+    def summary(self, t_end: float, fell: bool, last: int | None = None) -> list[str]:
+        """The workbench status line's call (as `app.trace.FallDiagnosis.summary`): the why lines after a fall."""
+        return self.why(t_end) if fell else []
+
     def why(self, t_end: float) -> list[str]:
         """The saturation and slip episodes that reach into the last WINDOW_S before `t_end` [s] (the longest of
         each kind), and the window's largest estimator and PIP-prediction errors."""

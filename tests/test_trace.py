@@ -99,9 +99,12 @@ def test_workbench_sessions_carry_the_fall_diagnosis():
     n_late = len(s.diagnosis.late_contacts())
     assert n_late >= 1
     assert len([x for x in s.diagnosis.summary(s.t, True, last=2) if x.startswith("late contact")]) == min(2, n_late)
-    h = make_session("hume", "balance", None, {}, duration=0.01)
-    _attach_fall_diagnosis(h)
-    assert not hasattr(h, "diagnosis")
+    h = make_session("hume", "balance", None, {"sea.torque_limit": 40.0}, duration=3.0)
+    _attach_fall_diagnosis(h)  # Hume's why lines (app/trace_hume.py), for the status line after a fall
+    assert h.diagnosis in h.observers and h.diagnosis.summary(0.5, False) == []
+    r = h.run()
+    assert r["status"] == "fell"
+    assert h.diagnosis.summary(h.t, True, last=2)[0].startswith("motor torque at its limit: r_knee")
 
 
 def test_causes_name_only_what_happened_within_two_steps_of_the_fall():

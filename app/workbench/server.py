@@ -258,7 +258,14 @@ class Workbench(SimLoop, TransportPanel, GainsPanel, BoardsPanel, OverlaysPanel,
 
 def _attach_fall_diagnosis(session: Any) -> None:
     """LOLA sessions carry an `app.trace.FallDiagnosis`, read by the status line once the robot falls, and its
-    findings as timed events (`app.diagnosis_events`), which the recording and the rerun viewer show."""
+    findings as timed events (`app.diagnosis_events`), which the recording and the rerun viewer show. Hume sessions
+    carry `app.trace_hume.HumeTraceObserver` (no table), whose why lines the status line shows after a fall."""
+    if getattr(session, "robot", "") == "hume":
+        from app.trace_hume import HumeTraceObserver
+
+        session.diagnosis = HumeTraceObserver(session, every=None)
+        session.observers.append(session.diagnosis)
+        return
     if getattr(session, "robot", "") != "lola":
         return
     from app import diagnosis_events

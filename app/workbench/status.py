@@ -29,7 +29,7 @@ class StatusLine:
             st = self.stats
             diag = getattr(s, "diagnosis", None)
             why = diag.summary(t, True, last=2) if status == "fell" and diag is not None else []
-            probe = self._probe_hint(s) if why else ""
+            probe = self._probe_hint(s) if why and s.robot == "lola" else ""  # whatif probes LOLA runs only
         w0, t0 = self._rtf_window[0]
         rtf = (t - t0) / (now - w0) if now - w0 > 0.2 else float("nan")
         step, swing, ds = sig.get("step"), sig.get("swing"), sig.get("ds")
