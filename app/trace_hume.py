@@ -93,6 +93,11 @@ class HumeTraceObserver:
         self.rows: list[list] = []
         self.saturated = _Episodes("motor torque at its limit")
         self.slips = _Episodes("foot in contact sliding")
+        # Timed events for the recording (.rrd events/<kind>, MCAP /events) and the workbench: each episode the
+        # tick it closes (kind at_limit or foot_slip), the why lines the tick of the fall (kind why).
+        self.events = session.events
+        self._n_closed = {"at_limit": 0, "foot_slip": 0}
+        self._fell = False
         # t, est err [deg], |pip x err|, |pip y err| [m] over the last WINDOW_S (why() looks no further back)
         self.history: deque[tuple[float, float, float, float]] = deque(maxlen=int(WINDOW_S / self.dt) + 2)
         self._vel = np.zeros(6)
@@ -111,6 +116,10 @@ class HumeTraceObserver:
         contact = np.asarray(sig["contact"], bool)
         for f, name in ((RIGHT, "right"), (LEFT, "left")):
             self.slips.update(name, bool(contact[f] and speed[f] > SLIP_SPEED_MPS), t, self.dt, float(speed[f]))
+        for kind, eps in (("at_limit", self.saturated), ("foot_slip", self.slips)):
+            for e in eps.done[self._n_closed[kind]:]:
+                self.events.append((t, kind, self._episode_text(e)))
+            self._n_closed[kind] = len(eps.done)
         R = sim.torso_rotation()
         c = (float(np.vdot(sig["R_est"], R)) - 1.0) / 2.0
         est = math.degrees(math.acos(min(max(c, -1.0), 1.0)))
@@ -118,6 +127,10 @@ class HumeTraceObserver:
         ax, ay = sig["pip_act_x"], sig["pip_act_y"]
         ex, ey = float(px[0] - ax[0]), float(py[0] - ay[0])
         self.history.append((t, est, abs(ex), abs(ey)))
+        if s.status == "fell" and not self._fell:
+            self._fell = True
+            for line in self.why(t):
+                self.events.append((t, "why", line))
         if self.every is None or s.ticks % self.every:
             return
         fz = sim.contact_forces()
@@ -143,6 +156,14 @@ class HumeTraceObserver:
             out[f] = math.hypot(v[0] + w[1] * -FOOT_RADIUS, v[1] - w[0] * -FOOT_RADIUS)  # (omega x (0, 0, -r))_xy
         return out
 
+    def _episode_text(self, e: Episode) -> str:
+        if e.what == self.saturated.what:
+            v = self.s.params.values
+            detail = f"at {v['sea.torque_limit'] * v['sea.efficiency']:.0f} N m = sea.torque_limit x sea.efficiency"
+        else:
+            detail = f"speed up to {100.0 * e.peak:.0f} cm/s"
+        return f"{e.what}: {e.who} from t={e.t_start:.3f} s for {1000 * e.duration_s:.0f} ms ({detail})"
+
     def summary(self, t_end: float, fell: bool, last: int | None = None) -> list[str]:
         """The workbench status line's call (as `app.trace.FallDiagnosis.summary`): the why lines after a fall."""
         return self.why(t_end) if fell else []
@@ -152,15 +173,11 @@ class HumeTraceObserver:
         each kind), and the window's largest estimator and PIP-prediction errors."""
         lo = t_end - WINDOW_S
         lines = []
-        v = self.s.params.values
-        lim = v["sea.torque_limit"] * v["sea.efficiency"]
-        for eps, what in ((self.saturated.all(), f"at {lim:.0f} N m = sea.torque_limit x sea.efficiency"),
-                          (self.slips.all(), "speed up to {:.0f} cm/s")):
+        for eps in (self.saturated.all(), self.slips.all()):
             recent = [e for e in eps if e.t_start + e.duration_s >= lo]
             if recent:
                 e = max(recent, key=lambda e: e.duration_s)
-                lines.append(f"{e.what}: {e.who} from t={e.t_start:.3f} s for {1000 * e.duration_s:.0f} ms "
-                             f"({what.format(100.0 * e.peak)})"
+                lines.append(self._episode_text(e)
                              + (f"; {len(recent) - 1} more in the last {WINDOW_S:.1f} s" if len(recent) > 1 else ""))
         h = np.array([x for x in self.history if x[0] >= lo]).reshape(-1, 4)
         if len(h):

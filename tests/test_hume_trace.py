@@ -32,6 +32,11 @@ def test_a_torque_starved_hume_falls_and_the_trace_names_the_saturated_motor():
     assert t_fall - 1.0 - 1e-9 <= tr.rows[0][0] and tr.rows[-1][0] <= t_fall + 1e-9
     assert max(r[7] for r in tr.rows) == pytest.approx(100.0)  # sat [%]
     assert len(format_table(tr.rows).splitlines()) == len(tr.rows) + 1
+    # the same findings on the run's time line (recordings: events/<kind>), each the tick it is known
+    ev = [(t, k, text) for t, k, text in s.events if k in ("at_limit", "foot_slip", "why")]
+    why = [(t, text) for t, k, text in ev if k == "why"]
+    assert [text for _, text in why] == tr.why and all(t == pytest.approx(t_fall) for t, _ in why)
+    assert not [k for _, k, _ in ev if k == "at_limit"]  # the knee's episode is still open at the fall: not closed
 
 
 def test_a_walking_hume_has_no_episode_lines(capsys):
@@ -82,3 +87,20 @@ def test_footlab_run_gives_hume_falls_their_why_lines(capsys):
     res = json.loads(out.strip().splitlines()[-1])
     assert res["status"] == "fell" and res["why"][0].startswith("motor torque at its limit: r_knee")
     assert f"why: {res['why'][0]}" in out
+
+
+def test_a_closed_saturation_episode_is_an_event_the_tick_it_ends():
+    """At 50 N m Hume survives its first steps with its knees saturating for a while: each episode goes on the time
+    line once it has closed (kind at_limit), stamped at or after its own end, and no why lines without a fall."""
+    from app.trace_hume import HumeTraceObserver
+
+    s = make_session("hume", "balance", None, {"sea.torque_limit": 50.0}, duration=1.6)
+    obs = HumeTraceObserver(s, every=None)
+    s.observers.append(obs)
+    assert s.run()["status"] != "fell"
+    ev = [(t, text) for t, k, text in s.events if k == "at_limit"]
+    assert ev and len(ev) == len(obs.saturated.done)
+    for (t, text), e in zip(ev, obs.saturated.done):
+        assert text.startswith(f"motor torque at its limit: {e.who} from t={e.t_start:.3f} s")
+        assert t >= e.t_start + e.duration_s - 1e-6
+    assert not [k for _, k, _ in s.events if k == "why"]

@@ -16,7 +16,7 @@ from app.telemetry.signals import FEET, SCALAR_KINDS, TIMELINE, Entity, expand
 
 
 ERROR_KINDS = ("fall", "sim_diverged", "why")  # event kinds logged at level ERROR (rerun) / 4 (foxglove.Log)
-WARN_KINDS = ("late_contact", "foot_on_edge", "at_limit")  # at WARN / 3; every other kind at INFO / 2
+WARN_KINDS = ("late_contact", "foot_on_edge", "at_limit", "foot_slip")  # at WARN / 3; every other kind at INFO / 2
 
 
 def event_text(kind: str, text: str) -> str:
