@@ -61,17 +61,9 @@ def run(cmd: cli.Run) -> int:
         session, source = recording.session_from_recording(cmd.from_recording, duration=cmd.duration, sets=sets)
     else:
         session = make_session(cmd.robot, cmd.scenario, cmd.variant, sets, seed=cmd.seed, duration=cmd.duration)
-    diag = None
-    hume_why = None
-    if getattr(session, "robot", "") == "lola":  # the diagnosis, as events in the recording and as `why`
-        from app import diagnosis_events
+    from app import diagnosis_events
 
-        diag = diagnosis_events.attach(session)
-    elif getattr(session, "robot", "") == "hume":  # Hume's why lines (app/trace_hume.py), no table
-        from app.trace_hume import HumeTraceObserver
-
-        hume_why = HumeTraceObserver(session, every=None)
-        session.observers.append(hume_why)
+    diag = diagnosis_events.attach_diagnosis(session)  # the diagnosis, as events in the recording and as `why`
     rec = None
     if not cmd.no_record:
         rec = recording.Recorder(session, recording.recording_path(session), mcap=cmd.mcap)
@@ -97,8 +89,6 @@ def run(cmd: cli.Run) -> int:
             from app.reproduce import why_lines
 
             res["why"] = why_lines(diag, res)
-        if hume_why is not None and res["status"] == "fell":
-            res["why"] = hume_why.why(res["fall_time_s"] if res.get("fall_time_s") is not None else res["sim_time_s"])
         if stop:
             res["interrupted"] = signal.Signals(stop[0]).name
         if cmd.from_recording:

@@ -121,3 +121,20 @@ def attach(session) -> FallDiagnosis:
     session.observers.append(diag)
     session.observers.append(DiagnosisEvents(session, diag))
     return diag
+
+
+def attach_diagnosis(session):
+    """The fall diagnosis of either robot, as `session.diagnosis` at the end of `session.observers`: LOLA's
+    FallDiagnosis with this event feed (`attach`), Hume's `app.trace_hume.HumeTraceObserver` without its table
+    (it writes its own events). Both answer `causes(t_fall)` (the why lines, `app.reproduce.why_lines`) and
+    `summary(t, fell, last)` (the workbench status line). None for another robot."""
+    robot = getattr(session, "robot", "")
+    if robot == "lola":
+        return attach(session)
+    if robot == "hume":
+        from app.trace_hume import HumeTraceObserver
+
+        session.diagnosis = HumeTraceObserver(session, every=None)
+        session.observers.append(session.diagnosis)
+        return session.diagnosis
+    return None

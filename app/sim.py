@@ -182,8 +182,7 @@ class LolaSim:
 
     def step(self) -> None:
         """One control tick of physics: `substeps` mj_step calls (one at the model's own servos)."""
-        self.physics_step(self.model, self.data)
-        for _ in range(self.substeps - 1):
+        for _ in range(self.substeps):
             self.physics_step(self.model, self.data)
         qa, qp = self._qacc, self._qpos
         # NaN or Inf anywhere; np.vdot is the same BLAS ddot as qa @ qa at under half the call cost.

@@ -194,11 +194,12 @@ def planned_capture(pattern, k: int, f: int) -> tuple[np.ndarray, float]:
 
 @dataclass(frozen=True)
 class Column:
-    """One table column: header, printf format, and how to read it from (the FallDiagnosis, the signals)."""
+    """One table column: header, printf format, and how to read it from (the FallDiagnosis, the signals); get is
+    None where the caller builds the rows itself (the Hume trace, app/trace_hume.py)."""
 
     name: str
     fmt: str
-    get: Callable[[object, dict], float]
+    get: Callable[[object, dict], float] | None = None
 
 
 def _foot_cols(f: int, tag: str) -> list[Column]:
@@ -820,24 +821,26 @@ def window_rows(res: dict, rows: list[list], start: float | None, end: float | N
     return t_end, (lo, hi), [r for r in rows if lo - 1e-9 <= r[0] <= hi + 1e-9]
 
 
-def format_table(rows: list[list]) -> str:
+def format_table(rows: list[list], columns: list[Column] | None = None) -> str:
+    """The rows as a text table under `columns` (default: LOLA's COLUMNS)."""
+    columns = COLUMNS if columns is None else columns
     head = []
-    for col in COLUMNS:
+    for col in columns:
         w = len(col.fmt.format(0.0 if "s" not in col.fmt[-2:] else ""))
         head.append(col.name.rjust(max(w, len(col.name))))
     lines = [" ".join(head)]
     for r in rows:
         cells = []
-        for col, v, h in zip(COLUMNS, r, head):
+        for col, v, h in zip(columns, r, head):
             cells.append(col.fmt.format(v).rjust(len(h)))
         lines.append(" ".join(cells))
     return "\n".join(lines)
 
 
-def write_csv(path: str, rows: list[list]) -> None:
+def write_csv(path: str, rows: list[list], columns: list[Column] | None = None) -> None:
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow([c.name for c in COLUMNS])
+        w.writerow([c.name for c in (COLUMNS if columns is None else columns)])
         w.writerows(rows)
 
 
@@ -848,12 +851,12 @@ def main(cmd) -> int:
 
     if cmd.scenario is None:
         cmd.scenario = "step_down" if cmd.robot == "lola" else "balance"
-    if scenarios.get(cmd.scenario).robot != cmd.robot:
-        raise cli.CliError(f"scenario {cmd.scenario} is for robot {scenarios.get(cmd.scenario).robot}, not "
-                           f"{cmd.robot} (`footlab scenarios` lists them)")
+    sc = scenarios.get(cmd.scenario)
+    if sc.robot != cmd.robot:
+        raise cli.CliError(f"scenario {cmd.scenario} is for robot {sc.robot}, not {cmd.robot} (`footlab scenarios` "
+                           "lists them)")
     if cmd.robot == "hume":
         return _main_hume(cmd)
-    sc = scenarios.get(cmd.scenario)
     sets = cli.parse_sets(cmd.set)
     if sc.custom_run is not None and not sets:  # with --set: one run of the sweep's setup, as the sweep runs it
         raise cli.CliError(f"scenario {cmd.scenario} is a sweep of several runs; trace one of them with its --set "
@@ -880,29 +883,25 @@ def main(cmd) -> int:
 
 def _main_hume(cmd) -> int:
     """`footlab trace --robot hume` (app/trace_hume.py)."""
-    import csv as _csv
     import json
 
     from app import cli
     from app.sessions import make_session
-    from app.trace_hume import COLUMNS as HUME_COLUMNS, format_table as hume_table, trace_hume
+    from app.trace_hume import COLUMNS as HUME_COLUMNS, trace_hume
 
     session = make_session("hume", cmd.scenario, cmd.variant, cli.parse_sets(cmd.set), seed=cmd.seed,
                            duration=cmd.duration)
     tr = trace_hume(session, cmd.start, cmd.end, cmd.every_ms)
     r = tr.result
-    print(hume_table(tr.rows))
+    print(format_table(tr.rows, HUME_COLUMNS))
     print(f"{r['scenario']} [{r['variant']}]: {r['status']}"
           + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else ""))
     print("\n".join(tr.why))
     if cmd.csv:
-        with open(cmd.csv, "w", newline="") as fh:
-            w = _csv.writer(fh)
-            w.writerow(HUME_COLUMNS)
-            w.writerows(tr.rows)
+        write_csv(cmd.csv, tr.rows, HUME_COLUMNS)
         print(f"table written to {cmd.csv}")
     if cmd.json:
         print(json.dumps({"result": r, "window_s": list(tr.window), "why": tr.why,
-                          "episodes": [vars(e) for e in tr.episodes], "columns": list(HUME_COLUMNS),
+                          "episodes": [vars(e) for e in tr.episodes], "columns": [c.name for c in HUME_COLUMNS],
                           "n_rows": len(tr.rows)}, default=float))
     return 0

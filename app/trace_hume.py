@@ -29,18 +29,20 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from app.trace import window_rows
+from app.trace import Column, window_rows
 from controllers.hume import FOOT_RADIUS
-from controllers.hume_types import LEFT, RIGHT
+from controllers.hume_types import LEFT, RIGHT, SERVO_DT
 
 WINDOW_S = 1.0  # [s], the why lines look this far back from the fall
 SLIP_SPEED_MPS = 0.05  # a foot in contact moving faster than this slides
 MIN_EPISODE_S = 0.02  # shorter saturation and slip episodes are not reported
 JOINTS = ("r_abduction", "r_hip", "r_knee", "l_abduction", "l_hip", "l_knee")
-COLUMNS = ("t", "ph", "st", "cR", "cL", "FzR", "FzL", "sat", "tau_e", "fint", "fintd", "incx", "incy", "est",
-           "pipx", "pipy", "vR", "vL")
-FORMATS = ("{:7.3f}", "{:>5s}", "{:>2s}", "{:>2s}", "{:>2s}", "{:5.0f}", "{:5.0f}", "{:4.0f}", "{:6.1f}", "{:6.1f}",
-           "{:6.1f}", "{:6.2f}", "{:6.2f}", "{:5.2f}", "{:6.1f}", "{:6.1f}", "{:6.1f}", "{:6.1f}")
+# The table's columns (app.trace.format_table / write_csv print them); HumeTraceObserver builds the rows in order.
+COLUMNS = [Column(name, fmt) for name, fmt in (
+    ("t", "{:7.3f}"), ("ph", "{:>5s}"), ("st", "{:>2s}"), ("cR", "{:>2s}"), ("cL", "{:>2s}"), ("FzR", "{:5.0f}"),
+    ("FzL", "{:5.0f}"), ("sat", "{:4.0f}"), ("tau_e", "{:6.1f}"), ("fint", "{:6.1f}"), ("fintd", "{:6.1f}"),
+    ("incx", "{:6.2f}"), ("incy", "{:6.2f}"), ("est", "{:5.2f}"), ("pipx", "{:6.1f}"), ("pipy", "{:6.1f}"),
+    ("vR", "{:6.1f}"), ("vL", "{:6.1f}"))]
 
 
 @dataclass
@@ -88,8 +90,7 @@ class HumeTraceObserver:
     def __init__(self, session, every: int | None = 15):
         """every: table row spacing in ticks; None: no table (the why lines only, as `footlab run` keeps them)."""
         self.s, self.every = session, (None if every is None else max(1, int(every)))
-        sim = session.sim
-        self.dt = float(sim.dt_phys * sim.substeps)
+        self.dt = SERVO_DT  # one call a servo tick
         self.rows: list[list] = []
         self.saturated = _Episodes("motor torque at its limit")
         self.slips = _Episodes("foot in contact sliding")
@@ -98,7 +99,7 @@ class HumeTraceObserver:
         self.events = session.events
         self._n_closed = {"at_limit": 0, "foot_slip": 0}
         self._fell = False
-        # t, est err [deg], |pip x err|, |pip y err| [m] over the last WINDOW_S (why() looks no further back)
+        # t, est err [deg], |pip x err|, |pip y err| [m] over the last WINDOW_S (causes() looks no further back)
         self.history: deque[tuple[float, float, float, float]] = deque(maxlen=int(WINDOW_S / self.dt) + 2)
         self._vel = np.zeros(6)
 
@@ -129,7 +130,7 @@ class HumeTraceObserver:
         self.history.append((t, est, abs(ex), abs(ey)))
         if s.status == "fell" and not self._fell:
             self._fell = True
-            for line in self.why(t):
+            for line in self.causes(t):
                 self.events.append((t, "why", line))
         if self.every is None or s.ticks % self.every:
             return
@@ -166,11 +167,12 @@ class HumeTraceObserver:
 
     def summary(self, t_end: float, fell: bool, last: int | None = None) -> list[str]:
         """The workbench status line's call (as `app.trace.FallDiagnosis.summary`): the why lines after a fall."""
-        return self.why(t_end) if fell else []
+        return self.causes(t_end) if fell else []
 
-    def why(self, t_end: float) -> list[str]:
-        """The saturation and slip episodes that reach into the last WINDOW_S before `t_end` [s] (the longest of
-        each kind), and the window's largest estimator and PIP-prediction errors."""
+    def causes(self, t_end: float) -> list[str]:
+        """The why lines (named as `app.trace.FallDiagnosis.causes`, so `app.reproduce.why_lines` serves both
+        robots): the saturation and slip episodes that reach into the last WINDOW_S before `t_end` [s] (the longest
+        of each kind), and the window's largest estimator and PIP-prediction errors."""
         lo = t_end - WINDOW_S
         lines = []
         for eps in (self.saturated.all(), self.slips.all()):
@@ -204,18 +206,9 @@ def trace_hume(session, start: float | None = None, end: float | None = None,
     before the fall, or of the run) and the why lines."""
     if every_ms <= 0:
         raise ValueError(f"--every-ms must be > 0, got {every_ms}")
-    dt = session.sim.dt_phys * session.sim.substeps
-    obs = HumeTraceObserver(session, max(1, round(every_ms * 1e-3 / dt)))
+    obs = HumeTraceObserver(session, max(1, round(every_ms * 1e-3 / SERVO_DT)))
     session.observers.append(obs)
     res = session.run(until=end)
     t_end, window, rows = window_rows(res, obs.rows, start, end)
-    return HumeTraceResult(res, rows, window, obs.why(t_end), [*obs.saturated.all(), *obs.slips.all()])
+    return HumeTraceResult(res, rows, window, obs.causes(t_end), [*obs.saturated.all(), *obs.slips.all()])
 
-
-def format_table(rows: list[list]) -> str:
-    widths = [max(len(name), len(fmt.format(0.0 if not fmt.endswith("s}") else ""))) for name, fmt in
-              zip(COLUMNS, FORMATS)]
-    lines = [" ".join(n.rjust(w) for n, w in zip(COLUMNS, widths))]
-    for r in rows:
-        lines.append(" ".join(f.format(x).rjust(w) for f, x, w in zip(FORMATS, r, widths)))
-    return "\n".join(lines)

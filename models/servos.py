@@ -67,15 +67,18 @@ def physics_substeps(kp: float, dt: float = CONTROL_DT) -> int:
     5e4 (0.71) and 2e4 (0.45) the torso yaws < 0.1 deg and the feet land within 2 cm of the plan. In 2 steps per
     tick (0.5) kp 1e5 walks as straight as 2e4 does (drift 2.8 cm in 12 s, 2e4: 2.6); kp 2e5 drifted 7.5 cm in 2
     steps (0.71) and 2.8 cm in 3 (0.47), hence the bound 0.5. 1 at the model's own kp: default runs are unchanged."""
+    _check_kp(kp)
+    return max(1, math.ceil(math.sqrt(kp / ARMATURE) * dt / MAX_OMEGA_H - 1e-9))
+
+
+def _check_kp(kp: float) -> None:
     if not (math.isfinite(kp) and kp > 0.0):
         raise ValueError(f"servo stiffness kp must be a positive number, got {kp}")
-    return max(1, math.ceil(math.sqrt(kp / ARMATURE) * dt / MAX_OMEGA_H - 1e-9))
 
 
 def servo_gains(kp: float) -> tuple[float, float]:
     """(kp, kv) of a servo of stiffness kp [N m/rad] at the model's damping ratio: kv = 110 sqrt(kp / 2e4)."""
-    if not (math.isfinite(kp) and kp > 0.0):
-        raise ValueError(f"servo stiffness kp must be a positive number, got {kp}")
+    _check_kp(kp)
     return float(kp), MODEL_KV * math.sqrt(kp / MODEL_KP)
 
 

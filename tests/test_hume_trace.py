@@ -5,7 +5,8 @@ import pytest
 
 from app import cli
 from app.sessions import make_session
-from app.trace_hume import COLUMNS, MIN_EPISODE_S, _Episodes, format_table, trace_hume
+from app.trace import format_table
+from app.trace_hume import COLUMNS, MIN_EPISODE_S, _Episodes, trace_hume
 
 
 def test_episodes_open_close_and_drop_the_short_ones():
@@ -31,7 +32,7 @@ def test_a_torque_starved_hume_falls_and_the_trace_names_the_saturated_motor():
     assert tr.rows and all(len(r) == len(COLUMNS) for r in tr.rows)
     assert t_fall - 1.0 - 1e-9 <= tr.rows[0][0] and tr.rows[-1][0] <= t_fall + 1e-9
     assert max(r[7] for r in tr.rows) == pytest.approx(100.0)  # sat [%]
-    assert len(format_table(tr.rows).splitlines()) == len(tr.rows) + 1
+    assert len(format_table(tr.rows, COLUMNS).splitlines()) == len(tr.rows) + 1
     # the same findings on the run's time line (recordings: events/<kind>), each the tick it is known
     ev = [(t, k, text) for t, k, text in s.events if k in ("at_limit", "foot_slip", "why")]
     why = [(t, text) for t, k, text in ev if k == "why"]
@@ -45,7 +46,7 @@ def test_a_walking_hume_has_no_episode_lines(capsys):
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert out["result"]["status"] != "fell"
     assert len(out["why"]) == 1 and out["why"][0].startswith("in the last 1.0 s")
-    assert out["columns"] == list(COLUMNS)
+    assert out["columns"] == [c.name for c in COLUMNS]
 
 
 def test_trace_refuses_a_scenario_of_the_other_robot(capsys):

@@ -257,17 +257,9 @@ class Workbench(SimLoop, TransportPanel, GainsPanel, BoardsPanel, OverlaysPanel,
 
 
 def _attach_fall_diagnosis(session: Any) -> None:
-    """LOLA sessions carry an `app.trace.FallDiagnosis`, read by the status line once the robot falls, and its
-    findings as timed events (`app.diagnosis_events`), which the recording and the rerun viewer show. Hume sessions
-    carry `app.trace_hume.HumeTraceObserver` (no table), whose why lines the status line shows after a fall."""
-    if getattr(session, "robot", "") == "hume":
-        from app.trace_hume import HumeTraceObserver
-
-        session.diagnosis = HumeTraceObserver(session, every=None)
-        session.observers.append(session.diagnosis)
-        return
-    if getattr(session, "robot", "") != "lola":
-        return
+    """Every session carries its robot's fall diagnosis (`app.diagnosis_events.attach_diagnosis`), read by the
+    status line once the robot falls; its findings go on the time line as events, which the recording and the
+    rerun viewer show."""
     from app import diagnosis_events
 
-    diagnosis_events.attach(session)
+    diagnosis_events.attach_diagnosis(session)
