@@ -254,20 +254,25 @@ class _EcRecorder:
 
 
 def _sweep_kwargs(sc, job: Job) -> dict:
-    """--quick: a few of the sweep's points (first, middle, last), if its custom_run takes `speeds`."""
+    """--quick: a few of the sweep's points (first, middle, last), if its custom_run takes `speeds`, and none of the
+    points above them (`beyond`)."""
     import inspect
 
     if not job.quick:
         return {}
     try:
-        par = inspect.signature(sc.custom_run).parameters.get("speeds")
+        pars = inspect.signature(sc.custom_run).parameters
     except (TypeError, ValueError):
         return {}
+    par = pars.get("speeds")
     if par is None or not isinstance(par.default, (tuple, list)) or len(par.default) <= QUICK_SWEEP_POINTS:
         return {}
     d = list(par.default)
     idx = np.unique(np.linspace(0, len(d) - 1, QUICK_SWEEP_POINTS).round().astype(int))
-    return {"speeds": tuple(d[i] for i in idx)}
+    out = {"speeds": tuple(d[i] for i in idx)}
+    if "beyond" in pars:  # no search above the grid in a smoke test
+        out["beyond"] = ()
+    return out
 
 
 def run_job(job: Job, queue=None) -> dict:
@@ -653,14 +658,21 @@ def build_rows(runs: dict) -> list[dict]:
         c_r, c_n = (_num(sw_r, "max_contiguous_compensated_impact_velocity_mps"),
                     _num(sw_n, "max_contiguous_compensated_impact_velocity_mps"))
 
-        def shown(r, m, c):  # the fastest point that walked, and the bound up to which every point walked
-            if r is None:
+        def shown(r, m, c):  # the fastest point that walked, the bound up to which every point walked, and
+            if r is None:    # the first fall above that bound (or that none was found: a lower bound)
                 return "not run"
             if m is None:
                 return "none (every point fell)"
-            return (f"{_fmt(m, ' m/s')} (fastest that walked); "
+            text = (f"{_fmt(m, ' m/s')} (fastest that walked); "
                     + ("none walked up to it: the slowest point fell" if c is None
                        else f"every point walked up to {_fmt(c, ' m/s')}"))
+            pts = sorted(r.get("points") or [], key=lambda q: q.get("target_mps", 0.0))
+            first_fall = next((p for p in pts if p.get("status") != "ok"
+                               and (c is None or (p.get("impact_velocity_mps") or 0.0) > c)), None)
+            if first_fall is not None and first_fall.get("impact_velocity_mps") is not None:
+                return text + f", fell at {_fmt(first_fall['impact_velocity_mps'], ' m/s')}"
+            return text + (" (no point fell: a lower bound)" if pts and all(
+                p.get("status") == "ok" for p in pts) else "")
 
         # Direction on the paper's kind of bound ("up to 1.08 m/s can be compensated"): every slower point walked.
         lo_r = None if sw_r is None else (0.0 if c_r is None else c_r)  # none survived ranks below any speed

@@ -440,6 +440,11 @@ register(Scenario(
 
 # "In simulation, foot impact velocities of up to 1.08 m/s can be compensated with this approach."
 SWEEP_SPEEDS = (0.4, 0.6, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4)
+# Above the grid the sweep goes on while the variant keeps walking and stops at its first fall, so that the
+# largest compensated speed is measured, not capped by the grid (up to 2026-12-15 new walked at every point and
+# the row read "1.44 m/s", the grid's top). 2.8 m/s is the fastest descent the pattern's ranges allow (h_step
+# 0.10 m, fall_frac 0.1: peak 1.875 h / (f T_ss) = 2.9 m/s).
+SWEEP_BEYOND = (1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8)
 
 
 SWEEP_KEYS = ("pattern.h_step", "pattern.fall_frac", "board.height")  # what `sweep_point` sets
@@ -447,9 +452,12 @@ SWEEP_KEYS = ("pattern.h_step", "pattern.fall_frac", "board.height")  # what `sw
 
 def sweep_point(v_target: float, T_ss: float) -> dict[str, float]:
     """Gait and board for an impact at about `v_target` [m/s]: the board top at half the step height, where the
-    quintic descent is fastest (peak speed 1.875 h / (f T_ss))."""
+    quintic descent is fastest (peak speed 1.875 h / (f T_ss)); fall_frac f kept inside its registry range."""
+    from controllers.walking_pattern import PARAMS as PATTERN
+
+    fall = next(p for p in PATTERN if p.name == "pattern.fall_frac")
     h = 0.07 if v_target <= 1.0 else 0.10
-    f = min(max(1.875 * h / (v_target * T_ss), 0.2), 0.5)
+    f = min(max(1.875 * h / (v_target * T_ss), fall.lo), fall.hi)
     return {"pattern.h_step": h, "pattern.fall_frac": f, "board.height": h / 2}
 
 
@@ -477,39 +485,56 @@ def contiguous_survival(points: list[dict]) -> float | None:
 
 
 def run_impact_sweep(variant: str, sets: dict, seed: int = 0, duration: float | None = None,
-                     speeds: tuple[float, ...] = SWEEP_SPEEDS) -> dict:
-    """One early_contact-style run per impact speed: the largest measured impact speed without a fall, the
-    largest up to which no point fell, and for every point that fell the trace's short diagnosis (`why`)."""
+                     speeds: tuple[float, ...] = SWEEP_SPEEDS, beyond: tuple[float, ...] = SWEEP_BEYOND) -> dict:
+    """One early_contact-style run per impact speed: every point of `speeds`, then the points of `beyond` in
+    order while the last point run walked (stopping at the first fall). Reports the largest measured impact
+    speed without a fall, the largest up to which no point fell, whether a fall bounds it from above
+    (`limit_found`: False when the fastest point run walked, so the figure is a lower bound), and for every point
+    that fell the trace's short diagnosis (`why`)."""
     from app.reproduce import why_lines
     from app.runner import LolaSession
     from app.trace import FallDiagnosis
 
     sc = SCENARIOS_BY_NAME["impact_sweep"]
     points = []
-    for v, point_sets in sweep_sets(sets, speeds):
+
+    def run_point(v: float, point_sets: dict, extension: bool) -> dict:
         s = LolaSession(sc, variant, point_sets, seed=seed, duration=duration)
         diag = FallDiagnosis(s)
         s.observers.append(diag)
         r = s.run()
-        points.append({"target_mps": v, "impact_velocity_mps": r["impact_velocity_mps"], "status": r["status"],
-                       "fall_time_s": r["fall_time_s"], "ec_delta_sagittal_deg": r["ec_delta_sagittal_deg"],
-                       "sets": {k: point_sets[k] for k in SWEEP_KEYS},
-                       "why": why_lines(diag, r)})
+        pt = {"target_mps": v, "impact_velocity_mps": r["impact_velocity_mps"], "status": r["status"],
+              "fall_time_s": r["fall_time_s"], "ec_delta_sagittal_deg": r["ec_delta_sagittal_deg"],
+              "sets": {k: point_sets[k] for k in SWEEP_KEYS}, "beyond_grid": extension,
+              "why": why_lines(diag, r)}
+        points.append(pt)
+        return pt
+
+    for v, point_sets in sweep_sets(sets, speeds):
+        run_point(v, point_sets, False)
+    top = max(speeds, default=0.0)
+    for v, point_sets in sweep_sets(sets, tuple(b for b in beyond if b > top)):
+        if not points or points[-1]["status"] != "ok":
+            break
+        run_point(v, point_sets, True)
     ok = [p["impact_velocity_mps"] for p in points if p["status"] == "ok" and p["impact_velocity_mps"] is not None]
     best = max(ok) if ok else None
     cont = contiguous_survival(points)
+    limit_found = bool(points) and points[-1]["status"] != "ok"
     fmt = lambda x: f"{x:.2f} m/s" if x is not None else "none"  # noqa: E731
     return {"robot": "lola", "scenario": "impact_sweep", "variant": variant, "seed": seed,
             "status": "ok", "points": points, "max_compensated_impact_velocity_mps": best,
-            "max_contiguous_compensated_impact_velocity_mps": cont,
+            "max_contiguous_compensated_impact_velocity_mps": cont, "limit_found": limit_found,
             "summary": f"lola impact_sweep [{variant}]: largest impact speed without a fall: {fmt(best)}; "
-                       f"every point walked up to: {fmt(cont)} ("
+                       f"every point walked up to: {fmt(cont)}"
+                       + ("" if limit_found else " (no point fell: a lower bound)") + " ("
                        + ", ".join(f"{p['impact_velocity_mps'] or 0:.2f}:{p['status']}" for p in points) + ")"}
 
 
 SCENARIOS_BY_NAME = {}
 SCENARIOS_BY_NAME["impact_sweep"] = register(Scenario(
-    "impact_sweep", "lola", "impact speeds from 0.4 to 1.4 m/s onto an undetected board (early_contact layout)",
+    "impact_sweep", "lola", "impact speeds from 0.4 m/s up to the first fall above 1.4 m/s (at most 2.8) onto an "
+    "undetected board (early_contact layout)",
     "Early contacts, Validation: 'up to 1.08 m/s'",
     params=board_params(0.035, 0.85, 2.0, width=1.0, dy=0.09), overrides={"pattern.n_steps": 11},
     variants={"ref": ALL_METHODS_OFF, "new": EC_ON_ONLY}, terrain=single_board, metrics=ImpactTracker,

@@ -63,7 +63,7 @@ PARAMS = [
           "step length, half the swing foot's travel"),
     Param("pattern.h_step", 0.07, 0.03, 0.10, "m", "h_step", "Validation setup", SECTION, "swing height"),
     Param("pattern.ds_frac", 0.2, 0.1, 0.4, "1", "", "our choice", SECTION, "double-support share of T_step"),
-    Param("pattern.fall_frac", 0.35, 0.2, 0.5, "1", "", "our choice", SECTION,
+    Param("pattern.fall_frac", 0.35, 0.1, 0.5, "1", "", "our choice", SECTION,
           "share of single support for the swing descent (sets the impact speed)"),
     Param("pattern.swing_x_frac", 0.8, 0.5, 1.0, "1", "", "our choice", SECTION,
           "share of single support in which the swing foot's horizontal travel completes; the rest of the "

@@ -380,7 +380,7 @@ def test_an_impact_sweep_point_is_rerun_exactly_by_trace_with_its_sets(capsys):
     from app.cli import main
     from app.scenarios_lola import SWEEP_KEYS, contiguous_survival, run_impact_sweep, sweep_point
 
-    res = run_impact_sweep("new", {}, speeds=(0.4,))
+    res = run_impact_sweep("new", {}, speeds=(0.4,), beyond=())
     (pt,) = res["points"]
     assert pt["sets"] == sweep_point(0.4, 0.8 * (1 - 0.2)) and set(pt["sets"]) == set(SWEEP_KEYS)
     assert res["max_contiguous_compensated_impact_velocity_mps"] == contiguous_survival(res["points"])
@@ -394,6 +394,53 @@ def test_an_impact_sweep_point_is_rerun_exactly_by_trace_with_its_sets(capsys):
     assert out["impact_velocity_mps"] == pytest.approx(pt["impact_velocity_mps"])
     assert main(["trace", "--scenario", "impact_sweep"]) == 2  # without --set: which of its runs?
     assert "trace one of them with its --set values" in capsys.readouterr().err
+
+
+def test_the_impact_sweep_goes_on_above_its_grid_until_the_first_fall(monkeypatch):
+    """Above the grid a point is run only while the last one walked: the sweep stops at the first fall, which
+    bounds the result (`limit_found`); a variant that walks every point reports a lower bound. The sessions are
+    stand-ins whose outcome depends on the point's descent (fall_frac), so only the stopping rule is tested here
+    (the real runs are `test_an_impact_sweep_point_is_rerun_exactly_by_trace_with_its_sets` and reproduce)."""
+    import app.runner
+    import app.trace
+    from app import scenarios_lola as sl
+
+    ran = []
+
+    class FakeSession:
+        def __init__(self, sc, variant, sets, seed=0, duration=None):
+            self.sets, self.observers = sets, []
+
+        def run(self):
+            v = 1.875 * self.sets["pattern.h_step"] / (self.sets["pattern.fall_frac"] * 0.64)  # its impact speed
+            ran.append(round(v, 2))
+            fell = v > limit
+            return {"impact_velocity_mps": v, "status": "fell" if fell else "ok",
+                    "fall_time_s": 9.0 if fell else None, "ec_delta_sagittal_deg": 1.0}
+
+    class FakeDiagnosis:
+        def __init__(self, s):
+            pass
+
+    monkeypatch.setattr(app.runner, "LolaSession", FakeSession)
+    monkeypatch.setattr(app.trace, "FallDiagnosis", FakeDiagnosis)
+    monkeypatch.setattr("app.reproduce.why_lines", lambda diag, r: ["fell"] if r["status"] == "fell" else [])
+    limit = 2.1
+    res = sl.run_impact_sweep("new", {}, speeds=(0.6, 1.4), beyond=(1.6, 2.0, 2.4, 2.8))
+    assert ran == [0.6, 1.4, 1.6, 2.0, 2.4]  # 2.8 not run: 2.4 fell
+    assert [p["beyond_grid"] for p in res["points"]] == [False, False, True, True, True]
+    assert res["limit_found"] and res["max_compensated_impact_velocity_mps"] == pytest.approx(2.0)
+    assert res["max_contiguous_compensated_impact_velocity_mps"] == pytest.approx(2.0)
+    ran.clear()
+    limit = 0.5  # the grid's slowest point falls: every grid point is still run, none above it
+    res = sl.run_impact_sweep("ref", {}, speeds=(0.6, 1.4), beyond=(1.6, 2.0))
+    assert ran == [0.6, 1.4] and res["limit_found"] and res["max_compensated_impact_velocity_mps"] is None
+    ran.clear()
+    limit = 9.0  # walks everywhere: the figure is a lower bound
+    res = sl.run_impact_sweep("new", {}, speeds=(0.6,), beyond=(1.6, 2.0))
+    assert ran == [0.6, 1.6, 2.0] and not res["limit_found"] and "a lower bound" in res["summary"]
+    # the fastest descent the registry allows reaches the grid's top point
+    assert sl.sweep_point(max(sl.SWEEP_BEYOND), 0.64)["pattern.fall_frac"] >= 0.1
 
 
 def test_the_plate_counts_as_crossed_only_when_the_feet_stood_on_it():

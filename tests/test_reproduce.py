@@ -117,7 +117,8 @@ def test_rows_of_a_paper_like_result_all_pass():
     assert rows["step_down_4cm_forward"]["values"]["change_pct"] == pytest.approx(-47.0)
     assert rows["step_down_4cm_left"]["paper_new"] == "-20 %" and rows["toe_only_sagittal"]["paper_new"] == "-28 %"
     assert rows["impact_sweep"]["ours_new"] == "1.08 m/s (fastest that walked); every point walked up to 1.08 m/s"
-    assert rows["impact_sweep"]["ours_ref"] == "0.70 m/s (fastest that walked); every point walked up to 0.70 m/s"
+    assert rows["impact_sweep"]["ours_ref"] == ("0.70 m/s (fastest that walked); every point walked up to 0.70 m/s, "
+                                                "fell at 1.08 m/s")
     assert "1.08" in rows["impact_sweep"]["paper_new"]
     assert rows["impact_sweep"]["note"] == "ref points (impact m/s: status): 0.70 ok, 1.08 fell"
 
