@@ -95,7 +95,9 @@ class Job:
     """for a sweep (custom_run): fewer sweep points."""
 
 
-STEP_OFF_CM = (1, 2)  # heights of the diagnostic step_off rows [cm]
+# Heights of the diagnostic step_off rows [cm]: the late contact of step_down alone, without its step-up. 4 and 6
+# are step_down's Fig. 16 boards, so the two rows separate what the step off costs from what the step up adds.
+STEP_OFF_CM = (1, 2, 4, 6)
 UNEVEN_PLATE_SEEDS = tuple(range(10))  # plate.seed of the plates row; the scenario's own plate runs as uneven/{v}
 STEP_DOWN_LADDER_CM = (1, 2, 3, 4, 6)  # board heights of the step_down ladder row [cm]; 4 and 6 are the Fig. 16 runs
 PAPER_SCENARIOS = ("early_contact", "heel_only", "toe_only", "step_down", "uneven")
@@ -163,6 +165,23 @@ def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | N
         for cm in STEP_OFF_CM:  # diagnostic, not a paper claim: the late contact alone
             jobs.append(Job(f"step_off_{cm}cm/{v}", "step_off", v, {**q, "platform.height": f"{cm / 100:g}"}))
     return [j for j in jobs if j.scenario in available]
+
+
+def _step_off_note(r: dict | None, n: dict | None) -> str:
+    """The step_off rows' note: the maximum sagittal inclination of both variants where both walked on (the
+    CoM-dynamics method against the late contact alone), or which one walked where the other fell."""
+    if r is None or n is None:
+        return ""
+    fr, fn = _fell(r), _fell(n)
+    if not fr and not fn:
+        a, b = _num(r, "max_abs_sagittal_incl_deg"), _num(n, "max_abs_sagittal_incl_deg")
+        if a is None or b is None or a <= 0:
+            return ""
+        return f"max sagittal inclination {a:.2f}° (ref) -> {b:.2f}° (new), {100 * (b - a) / a:+.0f} %"
+    if fr != fn:
+        return ("new walks on where ref falls" if fr else "ref walks on where new falls") + \
+            " (the late contact alone, without step_down's step-up)"
+    return ""
 
 
 def _extra_plate_seeds() -> list[int]:
@@ -696,10 +715,12 @@ def build_rows(runs: dict) -> list[dict]:
 
     for cm in STEP_OFF_CM:
         r, n = _res(runs, f"step_off_{cm}cm/ref"), _res(runs, f"step_off_{cm}cm/new")
+        bar = ("info: both should walk on (the paper's ref walks step_down's 4 cm board)" if cm < 6 else
+               "info: on step_down's 6 cm board the paper's new walks on and its ref falls")
         rows.append(_row(f"step_off_{cm}cm", f"step_off {cm} cm (diagnostic, not in the paper): an unplanned "
                          "step-down alone, the late contact behind the step_down and heel_only rows", "—", "—",
-                         _outcome(r), _outcome(n), None, "info: both should walk on (the paper's ref walks 4 cm)",
-                         None, "", {"ref_fell": _fell(r), "new_fell": _fell(n)}))
+                         _outcome(r), _outcome(n), None, bar, None, _step_off_note(r, n),
+                         {"ref_fell": _fell(r), "new_fell": _fell(n)}))
 
     sets = reference_switch_sets(scenarios.SCENARIOS)
     fl = _res(runs, "flat/ref")

@@ -123,8 +123,12 @@ def format_sensitivity(key: str, values: list[str], default: str, srows: list[di
         passes = f"{r['passes']}/{judged}" if judged else "—"
         lines.append("| " + " | ".join(_cell(x) for x in (r["n"], r["claim"], r["bar"], *cells, passes, direction))
                      + " |")
+    # Of the claims judged at that value (pass or miss): the information rows (n/a) are not counted, so adding
+    # one does not move the figure (until 2026-12-15 the denominator was every row, "of 16").
     totals = [sum(r["cells"][v]["result"] == "pass" for r in srows) for v in values]
-    lines += ["", "Passes per value: " + ", ".join(f"{key}={v}: {n}/{len(srows)}" for v, n in zip(values, totals))]
+    judged = [sum(r["cells"][v]["result"] in ("pass", "miss") for r in srows) for v in values]
+    lines += ["", "Passes per value, of the claims judged there (the n/a rows are information): " + ", ".join(
+        f"{key}={v}: {n}/{m}" for v, n, m in zip(values, totals, judged))]
     return "\n".join(lines) + "\n"
 
 

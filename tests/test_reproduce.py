@@ -96,7 +96,7 @@ def paper_like_runs(with_sweep: bool = True) -> dict:
 
 IDS = ["ec_sagittal", "ec_frontal", "ec_force_peaks", "ec_impact_velocity", "heel_only", "step_down_6cm",
        "step_down_4cm_forward", "step_down_4cm_left", "toe_only_sagittal", "uneven", "uneven_plates",
-       "impact_sweep", "step_down_ladder", "step_off_1cm", "step_off_2cm", "flat_ref"]
+       "impact_sweep", "step_down_ladder", "step_off_1cm", "step_off_2cm", "step_off_4cm", "step_off_6cm", "flat_ref"]
 
 
 def test_rows_of_a_paper_like_result_all_pass():
@@ -273,7 +273,7 @@ def test_plan_jobs_and_the_optional_sweep():
     assert all(j.sets["pattern.n_steps"] == "10" for j in quick)
     assert qk["early_contact/new"].extras and not qk["heel_only/new"].extras
     so = {j.key: j.sets for j in rp.plan_jobs(False, dict.fromkeys(names | {"step_off"})) if j.scenario == "step_off"}
-    assert so == {f"step_off_{cm}cm/{v}": {"platform.height": f"{cm / 100:g}"} for cm in (1, 2) for v in ("ref", "new")}
+    assert so == {f"step_off_{cm}cm/{v}": {"platform.height": f"{cm / 100:g}"} for cm in (1, 2, 4, 6) for v in ("ref", "new")}
 
 
 def test_step_off_rows_are_information():
@@ -285,6 +285,13 @@ def test_step_off_rows_are_information():
     r1, r2 = rows["step_off_1cm"], rows["step_off_2cm"]
     assert r1["ours_ref"] == "falls at t = 9.410 s" and r1["ours_new"] == "walks on (13 steps)"
     assert r1["result"] == "n/a" and r2["result"] == "n/a" and r2["ours_ref"] == "not run"
+    assert r1["note"].startswith("new walks on where ref falls") and r2["note"] == ""
+    runs["step_off_4cm/ref"] = {"key": "step_off_4cm/ref", "result": {"status": "ok", "max_abs_sagittal_incl_deg": 2.7}}
+    runs["step_off_4cm/new"] = {"key": "step_off_4cm/new", "result": {"status": "ok", "max_abs_sagittal_incl_deg": 2.0}}
+    rows = {r["id"]: r for r in rp.build_rows(runs)}
+    assert rows["step_off_4cm"]["note"] == "max sagittal inclination 2.70° (ref) -> 2.00° (new), -26 %"
+    assert rows["step_off_4cm"]["result"] == "n/a" and "4 cm" in rows["step_off_4cm"]["bar"]
+    assert "6 cm" in rows["step_off_6cm"]["bar"] and rows["step_off_6cm"]["ours_new"] == "not run"
 
 
 def test_hume_without_its_module_exits_2(monkeypatch, capsys):
@@ -568,7 +575,8 @@ def test_vary_tables_every_claim_at_every_value(tmp_path, monkeypatch, capsys):
     data = json.loads((tmp_path / "sensitivity.json").read_text())
     heel = next(r for r in data["rows"] if r["id"] == "heel_only")
     assert (heel["passes"], heel["misses"], data["default"]) == (1, 1, "0")
-    assert "Passes per value: pattern.zmp_shift=0: 10/16, pattern.zmp_shift=0.02: 9/16" in md  # heel_only
+    assert ("Passes per value, of the claims judged there (the n/a rows are information): "
+            "pattern.zmp_shift=0: 10/10, pattern.zmp_shift=0.02: 9/10") in md  # heel_only
     assert (tmp_path / "fig_sensitivity.png").stat().st_size > 10_000
     capsys.readouterr()
     for bad, why in (("board.height=0,1", "--vary board.height: not a LOLA robot parameter"),
