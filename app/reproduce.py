@@ -25,7 +25,12 @@ Runs (job key: scenario, variant, --set):
     uneven/{ref,new}             Fig. 1 (plate.seed 1, the scenario's plate)
     uneven_plate{0,2..9}/{ref,new} nine more plates (plate.seed): how many of ten plates each variant crosses
                                  (not in quick mode)
-    impact_sweep/{ref,new}       "up to 1.08 m/s", only if the scenario is registered (its custom_run)
+    impact_sweep/{ref,new}       "up to 1.08 m/s", only if the scenario is registered (its custom_run): the
+                                 0.4-1.4 m/s grid, then faster points while the variant walks (to its first fall)
+    step_off_{1,2,4,6}cm/{ref,new} diagnostic, not in the paper: the late contact of stepping off an undetected
+                                 platform alone (4 and 6 cm: step_down's boards without the step up)
+    flat_long/new                information: two minutes of flat walking, the height modification and the CoM
+                                 height held (not in quick mode)
 
 Every run carries an `app.trace.FallDiagnosis` observer; the Runs table gives, for a run that fell, its last
 late contact, its last foot modification at a kinematic limit and its longest foot-on-an-edge episode
