@@ -23,6 +23,7 @@ from collections import deque
 import numpy as np
 import pinocchio as pin
 
+from controllers import hume_linalg as la
 from controllers.hume_model import HumeModel
 from controllers.hume_types import MocapFrame
 from controllers.params import Param
@@ -54,7 +55,7 @@ def closest_rotation_bar_itzhack(D: np.ndarray) -> np.ndarray:
         [d20 + d02, d21 + d12, d22 - d00 - d11, d10 - d01],
         [d21 - d12, d02 - d20, d10 - d01, d00 + d11 + d22],
     ]) / 3.0
-    w, V = np.linalg.eigh(K)
+    w, V = la.eigh(K)
     x, y, z, s = V[:, -1].tolist()  # vector part first, scalar last (for R = world <- body, D the same)
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * s), 2 * (x * z + y * s)],
@@ -103,7 +104,7 @@ def affine_fit(pattern: np.ndarray, leds: np.ndarray, visible: np.ndarray, A_pri
     Rv, N = hit
     rhs = Rv.T @ leds[visible].reshape(-1)
     rhs[3:] += lam * A_prior.reshape(-1)
-    theta = np.linalg.solve(N, rhs)  # (57)
+    theta = la.solve(N, rhs)  # (57)
     return theta[:3], theta[3:].reshape(3, 3)
 
 

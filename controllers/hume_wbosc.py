@@ -28,6 +28,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from controllers import hume_linalg as la
 from controllers.hume_model import HumeModel
 from controllers.params import Param
 
@@ -83,17 +84,17 @@ def constrained_dynamics(hm: HumeModel, feet: Sequence[int]) -> ConstrainedDynam
     else:  # fancy indexing copies the rows in `feet` order (cheaper than np.vstack of the pieces)
         Js, Jdqd = hm.J_foot[list(feet)].reshape(-1, hm.J_foot.shape[2]), hm.Jdqd_foot[list(feet)].reshape(-1)
     AiJt = Ainv @ Js.T  # (n, k)
-    Lambda = np.linalg.inv(Js @ AiJt)  # (30)
+    Lambda = la.inv(Js @ AiJt)  # (30)
     Jbar = AiJt @ Lambda  # (30)
     P = Ainv - Jbar @ AiJt.T  # N_s A^-1 (symmetric)
     Phi = P[6:, 6:]
     n = internal_null_vector(hm, feet)
     if n is None:  # single support: Φ* is invertible, no internal forces
-        Phi_pinv = np.linalg.inv(Phi)
+        Phi_pinv = la.inv(Phi)
         L_star = np.zeros((NA, NA))
     else:  # Φ*^+ = (Φ* + n n^T)^-1 - n n^T for the unit null vector n
         nn = n[:, None] * n[None, :]  # np.outer(n, n), without its wrapper
-        Phi_pinv = np.linalg.inv(Phi + nn) - nn
+        Phi_pinv = la.inv(Phi + nn) - nn
         L_star = nn  # (38): I - Φ* Φ*^+
     return ConstrainedDynamics(feet, Js, Jdqd, Lambda, Jbar, P, Phi, Phi_pinv, L_star)
 
@@ -123,7 +124,7 @@ def task_terms(cd: ConstrainedDynamics, hm: HumeModel, J_task: np.ndarray, Jdqd_
     Js_star = task_jacobian_star(cd, J_task)
     inv_lam = Js_star @ cd.Phi @ Js_star.T
     try:
-        Lambda_star = np.linalg.inv(inv_lam)
+        Lambda_star = la.inv(inv_lam)
     except np.linalg.LinAlgError:  # a task direction outside the controllable space
         Lambda_star, _ = psd_pinv(0.5 * (inv_lam + inv_lam.T))
     drift = J_task @ (cd.P @ hm.nle + cd.Jbar_s @ cd.Jdqd_s) - Jdqd_task
