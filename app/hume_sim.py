@@ -65,6 +65,13 @@ PARAMS: list[Param] = [
 ]
 
 
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """slice(idx[0], idx[-1] + 1) if the indices are consecutive and increasing, else idx itself."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
+
 class SimDiverged(RuntimeError):
     """The physics state became non-finite (NaN/Inf)."""
 
@@ -124,6 +131,8 @@ class HumeSim:
         self.qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in HUME_JOINTS])
         self.vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in HUME_JOINTS])
         self.act = np.array([m.actuator(n).id for n in HUME_JOINTS])
+        # the same indices as slices where they are consecutive (basic indexing: a view, no index array to read)
+        self._q_act, self._v_act, self._act = (_as_slice(i) for i in (self.qadr, self.vadr, self.act))
         self.torso_id = m.body("torso").id
         self.led_sites = np.array([m.site(f"led{i}").id for i in range(N_LEDS)])
         self.foot_sites = np.array([m.site("r_foot").id, m.site("l_foot").id])
@@ -147,6 +156,7 @@ class HumeSim:
         self.dt_phys = SERVO_DT / self.substeps
         p = self.values
         self.k_s = np.array([p[f"sea.stiffness_{JOINT_CLASSES[c]}"] for c in CLASS_OF_JOINT])
+        self._k_s = self.k_s.tolist()
 
     def replace_model(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         self.model, self.data = model, data
@@ -223,38 +233,45 @@ class HumeSim:
     def read(self) -> HumeSensorFrame:
         d = self.data
         p = self.values
-        sd = d.sensordata
+        sd, qpos, qvel = d.sensordata, d.qpos, d.qvel
         t = float(d.time)
-        gyro = sd[self.s_gyro] + self.gyro_bias + np.radians(p["imu.gyro_noise_deg_s"]) * self.rng.normal(size=3)
+        # one draw for the gyro (3) and the SEA torque (6) noise: the same stream as two draws of 3 and 6
+        noise = self.rng.normal(size=9)
+        gyro = sd[self.s_gyro] + self.gyro_bias + np.radians(p["imu.gyro_noise_deg_s"]) * noise[:3]
         contact = sd[self.s_touch] > p["sensors.contact_threshold"]
-        tau_meas = self.tau_spring + p["sensors.tau_noise"] * self.rng.normal(size=6)
+        tau_meas = self.tau_spring + p["sensors.tau_noise"] * noise[3:]
+        base_q, base_v = qpos[:7].copy(), qvel[:6].copy()  # the truth fields below are views of these copies
         return HumeSensorFrame(
-            t=t, q=d.qpos[self.qadr].copy(), qd=d.qvel[self.vadr].copy(), tau_spring=tau_meas,
+            t=t, q=qpos[self._q_act].copy(), qd=qvel[self._v_act].copy(), tau_spring=tau_meas,
             motor_vel=self.omega_m.copy(), contact=contact, gyro_body=gyro, accel_body=sd[self.s_acc].copy(),
             mocap=self._mocap(t),
-            truth_pos_world=d.qpos[:3].copy(), truth_quat_wxyz=d.qpos[3:7].copy(),
-            truth_linvel_world=d.qvel[:3].copy(), truth_angvel_body=d.qvel[3:6].copy())
+            truth_pos_world=base_q[:3], truth_quat_wxyz=base_q[3:7],
+            truth_linvel_world=base_v[:3], truth_angvel_body=base_v[3:6])
 
     # ----- actuation --------------------------------------------------------------------------------
     def apply(self, cmd: HumeCommand) -> None:
         self.tau_des = np.asarray(cmd.tau_des, float).copy()
         self.stance = np.asarray(cmd.stance, bool).copy()
 
-    def _sea_substep(self, kp: np.ndarray, ki: np.ndarray) -> None:
+    def _sea_substep(self, tau_des: list[float], kp: list[float], ki: list[float]) -> None:
         """One substep of the six SEAs: spring torque, DSP torque loop, motor dynamics with stick-slip friction."""
         p, d = self.values, self.data
         h = self.dt_phys
-        self.tau_spring = self.k_s * (self.theta_m - d.qpos[self.qadr])
-        tau_m = self.torque_ctrl.motor_torque(self.tau_des, self.tau_spring, self.omega_m, d.qvel[self.vadr], kp, ki, h)
+        # The six motors in Python floats (numpy's per-call overhead dominates for 6-vectors; the same IEEE
+        # operations in the same order as the former array code, so the trajectories are bit-identical).
+        q, qd = d.qpos[self._q_act].tolist(), d.qvel[self._v_act].tolist()
+        theta, omega = self.theta_m.tolist(), self.omega_m.tolist()
+        tau_s = [k * (th - qj) for k, th, qj in zip(self._k_s, theta, q)]  # k_s (θ_m - q)
+        tau_m = self.torque_ctrl.motor_torque_floats(tau_des, tau_s, omega, qd, kp, ki, h)
         lim, eff = p["sea.torque_limit"], p["sea.efficiency"]
         visc, coulomb, stiction = p["sea.viscous"], p["sea.coulomb"], p["sea.stiction"]
         h_inertia = h / p["sea.rotor_inertia"]
-        # The six motors in Python floats (numpy's per-call overhead dominates for 6-vectors; the same IEEE
-        # operations in the same order as the former array code, so the trajectories are bit-identical).
+        neg_lim = -lim
         tau_out, w_out, th_out = [], [], []
-        for tm, ts, w, th in zip(tau_m.tolist(), self.tau_spring.tolist(), self.omega_m.tolist(),
-                                 self.theta_m.tolist()):
-            tm = min(max(tm, -lim), lim) * eff
+        for tm, ts, w, th in zip(tau_m, tau_s, omega, theta):
+            # min(max(tm, -lim), lim) as the builtins evaluate it (their calls cost more than the comparisons)
+            tm = neg_lim if neg_lim > tm else tm
+            tm = (lim if lim < tm else tm) * eff
             net = tm - ts - visc * w
             moving = abs(w) > 1e-4
             # Coulomb friction opposes the motion (or, at rest, the net torque); at rest the motor sticks while
@@ -267,6 +284,7 @@ class HumeSim:
             tau_out.append(tm)
             w_out.append(w_new)
             th_out.append(th + h * w_new)
+        self.tau_spring = np.array(tau_s)
         self.tau_motor = np.array(tau_out)
         self.omega_m = np.array(w_out)
         self.theta_m = np.array(th_out)
@@ -278,6 +296,7 @@ class HumeSim:
         d = self.data
         ideal = self.values["sea.ideal"] > 0.5
         kp, ki = self.torque_ctrl.gains(self.stance)
+        kp, ki, tau_des = kp.tolist(), ki.tolist(), self.tau_des.tolist()  # the SEA substeps work on floats
         d.xfrc_applied[self.torso_id] = self.torso_wrench
         for _ in range(self.substeps):
             if ideal:
@@ -285,8 +304,8 @@ class HumeSim:
                 self.theta_m = d.qpos[self.qadr] + self.tau_spring / self.k_s
                 self.omega_m = d.qvel[self.vadr].copy()
             else:
-                self._sea_substep(kp, ki)
-            d.ctrl[self.act] = self.tau_spring
+                self._sea_substep(tau_des, kp, ki)
+            d.ctrl[self._act] = self.tau_spring
             self.physics_step(self.model, d)
         self.ticks += 1
         if not np.isfinite(d.qacc).all() or not np.isfinite(d.qpos).all():

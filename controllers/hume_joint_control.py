@@ -78,27 +78,31 @@ class SeaTorqueController:
     """The six joint torque loops. `motor_torque` is called at every physics substep (the DSP rate).
 
     Attributes:
-        integral: (6,) ∫(τ_des - τ_s) dt in [N m s].
+        integral: (6,) ∫(τ_des - τ_s) dt in [N m s] (kept as Python floats between substeps, see `motor_torque_floats`).
     """
 
     def __init__(self, values: dict[str, float]):
         self.values = values
-        self.integral = np.zeros(6)
+        self._integral = [0.0] * 6
+        # registry names of (K_P, K_I) per joint for stance and swing, formatted once rather than at every tick
+        self._gain_names = [tuple(f"joint.{g}_{mode}_{JOINT_CLASSES[c]}" for mode in ("stance", "swing")
+                                  for g in ("kp", "ki")) for c in CLASS_OF_JOINT]
+
+    @property
+    def integral(self) -> np.ndarray:
+        return np.array(self._integral)
 
     def gains(self, stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(K_P (6,), K_I (6,)) for the stance mask (6,) bool: the gain schedule of Sec. IV-A."""
         p = self.values
-        kp = np.empty(6)
-        ki = np.empty(6)
-        for j in range(6):
-            c = JOINT_CLASSES[CLASS_OF_JOINT[j]]
-            mode = "stance" if stance[j] else "swing"
-            kp[j] = p[f"joint.kp_{mode}_{c}"]
-            ki[j] = p[f"joint.ki_{mode}_{c}"]
-        return kp, ki
+        kp, ki = [], []
+        for (kp_st, ki_st, kp_sw, ki_sw), st in zip(self._gain_names, stance.tolist()):
+            kp.append(p[kp_st] if st else p[kp_sw])
+            ki.append(p[ki_st] if st else p[ki_sw])
+        return np.array(kp, float), np.array(ki, float)
 
     def reset(self) -> None:
-        self.integral[:] = 0.0
+        self._integral = [0.0] * 6
 
     def motor_torque(self, tau_des: np.ndarray, tau_spring: np.ndarray, motor_vel: np.ndarray,
                      joint_vel: np.ndarray, kp: np.ndarray, ki: np.ndarray, dt: float) -> np.ndarray:
@@ -107,6 +111,12 @@ class SeaTorqueController:
         Anti-windup: the integral is bounded so that |K_I ∫e| <= joint.integral_limit, and it is cleared on joints
         whose K_I is off (stance hip and knee).
         """
+        return np.array(self.motor_torque_floats(tau_des.tolist(), tau_spring.tolist(), motor_vel.tolist(),
+                                                 joint_vel.tolist(), kp.tolist(), ki.tolist(), dt))
+
+    def motor_torque_floats(self, tau_des: list[float], tau_spring: list[float], motor_vel: list[float],
+                            joint_vel: list[float], kp: list[float], ki: list[float], dt: float) -> list[float]:
+        """`motor_torque` on lists of six Python floats (the sim adapter's per-substep form); returns τ_m [N m]."""
         p = self.values
         lim, comp = p["joint.integral_limit"], p["joint.damping_joint_comp"]
         ff, damping = p["joint.feedforward"], p["joint.motor_damping"]
@@ -115,13 +125,15 @@ class SeaTorqueController:
         #   e = τ_des − τ_s;  I ← clip(I + e dt, ±lim / max(K_I, 1e-9)) · [K_I > 0];
         #   τ_m = ff τ_des + K_P e + K_I I − d (ω_m − comp q̇).
         tau, integral = [], []
-        for td, ts, wm, wq, kpj, kij, ij in zip(tau_des.tolist(), tau_spring.tolist(), motor_vel.tolist(),
-                                                joint_vel.tolist(), kp.tolist(), ki.tolist(),
-                                                self.integral.tolist()):
+        for td, ts, wm, wq, kpj, kij, ij in zip(tau_des, tau_spring, motor_vel, joint_vel, kp, ki, self._integral):
             e = td - ts
-            bound = lim / max(kij, 1e-9)
-            ij = min(max(ij + e * dt, -bound), bound) * (1.0 if kij > 0.0 else 0.0)
+            # min(max(x, -bound), bound) and max(kij, 1e-9) written out as the builtins evaluate them (their calls
+            # cost more than the comparisons)
+            bound = lim / (1e-9 if 1e-9 > kij else kij)
+            ij = ij + e * dt
+            ij = -bound if -bound > ij else ij
+            ij = (bound if bound < ij else ij) * (1.0 if kij > 0.0 else 0.0)
             integral.append(ij)
             tau.append(ff * td + kpj * e + kij * ij - damping * (wm - comp * wq))
-        self.integral = np.array(integral)
-        return np.array(tau)
+        self._integral = integral
+        return tau
