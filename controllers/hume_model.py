@@ -100,7 +100,8 @@ class HumeModel:
         self.q, self.v = q, v
         pin.computeAllTerms(m, d, q, v)
         self.A = d.M.copy()
-        self.Ainv = pin.computeMinverse(m, d, q).copy()  # pinocchio 3+ fills both triangles
+        # pinocchio 3+ fills both triangles and returns a new array (a copy of data.Minv): no .copy() needed
+        self.Ainv = pin.computeMinverse(m, d, q)
         self.nle = d.nle.copy()
         self.J_com = d.Jcom.copy()
         self.com = d.com[0].copy()
