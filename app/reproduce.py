@@ -172,6 +172,16 @@ def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | N
     return [j for j in jobs if j.scenario in available]
 
 
+def _step_off_pointer(runs: dict, cm: int) -> str:
+    """For a step_down row: how its late contact alone went (the step_off run of the same height, without the step
+    up before it), so that a miss shows whether the step off or the step up decided it; "" if not run."""
+    r, n = _res(runs, f"step_off_{cm}cm/ref"), _res(runs, f"step_off_{cm}cm/new")
+    if r is None or n is None:
+        return ""
+    word = {True: "falls", False: "walks on"}
+    return f"the step off alone (step_off {cm} cm): ref {word[_fell(r)]}, new {word[_fell(n)]}"
+
+
 def _step_off_note(r: dict | None, n: dict | None) -> str:
     """The step_off rows' note: the maximum sagittal inclination of both variants where both walked on (the
     CoM-dynamics method against the late contact alone), or which one walked where the other fell."""
@@ -635,13 +645,14 @@ def build_rows(runs: dict) -> list[dict]:
                          _toe_down_note(_res(runs, "heel_only/ref"), _res(runs, "heel_only/new"))))
     rows.append(walk_row("step_down_6cm", "step_down 6 cm: CoM dynamics off (ref) vs on (new) (Fig. 16)",
                          "step_down_6cm/ref", "step_down_6cm/new", "falls",
-                         _overhang_note({"ref": _res(runs, "step_down_6cm/ref"),
-                                         "new": _res(runs, "step_down_6cm/new")})))
+                         "; ".join(n for n in (_overhang_note({"ref": _res(runs, "step_down_6cm/ref"),
+                                                               "new": _res(runs, "step_down_6cm/new")}),
+                                               _step_off_pointer(runs, 6)) if n)))
 
     s4_r, s4_n = _res(runs, "step_down_4cm/ref"), _res(runs, "step_down_4cm/new")
     s4_note = "; ".join(n for n in (_fall_note(s4_r, "ref", "; its maximum is taken up to the fall"),
                                     _fall_note(s4_n, "new", "; its maximum is taken up to the fall"),
-                                    _overhang_note({"ref": s4_r, "new": s4_n})) if n)
+                                    _overhang_note({"ref": s4_r, "new": s4_n}), _step_off_pointer(runs, 4)) if n)
     rows.append(_reduction_row(
         "step_down_4cm_forward", "step_down 4 cm: maximum forward inclination (Fig. 16)",
         _num(s4_r, "max_forward_incl_deg"), _num(s4_n, "max_forward_incl_deg"), "ref (100 %)",

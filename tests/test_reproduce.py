@@ -291,6 +291,8 @@ def test_step_off_rows_are_information():
     rows = {r["id"]: r for r in rp.build_rows(runs)}
     assert rows["step_off_4cm"]["note"] == "max sagittal inclination 2.70° (ref) -> 2.00° (new), -26 %"
     assert rows["step_off_4cm"]["result"] == "n/a" and "4 cm" in rows["step_off_4cm"]["bar"]
+    assert rows["step_down_4cm_forward"]["note"].endswith("the step off alone (step_off 4 cm): ref walks on, new walks on")
+    assert "step_off 6 cm" not in rows["step_down_6cm"]["note"]  # not run
     assert "6 cm" in rows["step_off_6cm"]["bar"] and rows["step_off_6cm"]["ours_new"] == "not run"
 
 
