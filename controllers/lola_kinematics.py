@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from controllers import hume_linalg as la
 from controllers.types import LOLA_JOINTS
 from controllers.walking_pattern import GRAVITY
 
@@ -98,8 +99,10 @@ class LolaKinematics:
         pos_d = _rows(com_d) + _NEG_ZERO3 + pl + e_l + pr + e_r
         pos = d.com[0].tolist() + e_torso + tcp0.translation.tolist() + _ZERO3 + tcp1.translation.tolist() + _ZERO3
         self._v[:] = [vd + gain * (wd - w) for vd, wd, w in zip(vel_d, pos_d, pos)]
-        try:  # LAPACK gesv through numpy: ~6.5 us on 18x18 (scipy's bare dgesv ~3.4 us; the core stays numpy-only)
-            qd = np.linalg.solve(J, self._v)
+        # LAPACK gesv through numpy's gufunc without the numpy.linalg.solve wrapper (controllers/hume_linalg.py,
+        # shared with Hume): bit-identical to np.linalg.solve, a singular J still raises its LinAlgError.
+        try:
+            qd = la.solve(J, self._v)
         except np.linalg.LinAlgError as exc:
             raise np.linalg.LinAlgError(f"IK Jacobian singular: {exc}") from None
         return pin.integrate(m, q, qd * dt), qd

@@ -36,3 +36,12 @@ def test_singular_matrix_raises_like_numpy():
             la.inv(S)
         with pytest.raises(np.linalg.LinAlgError):
             la.solve(S, np.ones(3))
+
+
+def test_solve_matches_numpy_on_general_18x18_matrices():
+    """LOLA's velocity IK solves a general (non-symmetric) 18x18 system every tick (lola_kinematics.ik_step)."""
+    rng = np.random.default_rng(18)
+    for _ in range(20):
+        A = rng.normal(size=(18, 18)) + 3.0 * np.eye(18)
+        b = rng.normal(size=18)
+        assert np.array_equal(la.solve(A, b), np.linalg.solve(A, b))
