@@ -26,6 +26,7 @@ See also: controllers.lowpass.LowPass2 (lpf), controllers.com_acceleration (the 
 """
 from __future__ import annotations
 
+import math
 from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
@@ -225,9 +226,9 @@ class EarlyContact:
         """a_ec = 1 from t_ec; linear fade-out to 0 over Δt_a from the planned double-support start."""
         if not self.detected:
             return
-        if ds_started and np.isnan(self.t_ds):
+        if ds_started and math.isnan(self.t_ds):
             self.t_ds = float(t)
-        if not np.isnan(self.t_ds):
+        if not math.isnan(self.t_ds):
             self.a_ec = 1.0 - linear_ramp(t - self.t_ds, self._p["early_contact.dt_a"])
 
     def _transition(self, t: float, b_planned: float, rho_planned: float, F_z_total: float) -> None:
@@ -246,7 +247,7 @@ class EarlyContact:
         self.rho_ec = min(1.0, F_ec / F_z_total) if F_z_total > 0.0 else 0.0
         b_mod, rho_mod = s, s * self.rho_ec
         self._rho_mod = rho_mod
-        handover = not np.isnan(self.t_ds)
+        handover = not math.isnan(self.t_ds)
         self._released_b = self._released_b or (handover and b_planned >= b_mod)
         self._released_rho = self._released_rho or (handover and rho_planned >= rho_mod)
         if not self._released_b:

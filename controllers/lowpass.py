@@ -35,39 +35,49 @@ def bilinear_coefficients(T: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
 class LowPass2:
     """lpf(T, u) as a stateful filter (direct form II transposed), element-wise over `shape`.
 
+    The recursion runs on Python floats, element by element, with the same coefficients and the same operations
+    in the same order as the array form (y = b0 u + z1, z1 = b1 u − a1 y + z2, z2 = b2 u − a2 y): IEEE doubles
+    either way, so the outputs are bit-identical to it, without numpy's per-operation overhead (~0.7 us for each
+    of the nine array operations a tick; the 3-vector of (12) and the 3x3 V_f of (20) are far below the size where
+    numpy pays off). The output `y` is a new array every call.
+
     Attributes:
         T: time constant in [s].
         dt: sample time in [s].
+        y: the last output, an array of `shape` (a numpy float for shape ()).
     """
 
     def __init__(self, T: float, dt: float, shape: tuple[int, ...] = (), initial: float | np.ndarray = 0.0):
         self.T = float(T)
         self.dt = float(dt)
         self._b, self._a = bilinear_coefficients(self.T, self.dt)
-        self._z1 = np.zeros(shape)
-        self._z2 = np.zeros(shape)
-        self.y = np.zeros(shape)
+        self._shape = tuple(shape)
+        self._b0, self._b1, self._b2 = self._b.tolist()
+        self._a1, self._a2 = self._a[1:].tolist()
         self.reset(initial)
 
     def reset(self, value: float | np.ndarray = 0.0) -> None:
         """Set the filter to steady state at `value` (output == input == value)."""
-        v = np.broadcast_to(np.asarray(value, dtype=float), self._z1.shape)
-        b0, b1, b2 = self._b
-        _, a1, a2 = self._a
+        v = np.broadcast_to(np.asarray(value, dtype=float), self._shape)
         # Steady state of DF-II transposed: y = v, z1 = (b1 - a1) v + z2, z2 = (b2 - a2) v.
-        self._z2 = (b2 - a2) * v
-        self._z1 = (b1 - a1) * v + self._z2
+        c1, c2 = self._b1 - self._a1, self._b2 - self._a2
+        vs = v.ravel().tolist()
+        self._z2 = [c2 * x for x in vs]
+        self._z1 = [c1 * x + z2 for x, z2 in zip(vs, self._z2)]
         self.y = v.copy()
 
     def __call__(self, u: float | np.ndarray) -> np.ndarray:
-        """Advance one sample with input `u`; return the new output."""
+        """Advance one sample with input `u` (of the filter's shape, or broadcastable to it); the new output."""
         u = np.asarray(u, dtype=float)
-        b0, b1, b2 = self._b
-        _, a1, a2 = self._a
-        y = b0 * u + self._z1
-        self._z1 = b1 * u - a1 * y + self._z2
-        self._z2 = b2 * u - a2 * y
-        self.y = y
+        if u.shape != self._shape:
+            u = np.broadcast_to(u, self._shape)
+        us = u.ravel().tolist()
+        b0, b1, b2, a1, a2 = self._b0, self._b1, self._b2, self._a1, self._a2
+        ys = [b0 * x + z1 for x, z1 in zip(us, self._z1)]
+        self._z1 = [b1 * x - a1 * y + z2 for x, y, z2 in zip(us, ys, self._z2)]
+        self._z2 = [b2 * x - a2 * y for x, y in zip(us, ys)]
+        y = np.array(ys).reshape(self._shape)
+        self.y = y = y[()] if not self._shape else y  # shape (): a numpy float, as the array form gives
         return y
 
 
@@ -75,7 +85,7 @@ class ScalarLowPass2:
     """lpf(T, u) for one scalar signal: the recursion of `LowPass2` in Python floats.
 
     Same coefficients and the same operations in the same order as `LowPass2` on a 0-d array (both are IEEE
-    doubles, so the outputs are identical), without numpy's per-operation overhead (~1 us each on 0-d arrays).
+    doubles, so the outputs are identical), without its conversions of the input and output to arrays.
     """
 
     def __init__(self, T: float, dt: float, initial: float = 0.0):

@@ -90,3 +90,34 @@ def test_scalar_filter_is_identical_to_0d_filter() -> None:
     f.reset(-1.5)
     g.reset(-1.5)
     assert float(f(2.0)) == g(2.0)
+
+
+def _array_recursion(T: float, x0: np.ndarray, u: np.ndarray) -> list[np.ndarray]:
+    """The DF-II transposed recursion of LowPass2 as numpy array operations (its form before the float rewrite)."""
+    (b0, b1, b2), (_, a1, a2) = bilinear_coefficients(T, DT)
+    z2 = (b2 - a2) * x0
+    z1 = (b1 - a1) * x0 + z2
+    out = []
+    for x in u:
+        y = b0 * x + z1
+        z1 = b1 * x - a1 * y + z2
+        z2 = b2 * x - a2 * y
+        out.append(y)
+    return out
+
+
+@pytest.mark.parametrize("shape", [(), (3,), (3, 3)])
+def test_float_recursion_is_identical_to_the_array_recursion(shape) -> None:
+    """LowPass2 runs its recursion on Python floats: bit-identical to the same recursion on arrays, also after a
+    reset, and every output is a new array."""
+    rng = np.random.default_rng(11)
+    x0, u = rng.normal(size=shape), rng.normal(size=(200, *shape))
+    f = LowPass2(0.003, DT, shape=shape, initial=x0)
+    outs = [f(x) for x in u]
+    for y, r in zip(outs, _array_recursion(0.003, x0, u)):
+        assert np.shape(y) == shape and np.array_equal(y, r)
+    if shape:
+        assert len({id(y) for y in outs}) == len(outs)
+    f.reset(0.5)
+    for y, r in zip([f(x) for x in u[:20]], _array_recursion(0.003, np.full(shape, 0.5), u[:20])):
+        assert np.array_equal(y, r)
