@@ -49,7 +49,21 @@ class LolaKinematics:
         self._torso_is_root = (torso.parentJoint == 1 and torso.placement.isIdentity()
                                and self.model.joints[1].shortname() == "JointModelFreeFlyer")
         self._v = np.zeros(18)
+        self._bind_ik_views()
         self._q_meas = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], np.zeros(12)])  # torso at the origin
+
+    def _bind_ik_views(self) -> None:
+        """numpy views of the IK buffer's results that ik_step reads every tick, taken once: pinocchio (through
+        eigenpy) hands out `data.Jcom`, `data.com[0]`, `data.oMi[1]`, `data.oMf[i]` and an SE3's `rotation` and
+        `translation` as views of data_ik's own storage, which its algorithms overwrite in place and never
+        reallocate (fixed sizes), so the views always show the latest values; looking them up again costs some
+        0.3-0.5 us each, a dozen times a tick. tests/test_lola_kinematics.py checks them against fresh look-ups."""
+        d = self.data_ik
+        tcp = [d.oMf[i] for i in self.tcp_ids]
+        self._ik_Jcom, self._ik_com = d.Jcom, d.com[0]
+        self._ik_R_torso = d.oMi[1].rotation if self._torso_is_root else None
+        self._ik_tcp_R = [tcp[0].rotation, tcp[1].rotation]
+        self._ik_tcp_p = [tcp[0].translation, tcp[1].translation]
 
     def full_q(self, joints: np.ndarray, base_pos=(0.0, 0.0, 0.0), base_quat_xyzw=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:
         return np.concatenate([np.asarray(base_pos, float), np.asarray(base_quat_xyzw, float), joints])
@@ -74,30 +88,29 @@ class LolaKinematics:
         # getFrameJacobian first stores the frame's placement data.oMf[i] = oMi[parent] * placement, the product
         # updateFramePlacements would compute: only the frames used here, of the model's 44, are updated.
         J = self._J
-        J[0:3] = d.Jcom
+        J[0:3] = self._ik_Jcom
         if self._torso_is_root:
-            R_torso = d.oMi[1].rotation
+            R_torso = self._ik_R_torso
             J[3:6, 3:6] = R_torso  # the rest of J[3:6] stays zero
         else:
             J[3:6] = pin.getFrameJacobian(m, d, self.torso_id, pin.LOCAL_WORLD_ALIGNED)[3:]
             R_torso = d.oMf[self.torso_id].rotation
         J[6:12] = pin.getFrameJacobian(m, d, self.tcp_ids[0], pin.LOCAL_WORLD_ALIGNED)
         J[12:18] = pin.getFrameJacobian(m, d, self.tcp_ids[1], pin.LOCAL_WORLD_ALIGNED)
-        oMf = d.oMf
-        tcp0, tcp1 = oMf[self.tcp_ids[0]], oMf[self.tcp_ids[1]]
+        (R0, R1), (p0, p1) = self._ik_tcp_R, self._ik_tcp_p  # views of d.oMf[tcp], updated by getFrameJacobian
         # Task velocities v = ẇ_mod + K_ik (w_mod − w(q)), in Python floats (3-vectors), rows [CoM, torso ω,
         # ṗ and ω of each TCP]. Upright torso, R_d = I: the world-frame error R log3(R^T) equals −log3(R) (R maps
         # its own axis to itself). Feet: the world-frame orientation error R log3(R^T R_d) = log3(R_d R^T)
         # (conjugation by R), one product less.
         (pl, pr), (vl, vr), (wl, wr) = _rows(foot_pos_d), _rows(foot_vel_d), _rows(foot_omega_d)
         e_torso = pin.log3(R_torso).tolist()
-        e_l = pin.log3(foot_R_d[0] @ tcp0.rotation.T).tolist()
-        e_r = pin.log3(foot_R_d[1] @ tcp1.rotation.T).tolist()
+        e_l = pin.log3(foot_R_d[0] @ R0.T).tolist()
+        e_r = pin.log3(foot_R_d[1] @ R1.T).tolist()
         # All 18 rows as v_i = ẇ_d,i + K (w_d,i − w_i): a foot orientation row enters as (e − 0) = e, the torso's
         # as −0 + K (−0 − e) = −K e, bit for bit (−0.0 is the exact additive identity, −0.0 − e the exact −e).
         vel_d = _rows(com_vel_d) + _NEG_ZERO3 + vl + wl + vr + wr
         pos_d = _rows(com_d) + _NEG_ZERO3 + pl + e_l + pr + e_r
-        pos = d.com[0].tolist() + e_torso + tcp0.translation.tolist() + _ZERO3 + tcp1.translation.tolist() + _ZERO3
+        pos = self._ik_com.tolist() + e_torso + p0.tolist() + _ZERO3 + p1.tolist() + _ZERO3
         self._v[:] = [vd + gain * (wd - w) for vd, wd, w in zip(vel_d, pos_d, pos)]
         # LAPACK gesv through numpy's gufunc without the numpy.linalg.solve wrapper (controllers/hume_linalg.py,
         # shared with Hume): bit-identical to np.linalg.solve, a singular J still raises its LinAlgError.

@@ -56,3 +56,21 @@ def test_ik_step_realises_commanded_velocity():
         np.testing.assert_allclose((tcp1[f][0] - tcp[f][0]) / dt, v_feet[f], atol=1e-3)
         np.testing.assert_allclose(pin.log3(tcp1[f][1] @ tcp[f][1].T) / dt, w_feet[f], atol=1e-3)
     np.testing.assert_allclose(pin.log3(R1), 0.0, atol=1e-7)  # torso stays upright
+
+
+def test_ik_views_follow_the_ik_buffer():
+    """ik_step reads Jcom, the CoM, the torso rotation and the TCP placements through views taken once
+    (LolaKinematics._bind_ik_views): after every IK tick they equal fresh look-ups in data_ik."""
+    kin = LolaKinematics(str(LOLA_ROBOT))
+    rng = np.random.default_rng(3)
+    R, zero = np.repeat(np.eye(3)[None], 2, 0), np.zeros((2, 3))
+    for _ in range(3):
+        q = kin.full_q(np.array([0, 0, -0.5, 1.0, -0.5, 0] * 2) + rng.uniform(-0.2, 0.2, 12),
+                       rng.uniform(-0.1, 0.1, 3), pin.Quaternion(pin.rpy.rpyToMatrix(*rng.uniform(-0.1, 0.1, 3))).coeffs())
+        kin.ik_step(q, np.zeros(3), np.zeros(3), zero, zero, R, zero, 0.001, 100.0)
+        d = kin.data_ik
+        assert np.array_equal(kin._ik_Jcom, d.Jcom) and np.array_equal(kin._ik_com, d.com[0])
+        assert np.array_equal(kin._ik_R_torso, d.oMi[1].rotation)
+        for f, i in enumerate(kin.tcp_ids):
+            assert np.array_equal(kin._ik_tcp_R[f], d.oMf[i].rotation)
+            assert np.array_equal(kin._ik_tcp_p[f], d.oMf[i].translation)
