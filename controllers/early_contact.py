@@ -203,7 +203,7 @@ class EarlyContact:
         self._activation(t, ds_started)
         # (12): unfiltered -a_ec S_i ẇ_id, filtered with lpf(T, .) every tick (decays to 0 when a_ec = 0).
         self.dw_ec_raw = -self.a_ec * w_id
-        self.dw_ec = np.asarray(self._lpf(self.dw_ec_raw), dtype=float).copy()
+        self.dw_ec = self._lpf(self.dw_ec_raw)  # a new float array every call (LowPass2)
         if not self.detected and float(np.abs(self.dw_ec).max()) < 1e-12:
             self._lpf.reset(0.0)  # decayed: put the filter exactly at rest
             self.dw_ec = np.zeros(3)

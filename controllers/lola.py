@@ -330,7 +330,7 @@ class LolaController:
         # Balance control (1) and force distribution.
         dTx, dTy = balance_torque_scalars(p, incl_x, incl_y, *s.incl_rate.tolist())  # (1)
         dT = np.array([dTx, dTy, 0.0])
-        z_err, zd_err = self._com_height_error(heights, np.array(rho), row[self._ROW_COM + 2])  # its signature
+        z_err, zd_err = self._com_height_error(heights, rho, row[self._ROW_COM + 2])
         Fz_mod = Fz
         if not p["com_accel.enabled"]:
             Fz_mod = Fz + height_force(p, z_err, zd_err)
@@ -432,7 +432,9 @@ class LolaController:
 
     def plan_index(self, t: float) -> int:
         """The plan sample at sensor time t: t − plan_hold on the plan's clock (pat.index, inlined)."""
-        return min(max(int(round((t - self.plan_hold) / self.dt)), 0), len(self._plan_rows) - 1)
+        k = int(round((t - self.plan_hold) / self.dt))
+        last = len(self._plan_rows) - 1
+        return 0 if k < 0 else (last if k > last else k)
 
     def _hold_for_contact(self, p, s: SensorFrame, k: int) -> int:
         """pattern.hold_for_contact (our choice, not in the paper): in planned double support, while the
@@ -486,17 +488,21 @@ class LolaController:
             "step": int(row[self._ROW_STEP]), "swing": swing, "ds": row[self._ROW_DS] != 0.0, "status": self.status,
         }
 
-    def _com_height_error(self, heights: list[float], rho: np.ndarray, z_ref: float) -> tuple[float, float]:
+    def _com_height_error(self, heights: list[float], rho: np.ndarray | list[float], z_ref: float
+                          ) -> tuple[float, float]:
         """z_c,ref − z_c and its rate, z_c = Σ ρ_f h_f the CoM height over the loaded feet (kinematics + IMU tilt,
-        h_f over foot f, weighted by the relative loads).
+        h_f over foot f, weighted by the relative loads). ρ: (2,) array or two floats; computed on Python floats,
+        z_c handed on as a numpy float (as the array arithmetic gave it: `com_height`, the signal and result()).
 
         The rate is Σ ρ_f ḣ_f, each foot's own height rate, not d/dt Σ ρ_f h_f: with the feet at different heights
         (a board) a change of the loads alone moved the differenced mix by up to 0.74 m/s while the CoM moved at
         0.10 m/s (step_down 6 cm at 8.117 s; found in review), a false CoM speed in the D term of (25)."""
-        z = rho[0] * heights[0] + rho[1] * heights[1]
+        r0, r1 = rho.tolist() if isinstance(rho, np.ndarray) else (float(rho[0]), float(rho[1]))
+        h0, h1 = heights
+        z = np.float64(r0 * h0 + r1 * h1)
         prev = self._h_prev
-        zd_raw = 0.0 if prev is None else (rho[0] * (heights[0] - prev[0]) + rho[1] * (heights[1] - prev[1])) / self.dt
-        self._h_prev = [heights[0], heights[1]]
+        zd_raw = 0.0 if prev is None else (r0 * (h0 - prev[0]) + r1 * (h1 - prev[1])) / self.dt
+        self._h_prev = [h0, h1]
         zd = float(self._zd_filter(zd_raw))
         self.com_height = z
         return z_ref - z, -zd

@@ -76,8 +76,10 @@ class LowPass2:
         ys = [b0 * x + z1 for x, z1 in zip(us, self._z1)]
         self._z1 = [b1 * x - a1 * y + z2 for x, y, z2 in zip(us, ys, self._z2)]
         self._z2 = [b2 * x - a2 * y for x, y in zip(us, ys)]
-        y = np.array(ys).reshape(self._shape)
-        self.y = y = y[()] if not self._shape else y  # shape (): a numpy float, as the array form gives
+        y = np.array(ys)
+        if len(self._shape) != 1:
+            y = y.reshape(self._shape)[()]  # [()]: shape () gives a numpy float, as the array form does
+        self.y = y
         return y
 
 

@@ -93,7 +93,7 @@ class CopCalculator:
     def step(self, wrench_tcp: Sequence[float]) -> CopOutput:
         tx, ty, fz = _floats3(wrench_tcp)
         th = self.load_frac * self.body_weight_n
-        active = fz > max(th, 0.0)
+        active = fz > (0.0 if 0.0 > th else th)  # max(th, 0.0)
         cop = np.array([-ty / fz, tx / fz]) if active else _NAN2  # cop_foot_xy, inlined
         self.out = CopOutput(cop, active, fz, th)
         return self.out
