@@ -189,13 +189,12 @@ class ImpactTracker:
 
         A board run only tests its method if the board foot met the board: a robot that drifts sideways can
         walk past it and report a walk that proves nothing (see `board_missed` and `app.reproduce`)."""
-        pads, boards, _, _ = self._geoms.get(m)
+        pads, boards, board_ids, _ = self._geoms.get(m)
         if not d.ncon or not len(boards):
             return
-        g = d.contact.geom[: d.ncon]  # (ncon, 2) geom ids, one numpy view
-        hit = np.isin(g, boards).any(axis=1)
-        if hit.any():
-            for g1, g2 in g[hit].tolist():
+        # the contacts with a board geom, in contact order (a set test per pair: np.isin cost ~40 us a tick)
+        for g1, g2 in d.contact.geom[: d.ncon].tolist():
+            if g1 in board_ids or g2 in board_ids:
                 f = pads.get(g1, pads.get(g2))
                 if f is not None and f not in self.board_touch:
                     self.board_touch[f] = t
