@@ -306,7 +306,7 @@ class LolaController:
         Tx, Ty, _ = row[self._ROW_T:self._ROW_T + 3]
 
         # Early contacts (section "Early contacts"): detection, a_ec, b_f and load modification, (12).
-        b = self.planned_blend(k)
+        b = self.planned_blend(k).tolist()  # b_f of both feet as Python floats; as an array for (5) below
         to_liftoff = row[self._ROW_TO_LIFTOFF:self._ROW_TO_LIFTOFF + 2]
         self._gate_release(p, to_liftoff, s.t, b, swing, in_window, lam_rows)
         rho = row[self._ROW_RHO:self._ROW_RHO + 2]
@@ -380,6 +380,7 @@ class LolaController:
         extra_lambda[0, 2], extra_lambda[1, 2] = ca.dw_l3, ca.dw_r3
 
         # Hybrid position/force control (2)-(10); early-contact feed-forward (11) outside the blend.
+        b = np.array(b)
         dw = self.hybrid.step(p, lam_d, lam, b, V, lam_ff, extra=dw_ec, extra_lambda=extra_lambda)
         dw_dot = self.hybrid.dw_dot
 
@@ -401,7 +402,7 @@ class LolaController:
         self._record(s, k, row, lam_d, lam, rho_d, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing)
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
 
-    def _gate_release(self, p, to_liftoff: list, t: float, b: np.ndarray, swing: int, in_window: bool,
+    def _gate_release(self, p, to_liftoff: list, t: float, b: np.ndarray | list[float], swing: int, in_window: bool,
                       lam_rows) -> None:
         """hybrid.release_load: a foot in its blend-out phase (the last t_blend of planned contact, or its swing
         before the early-contact window) keeps b_f = 1 while its measured F_z exceeds the threshold, then

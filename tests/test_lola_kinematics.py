@@ -65,8 +65,9 @@ def test_ik_views_follow_the_ik_buffer():
     rng = np.random.default_rng(3)
     R, zero = np.repeat(np.eye(3)[None], 2, 0), np.zeros((2, 3))
     for _ in range(3):
-        q = kin.full_q(np.array([0, 0, -0.5, 1.0, -0.5, 0] * 2) + rng.uniform(-0.2, 0.2, 12),
-                       rng.uniform(-0.1, 0.1, 3), pin.Quaternion(pin.rpy.rpyToMatrix(*rng.uniform(-0.1, 0.1, 3))).coeffs())
+        quat = pin.Quaternion(pin.rpy.rpyToMatrix(*rng.uniform(-0.1, 0.1, 3))).coeffs()
+        joints = np.array([0, 0, -0.5, 1.0, -0.5, 0] * 2) + rng.uniform(-0.2, 0.2, 12)
+        q = kin.full_q(joints, rng.uniform(-0.1, 0.1, 3), quat)
         kin.ik_step(q, np.zeros(3), np.zeros(3), zero, zero, R, zero, 0.001, 100.0)
         d = kin.data_ik
         assert np.array_equal(kin._ik_Jcom, d.Jcom) and np.array_equal(kin._ik_com, d.com[0])
