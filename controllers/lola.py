@@ -195,9 +195,10 @@ class LolaController:
 
     # ----- sensing ----------------------------------------------------------------------------------
     @staticmethod
-    def _wrench_rows(F: list, Tq: list, tcp_p: list, ft_T) -> list[tuple[float, float, float]]:
+    def _wrench_rows(F: list, Tq: list, tcp_p: list, ft: list) -> list[tuple[float, float, float]]:
         """λ_f = A_TF λ_f,m (7): [T_x, T_y, F_z] of the ground on each foot about its TCP, torso frame, as two rows
-        of Python floats. F, Tq: the FT readings (2, 3) in the site frames; tcp_p: the TCP positions (2, 3).
+        of Python floats. F, Tq: the FT readings (2, 3) in the site frames; tcp_p: the TCP positions (2, 3); ft: the
+        FT site placements (rotation rows (3, 3), position (3)) of both feet (LolaKinematics.measured_points).
 
         The FT sensor measures the ankle's wrench on the foot; the ground's wrench on the foot is its negative
         minus the static weight of the foot below the sensor. The wrench is then moved to the TCP and rotated
@@ -208,7 +209,7 @@ class LolaController:
         w, rc = _FOOT_WEIGHT, _FOOT_COM_Z
         rows = []
         for f in range(2):
-            (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = ft_T[f].homogeneous.tolist()
+            ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22)), (px, py, pz) = ft[f]
             tx, ty, tz = tcp_p[f]
             px, py, pz = px - tx, py - ty, pz - tz
             mg0, mg1, mg2 = -w * r20, -w * r21, -w * r22  # m g_T in the site frame (g_T = (0, 0, -g), torso)
@@ -290,13 +291,11 @@ class LolaController:
         if p["pattern.hold_for_contact"]:
             k = self._hold_for_contact(p, s, k)
         row = self._plan_rows[k].tolist()
-        tcp_T, ft_T, com_T = self.kin.measured_frames(s.q)
-        tcp_p = [tcp_T[0].translation.tolist(), tcp_T[1].translation.tolist()]
-        lam_rows = self._wrench_rows(s.ft_force_foot.tolist(), s.ft_torque_foot.tolist(), tcp_p, ft_T)  # (7)
+        tcp_p, ft, com_z = self.kin.measured_points(s.q)
+        lam_rows = self._wrench_rows(s.ft_force_foot.tolist(), s.ft_torque_foot.tolist(), tcp_p, ft)  # (7)
         lam = np.array(lam_rows)
         incl_x, incl_y = s.incl.tolist()
         tilt = math.cos(incl_x) * math.cos(incl_y)
-        com_z = float(com_T[2])
         heights = [(com_z - tcp_p[0][2]) * tilt, (com_z - tcp_p[1][2]) * tilt]  # CoM over each TCP [m]
         c = self._ROW_CONTACT
         contact_plan = (row[c] != 0.0, row[c + 1] != 0.0)

@@ -51,6 +51,10 @@ class LolaKinematics:
         self._v = np.zeros(18)
         self._bind_ik_views()
         self._q_meas = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], np.zeros(12)])  # torso at the origin
+        d = self.data_meas  # views of the measured buffer's results, for measured_points (see _bind_ik_views)
+        self._meas_com = d.com[0]
+        self._meas_tcp_p = [d.oMf[i].translation for i in self.tcp_ids]
+        self._meas_ft = [(d.oMf[i].rotation, d.oMf[i].translation) for i in self.ft_ids]
 
     def _bind_ik_views(self) -> None:
         """numpy views of the IK buffer's results that ik_step reads every tick, taken once: pinocchio (through
@@ -142,6 +146,20 @@ class LolaKinematics:
         # updateFramePlacement returns the placement it just stored, i.e. d.oMf[i] (a reference, as before).
         upd, (t0, t1), (f0, f1) = pin.updateFramePlacement, self.tcp_ids, self.ft_ids
         return [upd(m, d, t0), upd(m, d, t1)], [upd(m, d, f0), upd(m, d, f1)], com.copy()
+
+    def measured_points(self, joints: np.ndarray) -> tuple[list[list[float]], list[tuple[list, list[float]]], float]:
+        """`measured_frames` as Python floats, what the controller's tick reads of it: ([TCP position (3)] of both
+        feet, [(rotation rows (3 x 3), position (3))] of both FT sites, the CoM's z), torso frame T. The same
+        pinocchio calls, read through views of data_meas (no SE3 objects, no 4x4 homogeneous matrices)."""
+        m, d = self.model, self.data_meas
+        q = self._q_meas
+        q[7:] = joints
+        pin.centerOfMass(m, d, q, False)
+        upd, (t0, t1), (f0, f1) = pin.updateFramePlacement, self.tcp_ids, self.ft_ids
+        upd(m, d, t0), upd(m, d, t1), upd(m, d, f0), upd(m, d, f1)
+        (p0, p1), ((R0, s0), (R1, s1)) = self._meas_tcp_p, self._meas_ft
+        return ([p0.tolist(), p1.tolist()], [(R0.tolist(), s0.tolist()), (R1.tolist(), s1.tolist())],
+                float(self._meas_com[2]))
 
     # ----- multi-body ZMP of a planned motion ---------------------------------------------------------
     def planned_zmp(self, q0: np.ndarray, com: np.ndarray, com_vel: np.ndarray, foot_pos: np.ndarray,
