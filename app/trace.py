@@ -79,6 +79,12 @@ def _stance_foot(pattern, k: int) -> int:
     return 0 if c[0] else 1
 
 
+def _stance_feet(pattern) -> list[int]:
+    """`_stance_foot` of every plan sample, as one list (np.argmin along the rows: the same first minimum)."""
+    c, since = pattern.contact, pattern.since_touchdown
+    return np.where(c[:, 0] & c[:, 1], np.argmin(since, axis=1), np.where(c[:, 0], 0, 1)).tolist()
+
+
 def capture_offset(com: np.ndarray, vel: np.ndarray, tcp: np.ndarray, yaw: float) -> np.ndarray:
     """Capture point ξ = c + ċ/ω (ω = sqrt(g / h), h = CoM height over `tcp`) minus the TCP, in the frame of a
     foot with heading `yaw` [rad]: [forward, left] in [m]."""
@@ -416,6 +422,9 @@ class FallDiagnosis:
         c = session.controller
         self.sole = c.sole_half
         self.pattern = c.pattern
+        # per plan sample, read every tick: the stance foot (_stance_foot) and the planned contacts, as Python values
+        self._stance = _stance_feet(self.pattern)
+        self._contact = self.pattern.contact.tolist()
         # t, F_z left, F_z right, plan sample k, left touches, right touches (a pad switch, or TOUCH_N ground truth)
         self.fz_hist: list[tuple[float, float, float, float, float, float]] = []
         self.sat: list[tuple[float, bool, bool, int]] = []
@@ -463,11 +472,14 @@ class FallDiagnosis:
             return
         t = float(g["t"])
         lam, lam_d = g["lambda"], g["lambda_d"]
+        lam_rows, lam_d_rows = lam.tolist(), lam_d.tolist()  # Python floats, read several times below
         pads = g["pads_raw"]
+        pad_rows = pads.tolist() if isinstance(pads, np.ndarray) else pads
         touch = s.sim.pad_forces().sum(axis=1) > TOUCH_N if self.truth is not None else (False, False)
-        self.fz_hist.append((t, float(lam[0][2]), float(lam[1][2]), float(g["k"]), float(any(pads[0]) or touch[0]),
-                             float(any(pads[1]) or touch[1])))
-        ec = tuple(bool(x) for x in g["ec_detected"])
+        self.fz_hist.append((t, lam_rows[0][2], lam_rows[1][2], float(g["k"]), float(any(pad_rows[0]) or touch[0]),
+                             float(any(pad_rows[1]) or touch[1])))
+        ec0, ec1 = g["ec_detected"]
+        ec = (bool(ec0), bool(ec1))
         for f in range(2):
             if ec[f] and not self.ec_prev[f]:
                 e = {"foot": "left" if f == 0 else "right", "t": t, "fz": float(lam[f][2])}
@@ -480,17 +492,17 @@ class FallDiagnosis:
         self._track_limits(s.params, t, g["dw"])
         margin = float(s.params["balance.cop_margin"])
         lx, ly = self.sole[0] - margin, self.sole[1] - margin
-        f = _stance_foot(self.pattern, int(g["k"]))  # the foot the robot stands on (the saturation figure's)
-        fz, fz_d = float(lam[f][2]), float(lam_d[f][2])
+        f = self._stance[int(g["k"])]  # the foot the robot stands on (the saturation figure's), _stance_foot
+        fz, fz_d = lam_rows[f][2], lam_d_rows[f][2]
         if fz > LATE_CONTACT_FORCE_N:
             # At the limit: the desired CoP at the sole-minus-margin clip of the distribution, or the torque at the
             # cap |T| <= a F_z,d of balance.foot_torques (an early-contact foot's 30 N).
             cap = bool(s.params["balance.torque_load_cap"])
             lim_x = min(ly * fz, self.sole[1] * abs(fz_d)) if cap else ly * abs(fz_d)
             lim_y = min(lx * fz, self.sole[0] * abs(fz_d)) if cap else lx * abs(fz_d)
-            sx = abs(float(lam_d[f][0])) >= SATURATION_FRAC * lim_x
-            sy = abs(float(lam_d[f][1])) >= SATURATION_FRAC * lim_y
-            self.sat.append((t, sx, sy, int(sum(bool(p) for p in pads[f]))))
+            sx = abs(lam_d_rows[f][0]) >= SATURATION_FRAC * lim_x
+            sy = abs(lam_d_rows[f][1]) >= SATURATION_FRAC * lim_y
+            self.sat.append((t, sx, sy, int(sum(bool(p) for p in pad_rows[f]))))
         if self.truth is not None:
             self._liftoff_figures(s, t, int(g["k"]), lam, g["incl_rate"])
             if "code_enh" in g:
@@ -567,7 +579,7 @@ class FallDiagnosis:
             e = int(g["code_enh"][f])
             new = e & ~self._enh_prev[f] & ~int(g["code_raw"][f])
             self._enh_prev[f] = e
-            for k in range(4):
+            for k in range(4 if new else 0):
                 if new >> k & 1:
                     self.rule_closures.append((t, f, k))
                     self._closing.append([t, f, k])
@@ -606,9 +618,12 @@ class FallDiagnosis:
         wound up by an infeasible wrench demand, a foot that cannot reach the ground). One tick at the limit
         opens an episode; the first tick off it closes it."""
         lim_t, lim_z = float(p["hybrid.max_tilt"]), float(p["hybrid.max_dz"])
-        for f, (sx, sy, dz) in enumerate(dw.tolist()):  # one tolist: this runs every tick, live too
-            for what, param, lim, at in (("tilt", "hybrid.max_tilt", lim_t, at_limit(max(abs(sx), abs(sy)), lim_t)),
-                                         ("height", "hybrid.max_dz", lim_z, at_limit(dz, lim_z))):
+        ats = [(at_limit(max(abs(sx), abs(sy)), lim_t), at_limit(dz, lim_z)) for sx, sy, dz in dw.tolist()]
+        if not self._open and not any(a or b for a, b in ats):
+            return  # nothing open, nothing at a limit (most ticks): no episode to open, extend or close
+        for f, (at_tilt, at_dz) in enumerate(ats):  # one tolist: this runs every tick, live too
+            for what, param, lim, at in (("tilt", "hybrid.max_tilt", lim_t, at_tilt),
+                                         ("height", "hybrid.max_dz", lim_z, at_dz)):
                 key = (f, what)
                 ep = self._open.get(key)
                 if ep is not None:
@@ -636,13 +651,14 @@ class FallDiagnosis:
             self.liftoffs.append(self._pending.pop(0))
         if k == 0 or not new_sample:
             return
+        before, now = self._contact[k - 1], self._contact[k]  # pat.contact, as Python bools
         for f in range(2):
-            if not pat.contact[k - 1, f] and pat.contact[k, f]:  # a planned touchdown: double support begins
+            if not before[f] and now[f]:  # a planned touchdown: double support begins
                 self._L_touchdown = self.truth.angular_momentum(f)[0]
                 gap, vz = self.truth.foot_gap(f)
                 self.touchdowns.append({"t": t, "f": f, "gap_m": gap, "foot_vz": vz,
                                         "com_vz": float(self.truth.com()[1][2])})
-            if pat.contact[k - 1, f] and not pat.contact[k, f]:
+            if before[f] and not now[f]:
                 stance = 1 - f
                 cp, v, L_pitch, L_roll = self.truth.capture_and_momentum(stance)
                 cp_plan, v_plan = planned_capture(pat, k, stance)

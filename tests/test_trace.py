@@ -505,3 +505,12 @@ def test_the_workbench_warns_while_a_foot_height_modification_stands_at_its_limi
     assert w.startswith("left foot height modification at its limit hybrid.max_dz (0.1 m)") and "+9.9 cm" in w
     diag._track_limits(p, 1.001, np.array([[0.0, 0.25, -0.09], [0.0, 0.0, -0.05]]))
     assert limit_warnings(diag.open_limits(), sig) == []
+
+
+def test_stance_feet_of_the_whole_plan_match_stance_foot():
+    """FallDiagnosis reads the stance foot of every plan sample from one list (`_stance_feet`, computed once)."""
+    from app.runner import LolaSession
+
+    se = LolaSession("flat", "new", {"pattern.n_steps": 4}, duration=0.01)
+    pat = se.pattern
+    assert trace._stance_feet(pat) == [trace._stance_foot(pat, k) for k in range(pat.n)]
