@@ -119,9 +119,15 @@ def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_x
     r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz, Tx, Ty, cx, cy, cz, x0, y0, x1, y1, r0, r1,
                                                   bool(contact_planned[0] and contact_planned[1]), sole_half,
                                                   rho_floor, shift_gain)
-    Fz0, Fz1 = r0 * Fz, r1 * Fz
-    lam = np.array([[ry * Fz0, -rx * Fz0, Fz0], [ry * Fz1, -rx * Fz1, Fz1]])
+    lam = foot_wrenches(Fz, r0, r1, rx, ry)
     return Distribution(lam, np.array([r0, r1]), np.zeros(3), np.array([pdx, pdy]), np.array([rx, ry]))
+
+
+def foot_wrenches(Fz: float, r0: float, r1: float, rx: float, ry: float) -> np.ndarray:
+    """λ_f,d (2, 3) of `distribute`: per foot [T_x, T_y, F_z] = [r_y F_z,f, −r_x F_z,f, F_z,f], F_z,f = ρ_f F_z, from
+    the results of `distribute_scalars` (loads ρ, CoP offset r) and the total normal force F_z [N]."""
+    Fz0, Fz1 = r0 * Fz, r1 * Fz
+    return np.array([[ry * Fz0, -rx * Fz0, Fz0], [ry * Fz1, -rx * Fz1, Fz1]])
 
 
 def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: float, cx: float, cy: float,

@@ -15,7 +15,7 @@ import numpy as np
 
 from controllers import balance, hybrid_control, walking_pattern
 from controllers.balance import (balance_torque_scalars, distribute, distribute_scalars, foot_torques,
-                                 height_force)
+                                 foot_wrenches, height_force)
 from controllers.com_acceleration import ComAcceleration
 from controllers.contact_model import PadLayout, v_full
 from controllers.early_contact import EarlyContact
@@ -187,6 +187,18 @@ class LolaController:
         assert rows.shape == (n, self._ROW_TO_LIFTOFF + 2), rows.shape  # the _ROW_* indices match the columns
         return rows
 
+    def _planned_share(self, p: dict, row: list[float], rho: list[float], floor: list[float]) -> np.ndarray:
+        """λ_f,d (2, 3) of the ideal wrench (no balance feedback) with this tick's loads ρ and load floors:
+        `distribute` of Λ_id as `_planned_feedforward` does it for the planned loads, on the plan row's floats
+        (row: one `_plan_rows` row, which holds pat.ideal_wrench, the CoM, the TCPs and the contacts of sample k)."""
+        F, T, C, P, c = self._ROW_F, self._ROW_T, self._ROW_COM, self._ROW_TCP, self._ROW_CONTACT
+        Fz = row[F + 2]
+        r0, r1, _, _, rx, ry = distribute_scalars(p, row[F], row[F + 1], Fz, row[T], row[T + 1], row[C], row[C + 1],
+                                                  row[C + 2], row[P], row[P + 1], row[P + 2], row[P + 3],
+                                                  float(rho[0]), float(rho[1]), row[c] != 0.0 and row[c + 1] != 0.0,
+                                                  self.sole_half, floor)
+        return foot_wrenches(Fz, r0, r1, rx, ry)
+
     def initial_configuration(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(base position, base quaternion w-x-y-z, joints) of the planned start pose, for the simulator."""
         q = self.q_ik
@@ -286,7 +298,6 @@ class LolaController:
         elements); the plan row of this tick comes from `_plan_rows` in one tolist."""
         self._sync_params()
         p = self.params.values
-        pat = self.pattern
         k = self.plan_index(s.t)
         if p["pattern.hold_for_contact"]:
             k = self._hold_for_contact(p, s, k)
@@ -356,9 +367,7 @@ class LolaController:
         if rho[0] == row[self._ROW_RHO]:
             lam_ff = self._lam_ff_plan[k]
         else:
-            F_id, T_id = pat.ideal_wrench(k)
-            lam_ff = distribute(p, F_id, T_id, pat.com[k], pat.foot_pos[k, :, :2], rho, pat.contact[k],
-                                self.sole_half, floor).lambda_d_torso
+            lam_ff = self._planned_share(p, row, rho, floor)
 
         # Contact model: static V_full (13), or V_f(t) of the partial-foothold pipeline (Fig. 9) in (21).
         V_full = self._v_full_both(p["hybrid.c_z"])

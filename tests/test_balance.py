@@ -77,3 +77,24 @@ def test_the_double_support_shift_scales_with_its_gain():
     r = [distribute(P, F, T, c, tcp, rho0, both, (0.11, 0.065), shift_gain=g).rho[1] for g in (0.0, 0.5, 1.0)]
     assert r[0] == pytest.approx(0.4) and r[2] > 0.6
     assert r[1] == pytest.approx((r[0] + r[2]) / 2)
+
+
+def test_the_controllers_online_feedforward_is_distribute_of_the_ideal_wrench():
+    """LolaController._planned_share (λ_f,d of Λ_id with modified loads, from the plan row's floats) equals
+    `distribute` on the pattern's arrays bit for bit, as `_planned_feedforward` computes it for the planned loads."""
+    from controllers.lola import LolaController
+    from models import LOLA_ROBOT
+
+    c = LolaController(str(LOLA_ROBOT))
+    pat, p = c.pattern, c.params.values
+    rng = np.random.default_rng(2)
+    for k in rng.integers(0, pat.n, 40).tolist():
+        r = float(rng.uniform())
+        rho, floor = [r, 1.0 - r], [float(rng.choice([0.0, 0.05])), 0.0]
+        F, T = pat.ideal_wrench(k)
+        want = distribute(p, F, T, pat.com[k], pat.foot_pos[k, :, :2], rho, pat.contact[k], c.sole_half,
+                          floor).lambda_d_torso
+        assert np.array_equal(c._planned_share(p, c._plan_rows[k].tolist(), rho, floor), want)
+    k = 0
+    assert np.array_equal(c._planned_share(p, c._plan_rows[k].tolist(), pat.rho[k].tolist(), [0.0, 0.0]),
+                          c._lam_ff_plan[k])
