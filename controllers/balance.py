@@ -76,6 +76,13 @@ def balance_torque_scalars(p: dict, phx: float, phy: float, rx: float, ry: float
             -p["balance.kp_y"] * phy - p["balance.kd_y"] * ry)
 
 
+def _clip(x: float, lo: float, hi: float) -> float:
+    """min(max(x, lo), hi) on floats: the same result (NaN and signed zeros too), at a fifth of the two builtin
+    calls' cost (~40 against ~210 ns; a tick clips some ten times)."""
+    m = lo if lo > x else x
+    return hi if hi < m else m
+
+
 def _floats(v) -> list:
     """Python floats of a small array (one tolist) or sequence: scalar arithmetic beats numpy below ~10 elements."""
     return v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
@@ -150,7 +157,7 @@ def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: 
         L2 = sx * sx + sy * sy
         ppx, ppy = r0 * x0 + r1 * x1, r0 * y0 + r1 * y1
         if L2 > 1e-6:
-            r1 = min(max(r1 + shift_gain * ((pdx - ppx) * sx + (pdy - ppy) * sy) / L2, 0.0), 1.0)
+            r1 = _clip(r1 + shift_gain * ((pdx - ppx) * sx + (pdy - ppy) * sy) / L2, 0.0, 1.0)
             r0 = 1.0 - r1
     f0, f1 = rho_floor
     if r1 < f1:  # the early-contact load modification holds (module docstring)
@@ -161,7 +168,7 @@ def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: 
     ox, oy = pdx - (r0 * x0 + r1 * x1), pdy - (r0 * y0 + r1 * y1)
     m = p["balance.cop_margin"]
     lx, ly = sole_half[0] - m, sole_half[1] - m
-    return r0, r1, pdx, pdy, min(max(ox, -lx), lx), min(max(oy, -ly), ly)
+    return r0, r1, pdx, pdy, _clip(ox, -lx, lx), _clip(oy, -ly, ly)
 
 
 def foot_torques(p: dict, rx: float, ry: float, fz_meas: float, fz_d: float, sole_half: tuple[float, float]
@@ -188,4 +195,4 @@ def foot_torques(p: dict, rx: float, ry: float, fz_meas: float, fz_d: float, sol
     f = fz_meas if fz_meas > 0.0 else 0.0
     cx, cy = sole_half[1] * abs(fz_d), sole_half[0] * abs(fz_d)
     tx, ty = ry * f, -rx * f
-    return min(max(tx, -cx), cx), min(max(ty, -cy), cy)
+    return _clip(tx, -cx, cx), _clip(ty, -cy, cy)

@@ -64,7 +64,8 @@ def linear_ramp(elapsed: float, duration: float) -> float:
     """Linear fade-in clip(elapsed / duration, 0, 1); 1 exactly once elapsed >= duration - 1e-9 s."""
     if elapsed >= duration - _EPS:
         return 1.0
-    return max(0.0, elapsed / duration)
+    r = elapsed / duration
+    return r if r > 0.0 else 0.0  # max(0.0, r) without the builtin call
 
 
 def other_foot_rho(rho_f: float) -> float:
@@ -244,16 +245,17 @@ class EarlyContact:
             return
         s = linear_ramp(t - self.t_ec, self._p["early_contact.dt_b"])
         F_ec = self._p["early_contact.F_z_ec"]
-        self.rho_ec = min(1.0, F_ec / F_z_total) if F_z_total > 0.0 else 0.0
+        share = F_ec / F_z_total if F_z_total > 0.0 else 0.0
+        self.rho_ec = share if share < 1.0 else 1.0  # min(1.0, share)
         b_mod, rho_mod = s, s * self.rho_ec
         self._rho_mod = rho_mod
         handover = not math.isnan(self.t_ds)
         self._released_b = self._released_b or (handover and b_planned >= b_mod)
         self._released_rho = self._released_rho or (handover and rho_planned >= rho_mod)
         if not self._released_b:
-            self.b_f = max(b_planned, b_mod)
+            self.b_f = b_mod if b_mod > b_planned else b_planned  # max(b_planned, b_mod), no builtin call
         if not self._released_rho:
-            self.rho_f = max(rho_planned, rho_mod)
+            self.rho_f = rho_mod if rho_mod > rho_planned else rho_planned  # max(rho_planned, rho_mod)
 
     @property
     def rho_floor(self) -> float:

@@ -355,7 +355,7 @@ class LolaController:
         x0, y0, x1, y1 = row[self._ROW_TCP:self._ROW_TCP + 4]
         r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz_mod, Tx + dTx, Ty + dTy, cx, cy, cz, x0, y0,
                                                       x1, y1, rho[0], rho[1], contact_plan[0] and contact_plan[1],
-                                                      self.sole_half, floor, min(b[0], b[1]))
+                                                      self.sole_half, floor, b[1] if b[1] < b[0] else b[0])
         Fz0, Fz1 = r0 * Fz_mod, r1 * Fz_mod
         sole = self.sole_half
         tx0, ty0 = foot_torques(p, rx, ry, lam_rows[0][2], Fz0, sole)
@@ -406,7 +406,7 @@ class LolaController:
         self.q_ik, qd = self.kin.ik_step(self.q_ik, [cx, cy, cz], row[cv:cv + 3], foot_pos, foot_vel, foot_R, omega,
                                          self.dt, p["ik.gain"])
 
-        stop = self._fall_check(s, max(heights))
+        stop = self._fall_check(s, heights[1] if heights[1] > heights[0] else heights[0])  # max(heights)
         self._record(s, k, row, lam_d, lam, rho_d, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing)
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
 

@@ -98,3 +98,13 @@ def test_the_controllers_online_feedforward_is_distribute_of_the_ideal_wrench():
     k = 0
     assert np.array_equal(c._planned_share(p, c._plan_rows[k].tolist(), pat.rho[k].tolist(), [0.0, 0.0]),
                           c._lam_ff_plan[k])
+
+
+@pytest.mark.parametrize("x", [-2.0, -1.0, -0.0, 0.0, 0.5, 1.0, 3.0, float("nan"), float("inf"), -float("inf")])
+def test_clip_is_min_of_max(x):
+    """balance._clip spells out min(max(x, lo), hi): the same float, NaN and the sign of zero included."""
+    from controllers.balance import _clip
+
+    for lo, hi in ((-1.0, 1.0), (0.0, 1.0), (-0.0, 0.0)):
+        a, b = _clip(x, lo, hi), min(max(x, lo), hi)
+        assert (a != a and b != b) or (a == b and str(a) == str(b))
