@@ -265,7 +265,7 @@ class ContactEstimator:
             if len(closed) != 4:
                 raise ValueError(f"expected 4 pad states, got {(len(closed),)}")
             b0, b1, b2, b3 = closed
-        raw_code = int(b0) | int(b1) << 1 | int(b2) << 2 | int(b3) << 3
+        raw_code = b0 | b1 << 1 | b2 << 2 | b3 << 3  # Python bools: the shifts make it an int
         if in_swing:
             if self._first_contact or self._enhanced or self._any_ticks:
                 self.reset()
