@@ -14,8 +14,8 @@ from typing import Iterable
 import numpy as np
 
 from controllers import balance, hybrid_control, walking_pattern
-from controllers.balance import (balance_torque_scalars, distribute, distribute_scalars, foot_torques,
-                                 foot_wrenches, height_force)
+from controllers.balance import (balance_torque_scalars, distribute_scalars, foot_torques, foot_wrenches,
+                                 height_force)
 from controllers.com_acceleration import ComAcceleration
 from controllers.contact_model import PadLayout, v_full
 from controllers.early_contact import EarlyContact
@@ -114,8 +114,8 @@ class LolaController:
         self._params_seen = len(self.params.history)
         self._dw_ec, self._extra_lambda = np.zeros((2, 3)), np.zeros((2, 3))
         self._w_dot_id, self._zero2 = np.zeros(3), np.zeros(2)
-        self._lam_ff_plan = self._planned_feedforward()
         self._plan_rows = self._pack_plan()
+        self._lam_ff_plan = self._planned_feedforward()
         self.status, self.fall_time, self.fall_reason = "walking", None, ""
         self.plan_hold = 0.0  # [s] the plan's clock lags the sensor clock by this (pattern.hold_for_contact)
         self._held_this_ds = 0.0
@@ -157,13 +157,13 @@ class LolaController:
         return pat, q_ik, errors
 
     def _planned_feedforward(self) -> np.ndarray:
-        """λ_f,d of the ideal wrench with the planned loads, for every sample of the plan: (n, 2, 3)."""
-        pat, p = self.pattern, self.params.values
-        out = np.empty((pat.n, 2, 3))
-        for k in range(pat.n):
-            F, T = pat.ideal_wrench(k)
-            out[k] = distribute(p, F, T, pat.com[k], pat.foot_pos[k, :, :2], pat.rho[k], pat.contact[k],
-                                self.sole_half).lambda_d_torso
+        """λ_f,d of the ideal wrench with the planned loads, for every sample of the plan: (n, 2, 3); `distribute`
+        of Λ_id per sample, computed by `_planned_share` on the packed plan rows (`_plan_rows`, packed first)."""
+        p, r = self.params.values, self._ROW_RHO
+        rows = self._plan_rows.tolist()
+        out = np.empty((len(rows), 2, 3))
+        for k, row in enumerate(rows):
+            out[k] = self._planned_share(p, row, row[r:r + 2], [0.0, 0.0])
         return out
 
     # Columns of `_plan_rows`: what a tick reads from the plan, as one (n, 40) float array (one tolist a tick).
@@ -188,9 +188,9 @@ class LolaController:
         return rows
 
     def _planned_share(self, p: dict, row: list[float], rho: list[float], floor: list[float]) -> np.ndarray:
-        """λ_f,d (2, 3) of the ideal wrench (no balance feedback) with this tick's loads ρ and load floors:
-        `distribute` of Λ_id as `_planned_feedforward` does it for the planned loads, on the plan row's floats
-        (row: one `_plan_rows` row, which holds pat.ideal_wrench, the CoM, the TCPs and the contacts of sample k)."""
+        """λ_f,d (2, 3) of the ideal wrench (no balance feedback) with the loads ρ and load floors: balance.distribute
+        of Λ_id, on the plan row's floats (row: one `_plan_rows` row, which holds pat.ideal_wrench, the CoM, the TCPs
+        and the contacts of sample k; the same values and operations, tests/test_balance.py checks it bit for bit)."""
         F, T, C, P, c = self._ROW_F, self._ROW_T, self._ROW_COM, self._ROW_TCP, self._ROW_CONTACT
         Fz = row[F + 2]
         r0, r1, _, _, rx, ry = distribute_scalars(p, row[F], row[F + 1], Fz, row[T], row[T + 1], row[C], row[C + 1],

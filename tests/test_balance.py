@@ -80,8 +80,8 @@ def test_the_double_support_shift_scales_with_its_gain():
 
 
 def test_the_controllers_online_feedforward_is_distribute_of_the_ideal_wrench():
-    """LolaController._planned_share (λ_f,d of Λ_id with modified loads, from the plan row's floats) equals
-    `distribute` on the pattern's arrays bit for bit, as `_planned_feedforward` computes it for the planned loads."""
+    """LolaController._planned_share (λ_f,d of Λ_id with given loads, from the plan row's floats) and the plan's
+    precomputed share `_lam_ff_plan` equal `distribute` on the pattern's arrays bit for bit."""
     from controllers.lola import LolaController
     from models import LOLA_ROBOT
 
@@ -95,9 +95,10 @@ def test_the_controllers_online_feedforward_is_distribute_of_the_ideal_wrench():
         want = distribute(p, F, T, pat.com[k], pat.foot_pos[k, :, :2], rho, pat.contact[k], c.sole_half,
                           floor).lambda_d_torso
         assert np.array_equal(c._planned_share(p, c._plan_rows[k].tolist(), rho, floor), want)
-    k = 0
-    assert np.array_equal(c._planned_share(p, c._plan_rows[k].tolist(), pat.rho[k].tolist(), [0.0, 0.0]),
-                          c._lam_ff_plan[k])
+    for k in rng.integers(0, pat.n, 40).tolist():  # the precomputed plan share: the planned loads, no floor
+        F, T = pat.ideal_wrench(k)
+        want = distribute(p, F, T, pat.com[k], pat.foot_pos[k, :, :2], pat.rho[k], pat.contact[k], c.sole_half)
+        assert np.array_equal(c._lam_ff_plan[k], want.lambda_d_torso)
 
 
 @pytest.mark.parametrize("x", [-2.0, -1.0, -0.0, 0.0, 0.5, 1.0, 3.0, float("nan"), float("inf"), -float("inf")])
