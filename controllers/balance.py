@@ -76,6 +76,13 @@ def balance_torque_scalars(p: dict, phx: float, phy: float, rx: float, ry: float
             -p["balance.kp_y"] * phy - p["balance.kd_y"] * ry)
 
 
+def _clip(x: float, lo: float, hi: float) -> float:
+    """min(max(x, lo), hi) on floats: the same result (NaN and signed zeros too), at a fifth of the two builtin
+    calls' cost (~40 against ~210 ns; a tick clips some ten times)."""
+    m = lo if lo > x else x
+    return hi if hi < m else m
+
+
 def _floats(v) -> list:
     """Python floats of a small array (one tolist) or sequence: scalar arithmetic beats numpy below ~10 elements."""
     return v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
@@ -119,9 +126,15 @@ def distribute(p: dict, F: np.ndarray, T_com: np.ndarray, com: np.ndarray, tcp_x
     r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz, Tx, Ty, cx, cy, cz, x0, y0, x1, y1, r0, r1,
                                                   bool(contact_planned[0] and contact_planned[1]), sole_half,
                                                   rho_floor, shift_gain)
-    Fz0, Fz1 = r0 * Fz, r1 * Fz
-    lam = np.array([[ry * Fz0, -rx * Fz0, Fz0], [ry * Fz1, -rx * Fz1, Fz1]])
+    lam = foot_wrenches(Fz, r0, r1, rx, ry)
     return Distribution(lam, np.array([r0, r1]), np.zeros(3), np.array([pdx, pdy]), np.array([rx, ry]))
+
+
+def foot_wrenches(Fz: float, r0: float, r1: float, rx: float, ry: float) -> np.ndarray:
+    """λ_f,d (2, 3) of `distribute`: per foot [T_x, T_y, F_z] = [r_y F_z,f, −r_x F_z,f, F_z,f], F_z,f = ρ_f F_z, from
+    the results of `distribute_scalars` (loads ρ, CoP offset r) and the total normal force F_z [N]."""
+    Fz0, Fz1 = r0 * Fz, r1 * Fz
+    return np.array([[ry * Fz0, -rx * Fz0, Fz0], [ry * Fz1, -rx * Fz1, Fz1]])
 
 
 def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: float, cx: float, cy: float,
@@ -144,7 +157,7 @@ def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: 
         L2 = sx * sx + sy * sy
         ppx, ppy = r0 * x0 + r1 * x1, r0 * y0 + r1 * y1
         if L2 > 1e-6:
-            r1 = min(max(r1 + shift_gain * ((pdx - ppx) * sx + (pdy - ppy) * sy) / L2, 0.0), 1.0)
+            r1 = _clip(r1 + shift_gain * ((pdx - ppx) * sx + (pdy - ppy) * sy) / L2, 0.0, 1.0)
             r0 = 1.0 - r1
     f0, f1 = rho_floor
     if r1 < f1:  # the early-contact load modification holds (module docstring)
@@ -155,7 +168,7 @@ def distribute_scalars(p: dict, Fx: float, Fy: float, Fz: float, Tx: float, Ty: 
     ox, oy = pdx - (r0 * x0 + r1 * x1), pdy - (r0 * y0 + r1 * y1)
     m = p["balance.cop_margin"]
     lx, ly = sole_half[0] - m, sole_half[1] - m
-    return r0, r1, pdx, pdy, min(max(ox, -lx), lx), min(max(oy, -ly), ly)
+    return r0, r1, pdx, pdy, _clip(ox, -lx, lx), _clip(oy, -ly, ly)
 
 
 def foot_torques(p: dict, rx: float, ry: float, fz_meas: float, fz_d: float, sole_half: tuple[float, float]
@@ -182,4 +195,4 @@ def foot_torques(p: dict, rx: float, ry: float, fz_meas: float, fz_d: float, sol
     f = fz_meas if fz_meas > 0.0 else 0.0
     cx, cy = sole_half[1] * abs(fz_d), sole_half[0] * abs(fz_d)
     tx, ty = ry * f, -rx * f
-    return min(max(tx, -cx), cx), min(max(ty, -cy), cy)
+    return _clip(tx, -cx, cx), _clip(ty, -cy, cy)

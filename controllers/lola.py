@@ -14,7 +14,7 @@ from typing import Iterable
 import numpy as np
 
 from controllers import balance, hybrid_control, walking_pattern
-from controllers.balance import (balance_torque_scalars, distribute, distribute_scalars, foot_torques,
+from controllers.balance import (balance_torque_scalars, distribute_scalars, foot_torques, foot_wrenches,
                                  height_force)
 from controllers.com_acceleration import ComAcceleration
 from controllers.contact_model import PadLayout, v_full
@@ -114,8 +114,8 @@ class LolaController:
         self._params_seen = len(self.params.history)
         self._dw_ec, self._extra_lambda = np.zeros((2, 3)), np.zeros((2, 3))
         self._w_dot_id, self._zero2 = np.zeros(3), np.zeros(2)
-        self._lam_ff_plan = self._planned_feedforward()
         self._plan_rows = self._pack_plan()
+        self._lam_ff_plan = self._planned_feedforward()
         self.status, self.fall_time, self.fall_reason = "walking", None, ""
         self.plan_hold = 0.0  # [s] the plan's clock lags the sensor clock by this (pattern.hold_for_contact)
         self._held_this_ds = 0.0
@@ -157,13 +157,13 @@ class LolaController:
         return pat, q_ik, errors
 
     def _planned_feedforward(self) -> np.ndarray:
-        """λ_f,d of the ideal wrench with the planned loads, for every sample of the plan: (n, 2, 3)."""
-        pat, p = self.pattern, self.params.values
-        out = np.empty((pat.n, 2, 3))
-        for k in range(pat.n):
-            F, T = pat.ideal_wrench(k)
-            out[k] = distribute(p, F, T, pat.com[k], pat.foot_pos[k, :, :2], pat.rho[k], pat.contact[k],
-                                self.sole_half).lambda_d_torso
+        """λ_f,d of the ideal wrench with the planned loads, for every sample of the plan: (n, 2, 3); `distribute`
+        of Λ_id per sample, computed by `_planned_share` on the packed plan rows (`_plan_rows`, packed first)."""
+        p, r = self.params.values, self._ROW_RHO
+        rows = self._plan_rows.tolist()
+        out = np.empty((len(rows), 2, 3))
+        for k, row in enumerate(rows):
+            out[k] = self._planned_share(p, row, row[r:r + 2], [0.0, 0.0])
         return out
 
     # Columns of `_plan_rows`: what a tick reads from the plan, as one (n, 40) float array (one tolist a tick).
@@ -187,6 +187,18 @@ class LolaController:
         assert rows.shape == (n, self._ROW_TO_LIFTOFF + 2), rows.shape  # the _ROW_* indices match the columns
         return rows
 
+    def _planned_share(self, p: dict, row: list[float], rho: list[float], floor: list[float]) -> np.ndarray:
+        """λ_f,d (2, 3) of the ideal wrench (no balance feedback) with the loads ρ and load floors: balance.distribute
+        of Λ_id, on the plan row's floats (row: one `_plan_rows` row, which holds pat.ideal_wrench, the CoM, the TCPs
+        and the contacts of sample k; the same values and operations, tests/test_balance.py checks it bit for bit)."""
+        F, T, C, P, c = self._ROW_F, self._ROW_T, self._ROW_COM, self._ROW_TCP, self._ROW_CONTACT
+        Fz = row[F + 2]
+        r0, r1, _, _, rx, ry = distribute_scalars(p, row[F], row[F + 1], Fz, row[T], row[T + 1], row[C], row[C + 1],
+                                                  row[C + 2], row[P], row[P + 1], row[P + 2], row[P + 3],
+                                                  float(rho[0]), float(rho[1]), row[c] != 0.0 and row[c + 1] != 0.0,
+                                                  self.sole_half, floor)
+        return foot_wrenches(Fz, r0, r1, rx, ry)
+
     def initial_configuration(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(base position, base quaternion w-x-y-z, joints) of the planned start pose, for the simulator."""
         q = self.q_ik
@@ -195,9 +207,10 @@ class LolaController:
 
     # ----- sensing ----------------------------------------------------------------------------------
     @staticmethod
-    def _wrench_rows(F: list, Tq: list, tcp_p: list, ft_T) -> list[tuple[float, float, float]]:
+    def _wrench_rows(F: list, Tq: list, tcp_p: list, ft: list) -> list[tuple[float, float, float]]:
         """λ_f = A_TF λ_f,m (7): [T_x, T_y, F_z] of the ground on each foot about its TCP, torso frame, as two rows
-        of Python floats. F, Tq: the FT readings (2, 3) in the site frames; tcp_p: the TCP positions (2, 3).
+        of Python floats. F, Tq: the FT readings (2, 3) in the site frames; tcp_p: the TCP positions (2, 3); ft: the
+        FT site placements (rotation rows (3, 3), position (3)) of both feet (LolaKinematics.measured_points).
 
         The FT sensor measures the ankle's wrench on the foot; the ground's wrench on the foot is its negative
         minus the static weight of the foot below the sensor. The wrench is then moved to the TCP and rotated
@@ -208,7 +221,7 @@ class LolaController:
         w, rc = _FOOT_WEIGHT, _FOOT_COM_Z
         rows = []
         for f in range(2):
-            (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = ft_T[f].homogeneous.tolist()
+            ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22)), (px, py, pz) = ft[f]
             tx, ty, tz = tcp_p[f]
             px, py, pz = px - tx, py - ty, pz - tz
             mg0, mg1, mg2 = -w * r20, -w * r21, -w * r22  # m g_T in the site frame (g_T = (0, 0, -g), torso)
@@ -285,18 +298,15 @@ class LolaController:
         elements); the plan row of this tick comes from `_plan_rows` in one tolist."""
         self._sync_params()
         p = self.params.values
-        pat = self.pattern
         k = self.plan_index(s.t)
         if p["pattern.hold_for_contact"]:
             k = self._hold_for_contact(p, s, k)
         row = self._plan_rows[k].tolist()
-        tcp_T, ft_T, com_T = self.kin.measured_frames(s.q)
-        tcp_p = [tcp_T[0].translation.tolist(), tcp_T[1].translation.tolist()]
-        lam_rows = self._wrench_rows(s.ft_force_foot.tolist(), s.ft_torque_foot.tolist(), tcp_p, ft_T)  # (7)
+        tcp_p, ft, com_z = self.kin.measured_points(s.q)
+        lam_rows = self._wrench_rows(s.ft_force_foot.tolist(), s.ft_torque_foot.tolist(), tcp_p, ft)  # (7)
         lam = np.array(lam_rows)
         incl_x, incl_y = s.incl.tolist()
         tilt = math.cos(incl_x) * math.cos(incl_y)
-        com_z = float(com_T[2])
         heights = [(com_z - tcp_p[0][2]) * tilt, (com_z - tcp_p[1][2]) * tilt]  # CoM over each TCP [m]
         c = self._ROW_CONTACT
         contact_plan = (row[c] != 0.0, row[c + 1] != 0.0)
@@ -306,7 +316,7 @@ class LolaController:
         Tx, Ty, _ = row[self._ROW_T:self._ROW_T + 3]
 
         # Early contacts (section "Early contacts"): detection, a_ec, b_f and load modification, (12).
-        b = self.planned_blend(k)
+        b = self.planned_blend(k).tolist()  # b_f of both feet as Python floats; as an array for (5) below
         to_liftoff = row[self._ROW_TO_LIFTOFF:self._ROW_TO_LIFTOFF + 2]
         self._gate_release(p, to_liftoff, s.t, b, swing, in_window, lam_rows)
         rho = row[self._ROW_RHO:self._ROW_RHO + 2]
@@ -330,7 +340,7 @@ class LolaController:
         # Balance control (1) and force distribution.
         dTx, dTy = balance_torque_scalars(p, incl_x, incl_y, *s.incl_rate.tolist())  # (1)
         dT = np.array([dTx, dTy, 0.0])
-        z_err, zd_err = self._com_height_error(heights, np.array(rho), row[self._ROW_COM + 2])  # its signature
+        z_err, zd_err = self._com_height_error(heights, rho, row[self._ROW_COM + 2])
         Fz_mod = Fz
         if not p["com_accel.enabled"]:
             Fz_mod = Fz + height_force(p, z_err, zd_err)
@@ -345,7 +355,7 @@ class LolaController:
         x0, y0, x1, y1 = row[self._ROW_TCP:self._ROW_TCP + 4]
         r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz_mod, Tx + dTx, Ty + dTy, cx, cy, cz, x0, y0,
                                                       x1, y1, rho[0], rho[1], contact_plan[0] and contact_plan[1],
-                                                      self.sole_half, floor, min(b[0], b[1]))
+                                                      self.sole_half, floor, b[1] if b[1] < b[0] else b[0])
         Fz0, Fz1 = r0 * Fz_mod, r1 * Fz_mod
         sole = self.sole_half
         tx0, ty0 = foot_torques(p, rx, ry, lam_rows[0][2], Fz0, sole)
@@ -357,9 +367,7 @@ class LolaController:
         if rho[0] == row[self._ROW_RHO]:
             lam_ff = self._lam_ff_plan[k]
         else:
-            F_id, T_id = pat.ideal_wrench(k)
-            lam_ff = distribute(p, F_id, T_id, pat.com[k], pat.foot_pos[k, :, :2], rho, pat.contact[k],
-                                self.sole_half, floor).lambda_d_torso
+            lam_ff = self._planned_share(p, row, rho, floor)
 
         # Contact model: static V_full (13), or V_f(t) of the partial-foothold pipeline (Fig. 9) in (21).
         V_full = self._v_full_both(p["hybrid.c_z"])
@@ -380,6 +388,7 @@ class LolaController:
         extra_lambda[0, 2], extra_lambda[1, 2] = ca.dw_l3, ca.dw_r3
 
         # Hybrid position/force control (2)-(10); early-contact feed-forward (11) outside the blend.
+        b = np.array(b)
         dw = self.hybrid.step(p, lam_d, lam, b, V, lam_ff, extra=dw_ec, extra_lambda=extra_lambda)
         dw_dot = self.hybrid.dw_dot
 
@@ -397,11 +406,11 @@ class LolaController:
         self.q_ik, qd = self.kin.ik_step(self.q_ik, [cx, cy, cz], row[cv:cv + 3], foot_pos, foot_vel, foot_R, omega,
                                          self.dt, p["ik.gain"])
 
-        stop = self._fall_check(s, max(heights))
+        stop = self._fall_check(s, heights[1] if heights[1] > heights[0] else heights[0])  # max(heights)
         self._record(s, k, row, lam_d, lam, rho_d, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing)
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
 
-    def _gate_release(self, p, to_liftoff: list, t: float, b: np.ndarray, swing: int, in_window: bool,
+    def _gate_release(self, p, to_liftoff: list, t: float, b: np.ndarray | list[float], swing: int, in_window: bool,
                       lam_rows) -> None:
         """hybrid.release_load: a foot in its blend-out phase (the last t_blend of planned contact, or its swing
         before the early-contact window) keeps b_f = 1 while its measured F_z exceeds the threshold, then
@@ -432,7 +441,9 @@ class LolaController:
 
     def plan_index(self, t: float) -> int:
         """The plan sample at sensor time t: t − plan_hold on the plan's clock (pat.index, inlined)."""
-        return min(max(int(round((t - self.plan_hold) / self.dt)), 0), len(self._plan_rows) - 1)
+        k = int(round((t - self.plan_hold) / self.dt))
+        last = len(self._plan_rows) - 1
+        return 0 if k < 0 else (last if k > last else k)
 
     def _hold_for_contact(self, p, s: SensorFrame, k: int) -> int:
         """pattern.hold_for_contact (our choice, not in the paper): in planned double support, while the
@@ -486,17 +497,21 @@ class LolaController:
             "step": int(row[self._ROW_STEP]), "swing": swing, "ds": row[self._ROW_DS] != 0.0, "status": self.status,
         }
 
-    def _com_height_error(self, heights: list[float], rho: np.ndarray, z_ref: float) -> tuple[float, float]:
+    def _com_height_error(self, heights: list[float], rho: np.ndarray | list[float], z_ref: float
+                          ) -> tuple[float, float]:
         """z_c,ref − z_c and its rate, z_c = Σ ρ_f h_f the CoM height over the loaded feet (kinematics + IMU tilt,
-        h_f over foot f, weighted by the relative loads).
+        h_f over foot f, weighted by the relative loads). ρ: (2,) array or two floats; computed on Python floats,
+        z_c handed on as a numpy float (as the array arithmetic gave it: `com_height`, the signal and result()).
 
         The rate is Σ ρ_f ḣ_f, each foot's own height rate, not d/dt Σ ρ_f h_f: with the feet at different heights
         (a board) a change of the loads alone moved the differenced mix by up to 0.74 m/s while the CoM moved at
         0.10 m/s (step_down 6 cm at 8.117 s; found in review), a false CoM speed in the D term of (25)."""
-        z = rho[0] * heights[0] + rho[1] * heights[1]
+        r0, r1 = rho.tolist() if isinstance(rho, np.ndarray) else (float(rho[0]), float(rho[1]))
+        h0, h1 = heights
+        z = np.float64(r0 * h0 + r1 * h1)
         prev = self._h_prev
-        zd_raw = 0.0 if prev is None else (rho[0] * (heights[0] - prev[0]) + rho[1] * (heights[1] - prev[1])) / self.dt
-        self._h_prev = [heights[0], heights[1]]
+        zd_raw = 0.0 if prev is None else (r0 * (h0 - prev[0]) + r1 * (h1 - prev[1])) / self.dt
+        self._h_prev = [h0, h1]
         zd = float(self._zd_filter(zd_raw))
         self.com_height = z
         return z_ref - z, -zd

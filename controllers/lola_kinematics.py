@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from controllers import hume_linalg as la
 from controllers.types import LOLA_JOINTS
 from controllers.walking_pattern import GRAVITY
 
@@ -48,7 +49,25 @@ class LolaKinematics:
         self._torso_is_root = (torso.parentJoint == 1 and torso.placement.isIdentity()
                                and self.model.joints[1].shortname() == "JointModelFreeFlyer")
         self._v = np.zeros(18)
+        self._bind_ik_views()
         self._q_meas = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], np.zeros(12)])  # torso at the origin
+        d = self.data_meas  # views of the measured buffer's results, for measured_points (see _bind_ik_views)
+        self._meas_com = d.com[0]
+        self._meas_tcp_p = [d.oMf[i].translation for i in self.tcp_ids]
+        self._meas_ft = [(d.oMf[i].rotation, d.oMf[i].translation) for i in self.ft_ids]
+
+    def _bind_ik_views(self) -> None:
+        """numpy views of the IK buffer's results that ik_step reads every tick, taken once: pinocchio (through
+        eigenpy) hands out `data.Jcom`, `data.com[0]`, `data.oMi[1]`, `data.oMf[i]` and an SE3's `rotation` and
+        `translation` as views of data_ik's own storage, which its algorithms overwrite in place and never
+        reallocate (fixed sizes), so the views always show the latest values; looking them up again costs some
+        0.3-0.5 us each, a dozen times a tick. tests/test_lola_kinematics.py checks them against fresh look-ups."""
+        d = self.data_ik
+        tcp = [d.oMf[i] for i in self.tcp_ids]
+        self._ik_Jcom, self._ik_com = d.Jcom, d.com[0]
+        self._ik_R_torso = d.oMi[1].rotation if self._torso_is_root else None
+        self._ik_tcp_R = [tcp[0].rotation, tcp[1].rotation]
+        self._ik_tcp_p = [tcp[0].translation, tcp[1].translation]
 
     def full_q(self, joints: np.ndarray, base_pos=(0.0, 0.0, 0.0), base_quat_xyzw=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:
         return np.concatenate([np.asarray(base_pos, float), np.asarray(base_quat_xyzw, float), joints])
@@ -73,33 +92,34 @@ class LolaKinematics:
         # getFrameJacobian first stores the frame's placement data.oMf[i] = oMi[parent] * placement, the product
         # updateFramePlacements would compute: only the frames used here, of the model's 44, are updated.
         J = self._J
-        J[0:3] = d.Jcom
+        J[0:3] = self._ik_Jcom
         if self._torso_is_root:
-            R_torso = d.oMi[1].rotation
+            R_torso = self._ik_R_torso
             J[3:6, 3:6] = R_torso  # the rest of J[3:6] stays zero
         else:
             J[3:6] = pin.getFrameJacobian(m, d, self.torso_id, pin.LOCAL_WORLD_ALIGNED)[3:]
             R_torso = d.oMf[self.torso_id].rotation
         J[6:12] = pin.getFrameJacobian(m, d, self.tcp_ids[0], pin.LOCAL_WORLD_ALIGNED)
         J[12:18] = pin.getFrameJacobian(m, d, self.tcp_ids[1], pin.LOCAL_WORLD_ALIGNED)
-        oMf = d.oMf
-        tcp0, tcp1 = oMf[self.tcp_ids[0]], oMf[self.tcp_ids[1]]
+        (R0, R1), (p0, p1) = self._ik_tcp_R, self._ik_tcp_p  # views of d.oMf[tcp], updated by getFrameJacobian
         # Task velocities v = ẇ_mod + K_ik (w_mod − w(q)), in Python floats (3-vectors), rows [CoM, torso ω,
         # ṗ and ω of each TCP]. Upright torso, R_d = I: the world-frame error R log3(R^T) equals −log3(R) (R maps
         # its own axis to itself). Feet: the world-frame orientation error R log3(R^T R_d) = log3(R_d R^T)
         # (conjugation by R), one product less.
         (pl, pr), (vl, vr), (wl, wr) = _rows(foot_pos_d), _rows(foot_vel_d), _rows(foot_omega_d)
         e_torso = pin.log3(R_torso).tolist()
-        e_l = pin.log3(foot_R_d[0] @ tcp0.rotation.T).tolist()
-        e_r = pin.log3(foot_R_d[1] @ tcp1.rotation.T).tolist()
+        e_l = pin.log3(foot_R_d[0] @ R0.T).tolist()
+        e_r = pin.log3(foot_R_d[1] @ R1.T).tolist()
         # All 18 rows as v_i = ẇ_d,i + K (w_d,i − w_i): a foot orientation row enters as (e − 0) = e, the torso's
         # as −0 + K (−0 − e) = −K e, bit for bit (−0.0 is the exact additive identity, −0.0 − e the exact −e).
         vel_d = _rows(com_vel_d) + _NEG_ZERO3 + vl + wl + vr + wr
         pos_d = _rows(com_d) + _NEG_ZERO3 + pl + e_l + pr + e_r
-        pos = d.com[0].tolist() + e_torso + tcp0.translation.tolist() + _ZERO3 + tcp1.translation.tolist() + _ZERO3
+        pos = self._ik_com.tolist() + e_torso + p0.tolist() + _ZERO3 + p1.tolist() + _ZERO3
         self._v[:] = [vd + gain * (wd - w) for vd, wd, w in zip(vel_d, pos_d, pos)]
-        try:  # LAPACK gesv through numpy: ~6.5 us on 18x18 (scipy's bare dgesv ~3.4 us; the core stays numpy-only)
-            qd = np.linalg.solve(J, self._v)
+        # LAPACK gesv through numpy's gufunc without the numpy.linalg.solve wrapper (controllers/hume_linalg.py,
+        # shared with Hume): bit-identical to np.linalg.solve, a singular J still raises its LinAlgError.
+        try:
+            qd = la.solve(J, self._v)
         except np.linalg.LinAlgError as exc:
             raise np.linalg.LinAlgError(f"IK Jacobian singular: {exc}") from None
         return pin.integrate(m, q, qd * dt), qd
@@ -126,6 +146,20 @@ class LolaKinematics:
         # updateFramePlacement returns the placement it just stored, i.e. d.oMf[i] (a reference, as before).
         upd, (t0, t1), (f0, f1) = pin.updateFramePlacement, self.tcp_ids, self.ft_ids
         return [upd(m, d, t0), upd(m, d, t1)], [upd(m, d, f0), upd(m, d, f1)], com.copy()
+
+    def measured_points(self, joints: np.ndarray) -> tuple[list[list[float]], list[tuple[list, list[float]]], float]:
+        """`measured_frames` as Python floats, what the controller's tick reads of it: ([TCP position (3)] of both
+        feet, [(rotation rows (3 x 3), position (3))] of both FT sites, the CoM's z), torso frame T. The same
+        pinocchio calls, read through views of data_meas (no SE3 objects, no 4x4 homogeneous matrices)."""
+        m, d = self.model, self.data_meas
+        q = self._q_meas
+        q[7:] = joints
+        pin.centerOfMass(m, d, q, False)
+        upd, (t0, t1), (f0, f1) = pin.updateFramePlacement, self.tcp_ids, self.ft_ids
+        upd(m, d, t0), upd(m, d, t1), upd(m, d, f0), upd(m, d, f1)
+        (p0, p1), ((R0, s0), (R1, s1)) = self._meas_tcp_p, self._meas_ft
+        return ([p0.tolist(), p1.tolist()], [(R0.tolist(), s0.tolist()), (R1.tolist(), s1.tolist())],
+                float(self._meas_com[2]))
 
     # ----- multi-body ZMP of a planned motion ---------------------------------------------------------
     def planned_zmp(self, q0: np.ndarray, com: np.ndarray, com_vel: np.ndarray, foot_pos: np.ndarray,

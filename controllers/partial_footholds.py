@@ -93,7 +93,7 @@ class CopCalculator:
     def step(self, wrench_tcp: Sequence[float]) -> CopOutput:
         tx, ty, fz = _floats3(wrench_tcp)
         th = self.load_frac * self.body_weight_n
-        active = fz > max(th, 0.0)
+        active = fz > (0.0 if 0.0 > th else th)  # max(th, 0.0)
         cop = np.array([-ty / fz, tx / fz]) if active else _NAN2  # cop_foot_xy, inlined
         self.out = CopOutput(cop, active, fz, th)
         return self.out
@@ -265,7 +265,7 @@ class ContactEstimator:
             if len(closed) != 4:
                 raise ValueError(f"expected 4 pad states, got {(len(closed),)}")
             b0, b1, b2, b3 = closed
-        raw_code = int(b0) | int(b1) << 1 | int(b2) << 2 | int(b3) << 3
+        raw_code = b0 | b1 << 1 | b2 << 2 | b3 << 3  # Python bools: the shifts make it an int
         if in_swing:
             if self._first_contact or self._enhanced or self._any_ticks:
                 self.reset()

@@ -77,3 +77,35 @@ def test_the_double_support_shift_scales_with_its_gain():
     r = [distribute(P, F, T, c, tcp, rho0, both, (0.11, 0.065), shift_gain=g).rho[1] for g in (0.0, 0.5, 1.0)]
     assert r[0] == pytest.approx(0.4) and r[2] > 0.6
     assert r[1] == pytest.approx((r[0] + r[2]) / 2)
+
+
+def test_the_controllers_online_feedforward_is_distribute_of_the_ideal_wrench():
+    """LolaController._planned_share (λ_f,d of Λ_id with given loads, from the plan row's floats) and the plan's
+    precomputed share `_lam_ff_plan` equal `distribute` on the pattern's arrays bit for bit."""
+    from controllers.lola import LolaController
+    from models import LOLA_ROBOT
+
+    c = LolaController(str(LOLA_ROBOT))
+    pat, p = c.pattern, c.params.values
+    rng = np.random.default_rng(2)
+    for k in rng.integers(0, pat.n, 40).tolist():
+        r = float(rng.uniform())
+        rho, floor = [r, 1.0 - r], [float(rng.choice([0.0, 0.05])), 0.0]
+        F, T = pat.ideal_wrench(k)
+        want = distribute(p, F, T, pat.com[k], pat.foot_pos[k, :, :2], rho, pat.contact[k], c.sole_half,
+                          floor).lambda_d_torso
+        assert np.array_equal(c._planned_share(p, c._plan_rows[k].tolist(), rho, floor), want)
+    for k in rng.integers(0, pat.n, 40).tolist():  # the precomputed plan share: the planned loads, no floor
+        F, T = pat.ideal_wrench(k)
+        want = distribute(p, F, T, pat.com[k], pat.foot_pos[k, :, :2], pat.rho[k], pat.contact[k], c.sole_half)
+        assert np.array_equal(c._lam_ff_plan[k], want.lambda_d_torso)
+
+
+@pytest.mark.parametrize("x", [-2.0, -1.0, -0.0, 0.0, 0.5, 1.0, 3.0, float("nan"), float("inf"), -float("inf")])
+def test_clip_is_min_of_max(x):
+    """balance._clip spells out min(max(x, lo), hi): the same float, NaN and the sign of zero included."""
+    from controllers.balance import _clip
+
+    for lo, hi in ((-1.0, 1.0), (0.0, 1.0), (-0.0, 0.0)):
+        a, b = _clip(x, lo, hi), min(max(x, lo), hi)
+        assert (a != a and b != b) or (a == b and str(a) == str(b))
