@@ -23,7 +23,7 @@ from collections import deque
 import numpy as np
 import pinocchio as pin
 
-from controllers import hume_linalg as la
+from controllers import linalg as la
 from controllers.hume_model import HumeModel
 from controllers.hume_types import MocapFrame
 from controllers.params import Param

@@ -28,7 +28,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from controllers import hume_linalg as la
+from controllers import linalg as la
 from controllers.hume_model import HumeModel
 from controllers.params import Param
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from controllers import hume_linalg as la
+from controllers import linalg as la
 from controllers.types import LOLA_JOINTS
 from controllers.walking_pattern import GRAVITY
 
@@ -116,7 +116,7 @@ class LolaKinematics:
         pos_d = _rows(com_d) + _NEG_ZERO3 + pl + e_l + pr + e_r
         pos = self._ik_com.tolist() + e_torso + p0.tolist() + _ZERO3 + p1.tolist() + _ZERO3
         self._v[:] = [vd + gain * (wd - w) for vd, wd, w in zip(vel_d, pos_d, pos)]
-        # LAPACK gesv through numpy's gufunc without the numpy.linalg.solve wrapper (controllers/hume_linalg.py,
+        # LAPACK gesv through numpy's gufunc without the numpy.linalg.solve wrapper (controllers/linalg.py,
         # shared with Hume): bit-identical to np.linalg.solve, a singular J still raises its LinAlgError.
         try:
             qd = la.solve(J, self._v)

@@ -1,10 +1,10 @@
-"""controllers/hume_linalg.py: the unwrapped LAPACK calls give numpy.linalg's results bit for bit, and its errors."""
+"""controllers/linalg.py: the unwrapped LAPACK calls give numpy.linalg's results bit for bit, and its errors."""
 import warnings
 
 import numpy as np
 import pytest
 
-from controllers import hume_linalg as la
+from controllers import linalg as la
 
 
 def _spd(rng: np.random.Generator, n: int) -> np.ndarray:

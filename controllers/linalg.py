@@ -1,15 +1,15 @@
 """Small dense linear algebra for the servo tick: numpy.linalg's inv, solve and eigh without their Python wrappers.
 
 numpy.linalg.inv/solve/eigh each check and convert their arguments and enter an `errstate` context before calling
-a LAPACK gufunc; for the 3x3 ... 12x12 float64 matrices of the Hume controller that wrapper costs about twice the
-LAPACK call itself (some 3 us per call, several calls per 0.667 ms tick). LOLA's velocity IK (lola_kinematics.py,
-the 18x18 solve of every 1 ms tick) uses `solve` too: the module is shared, its name kept from its first user. The functions here call the same gufuncs
+a LAPACK gufunc; for the 3x3 ... 18x18 float64 matrices of the servo ticks that wrapper costs about twice the
+LAPACK call itself (some 3 us per call). Users: the Hume controller (several inverses per 0.667 ms tick) and LOLA's
+velocity IK (the 18x18 solve of every 1 ms tick, lola_kinematics.py). The functions here call the same gufuncs
 with the same signature, so their results are bit-identical to numpy.linalg's for float64 input. On a singular
 matrix LAPACK fills the result with NaN: then the numpy.linalg function is called instead, which raises its usual
 LinAlgError (the callers' fallbacks stay as they are). Arguments must be float64 arrays (what pinocchio and the
 controller's own arithmetic produce).
 
-See also: tests/test_hume_linalg.py (bit-identity against numpy.linalg).
+See also: tests/test_linalg.py (bit-identity against numpy.linalg).
 """
 from __future__ import annotations
 
