@@ -287,6 +287,26 @@ class _EcRecorder:
                 "rho_planned": b[:, 5], "rho_mod": b[:, 6], "foot": self.f}
 
 
+class _InclinationRecorder:
+    """Observer for a run whose scenario keeps no series (step_off): the torso inclination per tick, for the
+    step-off figure (fig16c), in the layout of the trackers' series ("t" (n,), "incl" (n, 2) [rad])."""
+
+    def __init__(self, session):
+        n = int(session.duration / session.sim.dt) + 2
+        self.t, self.incl, self.n = np.zeros(n), np.zeros((n, 2)), 0
+
+    def __call__(self, s) -> None:
+        sig = s.controller.signals
+        if not sig or self.n >= len(self.t):
+            return
+        self.t[self.n] = sig["t"]
+        self.incl[self.n] = sig["incl"]
+        self.n += 1
+
+    def series(self) -> dict:
+        return {"t": self.t[: self.n], "incl": self.incl[: self.n]}
+
+
 def _sweep_kwargs(sc, job: Job) -> dict:
     """--quick: a few of the sweep's points (first, middle, last), if its custom_run takes `speeds`, and none of the
     points above them (`beyond`)."""
@@ -334,6 +354,10 @@ def run_job(job: Job, queue=None) -> dict:
             if job.extras:
                 rec = _EcRecorder(session)
                 session.observers.append(rec)
+            incl_rec = None
+            if session.tracker is None:
+                incl_rec = _InclinationRecorder(session)
+                session.observers.append(incl_rec)
             dur = session.duration
             progress = (lambda t: queue.put((job.key, min(1.0, t / dur)))) if queue is not None else None
             out["result"] = session.run(progress=progress)
@@ -347,6 +371,8 @@ def run_job(job: Job, queue=None) -> dict:
                 out["series"] = session.tracker.series()
                 if rec is not None:
                     out["series"]["ec"] = rec.series()
+            elif incl_rec is not None:
+                out["series"] = incl_rec.series()
     except Exception as e:  # noqa: BLE001 - one failed run must not lose the others
         out["error"] = f"{type(e).__name__}: {e}"
     out["wall_s"] = round(time.perf_counter() - t0, 2)
@@ -1130,6 +1156,52 @@ def _fig16(plt, runs):
     return fig
 
 
+def _step_off_touchdown(run: dict | None) -> float | None:
+    """The planned touchdown of a run's step off its board or platform: that of its late contact with the largest
+    gap to the ground (`late`, from FallDiagnosis; step_down's step up can be a late contact of a few mm too).
+    None without one."""
+    late = [c for c in (run or {}).get("late") or [] if c.get("t_planned") is not None and c.get("gap_m") is not None]
+    return float(max(late, key=lambda c: c["gap_m"])["t_planned"]) if late else None
+
+
+def _fig16c(plt, runs):
+    """Not a paper figure: the step off alone against step_down's. Per board height (4, 6 cm), the sagittal
+    inclination of step_off ref and new (the late contact alone) and of step_down new (the same step off after a
+    step up), each against the time from its own step off's planned touchdown; × a fall in the window, > later."""
+    panels = []
+    for cm in (4, 6):
+        lines = [(f"step_off_{cm}cm/ref", "step_off, ref", REF_STYLE, "-"),
+                 (f"step_off_{cm}cm/new", "step_off, new", NEW_STYLE, "-"),
+                 (f"step_down_{cm}cm/new", "step_down, new", NEW_STYLE, "--")]
+        have = [(k, lab, st, ls, _step_off_touchdown(runs.get(k))) for k, lab, st, ls in lines
+                if _series(runs, k) is not None]
+        have = [h for h in have if h[4] is not None]
+        if have:
+            panels.append((cm, have))
+    if not panels:
+        return None
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 3.2 * len(panels)), sharex=True, squeeze=False)
+    for ax, (cm, have) in zip(axes[:, 0], panels):
+        for key, label, style, ls, t_td in have:
+            s = _series(runs, key)
+            t = np.asarray(s["t"]) - t_td
+            m = (t >= -1.0) & (t <= 2.0)
+            y = _sagittal(s)
+            res = _res(runs, key)
+            t_end = float(np.asarray(s["t"])[m][-1]) if m.any() else None
+            ax.plot(t[m], y[m], ls=ls, **{**style, "label": _fell_label(label, res, t_end)})
+            _mark_fall(ax, {"t": t}, y, None if res is None else {**res, "fall_time_s": (
+                None if res.get("fall_time_s") is None else res["fall_time_s"] - t_td)}, m, style["color"])
+        ax.axvline(0.0, color="k", ls=":", lw=0.8)
+        ax.set_ylabel("φy [deg] (+ forward)")
+        ax.set_title(f"{cm} cm: the step off alone (step_off) and after a step up (step_down)", fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left")
+    axes[-1, 0].set_xlabel("t - planned touchdown of the step off [s]")
+    fig.suptitle("Stepping off an undetected board: CoM dynamics off (ref) vs on (new)")
+    return fig
+
+
 def _fig16_com_height(plt, runs):
     """Not a paper figure: why the step off the board is late. Per board height, ref against new: the CoM height
     over the loaded feet minus the plan's (solid; (25)'s input, com_accel.own_offset = 0, the default, where new's
@@ -1274,6 +1346,7 @@ FIGURES = {
     "fig14_heel_only_foot_tilt.png": _fig14,
     "fig16_step_down_sagittal.png": _fig16,
     "fig16b_step_down_com_height.png": _fig16_com_height,
+    "fig16c_step_off_sagittal.png": _fig16c,
     "fig17_toe_only_sagittal.png": _fig17,
     "fig_late_contacts.png": _fig_late_contacts,
 }

@@ -83,6 +83,9 @@ def paper_like_runs(with_sweep: bool = True) -> dict:
         fake_run("uneven/ref", fall=7.0, series=False, plate_crossed=False),
         fake_run("uneven/new", series=False, plate_crossed=True),
         *(fake_run(f"step_down_{cm}cm/{v}", series=False) for cm in (1, 2, 3) for v in ("ref", "new")),
+        # the step off alone (diagnostic rows): ref falls, new walks on, as the paper's ref and new on step_down
+        dict(fake_run("step_off_4cm/ref", fall=9.8, t_imp=8.1, amp=8.0), late=[dict(late[0], t_planned=8.04)]),
+        dict(fake_run("step_off_4cm/new", t_imp=8.1, amp=4.0), late=[dict(late[0], t_planned=8.04)]),
     ]
     if with_sweep:
         pts = [{"target_mps": 0.7, "impact_velocity_mps": 0.7, "status": "ok"},
@@ -240,6 +243,20 @@ def test_the_step_down_com_height_figure_plots_the_height_error_and_the_other_fo
     assert any(len(ln.get_ydata()) > 2 and max(abs(np.asarray(ln.get_ydata()))) == 0.0 for ln in ax_f.lines)
     old = {k: dict(r, series={n: v for n, v in r["series"].items() if n != "zc"}) for k, r in runs.items()}
     assert rp._fig16_com_height(rp.pyplot(), old) is None
+
+
+def test_the_step_off_figure_aligns_each_run_on_its_own_step_off():
+    """fig16c: every run against the time from the planned touchdown of its late contact with the largest gap
+    (step_down's step up can be a late contact of a few mm too); runs without a late contact are left out."""
+    runs = paper_like_runs()
+    fig = rp._fig16c(rp.pyplot(), runs)
+    lines = [ln for ln in fig.axes[0].lines if len(ln.get_xdata()) > 2]
+    assert len(lines) == 2 and all(min(ln.get_xdata()) == pytest.approx(-1.0, abs=2e-3) for ln in lines)
+    step_up = dict(runs["step_off_4cm/new"]["late"][0], t_planned=7.24, gap_m=0.003)
+    assert rp._step_off_touchdown(dict(runs["step_off_4cm/new"],
+                                       late=[step_up, *runs["step_off_4cm/new"]["late"]])) == 8.04
+    assert rp._step_off_touchdown({"late": []}) is None
+    assert rp._fig16c(rp.pyplot(), {k: dict(r, late=[]) for k, r in runs.items()}) is None
 
 
 def test_figures_skip_missing_runs(tmp_path):
