@@ -102,7 +102,7 @@ class HumeController:
         self.plan: hume_pip.PlanResult | None = None
         self.t_plan = 0.0
         self._pip_path = np.zeros((0, 3))
-        self._com_ref = (0.0, 0.0, 0.0)
+        self._com_ref = (0.0, 0.0, 0.0)  # com_height_ref() at the last hm.update (once per tick; the stacks read it)
         self.fall_time: float | None = None
         self.fall_reason = ""
         self.t0: float | None = None
@@ -124,6 +124,7 @@ class HumeController:
     def static_torque(self, q: np.ndarray) -> np.ndarray:
         """Joint torques (6,) that hold the robot still at q in dual support (the SEA preload of the start)."""
         self.hm.update(q, np.zeros(12))
+        self._com_ref = self.com_height_ref()
         cd = wb.constrained_dynamics(self.hm, (RIGHT, LEFT))
         ts = self._hold_stack(0.0) if self.hold else self._dual_stack()
         terms = wb.task_terms(cd, self.hm, ts.J, ts.Jdqd)
@@ -223,7 +224,7 @@ class HumeController:
 
     def _dual_stack(self) -> TaskStack:
         """Sec. VI-A dual support [CoM_z, yaw, pitch, roll]; yaw is corrected towards the start yaw."""
-        return hume_tasks.dual_task(self.hm, self.com_height_ref(), self.yaw_des)
+        return hume_tasks.dual_task(self.hm, self._com_ref, self.yaw_des)
 
     def _hold_stack(self, t: float) -> TaskStack:
         yaw = self.yaw_des if self.p["hold.control_yaw"] > 0.5 else None
@@ -238,7 +239,7 @@ class HumeController:
             foot = self.swing_traj.land(e, sm.land_duration)
         else:  # transitions: hold the foot where it touches the ground
             foot = (self.foot_hold, np.zeros(3), np.zeros(3))
-        return hume_tasks.single_task(self.hm, sm.swing, self.com_height_ref(), foot)
+        return hume_tasks.single_task(self.hm, sm.swing, self._com_ref, foot)
 
     def _wbosc(self, feet: tuple[int, ...], ts: TaskStack, group: str, t: float,
                f_trans: np.ndarray | None = None, integrate: bool = True) -> tuple[np.ndarray, wb.ConstrainedDynamics]:
@@ -348,6 +349,7 @@ class HumeController:
             self.t0 = None
             return HumeCommand(self.tau_last.copy(), np.ones(6, bool))
         hm.update(q, v)
+        self._com_ref = self.com_height_ref()  # a pure function of hm's CoM state: once per tick
         if t == self.t0:
             self.com0 = hm.com.copy()
             self.yaw_des = yaw_of(R)
@@ -387,7 +389,6 @@ class HumeController:
                 stance_mask[3 * sw: 3 * sw + 3] = False
         self.tau_last = tau
         self._check_fall(t, R, s)
-        self._com_ref = self.com_height_ref()
         self._signals(t, s, ts, tau, f_act, f_ref, R)
         return HumeCommand(tau, stance_mask, stop=self.fall_time is not None)
 
