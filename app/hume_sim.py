@@ -253,14 +253,19 @@ class HumeSim:
         self.tau_des = np.asarray(cmd.tau_des, float).copy()
         self.stance = np.asarray(cmd.stance, bool).copy()
 
-    def _sea_substep(self, tau_des: list[float], kp: list[float], ki: list[float]) -> None:
-        """One substep of the six SEAs: spring torque, DSP torque loop, motor dynamics with stick-slip friction."""
+    def _sea_substep(self, tau_des: list[float], kp: list[float], ki: list[float], theta: list[float],
+                     omega: list[float]) -> tuple[list[float], list[float], list[float], list[float]]:
+        """One substep of the six SEAs: spring torque, DSP torque loop, motor dynamics with stick-slip friction.
+
+        Works on the motor positions θ_m and velocities ω_m as lists of six floats and returns
+        (τ_s, τ_m, ω_m, θ_m) after the substep, in [N m], [N m], [rad/s], [rad]; `step()` keeps them as floats
+        between substeps and stores them as arrays once per tick.
+        """
         p, d = self.values, self.data
         h = self.dt_phys
         # The six motors in Python floats (numpy's per-call overhead dominates for 6-vectors; the same IEEE
         # operations in the same order as the former array code, so the trajectories are bit-identical).
         q, qd = d.qpos[self._q_act].tolist(), d.qvel[self._v_act].tolist()
-        theta, omega = self.theta_m.tolist(), self.omega_m.tolist()
         tau_s = [k * (th - qj) for k, th, qj in zip(self._k_s, theta, q)]  # k_s (θ_m - q)
         tau_m = self.torque_ctrl.motor_torque_floats(tau_des, tau_s, omega, qd, kp, ki, h)
         lim, eff = p["sea.torque_limit"], p["sea.efficiency"]
@@ -284,10 +289,7 @@ class HumeSim:
             tau_out.append(tm)
             w_out.append(w_new)
             th_out.append(th + h * w_new)
-        self.tau_spring = np.array(tau_s)
-        self.tau_motor = np.array(tau_out)
-        self.omega_m = np.array(w_out)
-        self.theta_m = np.array(th_out)
+        return tau_s, tau_out, w_out, th_out
 
     physics_step = staticmethod(mujoco.mj_step)  # the bench times it in place (app/hume_bench.py)
 
@@ -298,15 +300,24 @@ class HumeSim:
         kp, ki = self.torque_ctrl.gains(self.stance)
         kp, ki, tau_des = kp.tolist(), ki.tolist(), self.tau_des.tolist()  # the SEA substeps work on floats
         d.xfrc_applied[self.torso_id] = self.torso_wrench
-        for _ in range(self.substeps):
-            if ideal:
+        if ideal:
+            for _ in range(self.substeps):
                 self.tau_spring = self.tau_des.copy()
                 self.theta_m = d.qpos[self.qadr] + self.tau_spring / self.k_s
                 self.omega_m = d.qvel[self.vadr].copy()
-            else:
-                self._sea_substep(tau_des, kp, ki)
-            d.ctrl[self._act] = self.tau_spring
-            self.physics_step(self.model, d)
+                d.ctrl[self._act] = self.tau_spring
+                self.physics_step(self.model, d)
+        elif self.substeps > 0:
+            # the SEA states stay Python floats across the substeps; arrays once per tick
+            theta, omega = self.theta_m.tolist(), self.omega_m.tolist()
+            for _ in range(self.substeps):
+                tau_s, tau_m, omega, theta = self._sea_substep(tau_des, kp, ki, theta, omega)
+                d.ctrl[self._act] = tau_s  # float64 from the floats: the same values as from an array of them
+                self.physics_step(self.model, d)
+            self.tau_spring = np.array(tau_s)
+            self.tau_motor = np.array(tau_m)
+            self.omega_m = np.array(omega)
+            self.theta_m = np.array(theta)
         self.ticks += 1
         if not np.isfinite(d.qacc).all() or not np.isfinite(d.qpos).all():
             raise SimDiverged(f"simulation state became non-finite at t={d.time:.3f} s")
