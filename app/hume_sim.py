@@ -297,8 +297,8 @@ class HumeSim:
         """One servo tick: `substeps` physics steps with the SEA integrated at each."""
         d = self.data
         ideal = self.values["sea.ideal"] > 0.5
-        kp, ki = self.torque_ctrl.gains(self.stance)
-        kp, ki, tau_des = kp.tolist(), ki.tolist(), self.tau_des.tolist()  # the SEA substeps work on floats
+        kp, ki = self.torque_ctrl.gains_floats(self.stance)  # the SEA substeps work on floats
+        tau_des = self.tau_des.tolist()
         d.xfrc_applied[self.torso_id] = self.torso_wrench
         if ideal:
             for _ in range(self.substeps):

@@ -94,12 +94,17 @@ class SeaTorqueController:
 
     def gains(self, stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(K_P (6,), K_I (6,)) for the stance mask (6,) bool: the gain schedule of Sec. IV-A."""
+        kp, ki = self.gains_floats(stance)
+        return np.array(kp, float), np.array(ki, float)
+
+    def gains_floats(self, stance: np.ndarray) -> tuple[list[float], list[float]]:
+        """`gains` as two lists of six Python floats (the form `motor_torque_floats` takes)."""
         p = self.values
         kp, ki = [], []
         for (kp_st, ki_st, kp_sw, ki_sw), st in zip(self._gain_names, stance.tolist()):
-            kp.append(p[kp_st] if st else p[kp_sw])
-            ki.append(p[ki_st] if st else p[ki_sw])
-        return np.array(kp, float), np.array(ki, float)
+            kp.append(float(p[kp_st] if st else p[kp_sw]))
+            ki.append(float(p[ki_st] if st else p[ki_sw]))
+        return kp, ki
 
     def reset(self) -> None:
         self._integral = [0.0] * 6

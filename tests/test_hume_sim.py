@@ -110,3 +110,15 @@ def test_hume_bench_times_physics_and_the_adapter_inside_the_loop():
     r = bench_hume(0.1)
     assert r["physics_substeps"] >= 1
     assert 0 < r["mj_step_us_per_tick"] < r["sim_adapter_us_per_tick"] < r["loop_us_per_tick"]
+
+
+def test_gains_floats_match_gains():
+    """The sim adapter's float gain schedule is the array one, value for value (stance and swing masks)."""
+    from controllers.hume_joint_control import SeaTorqueController
+
+    ctrl = SeaTorqueController(build_params(scenarios.get("balance"), "new", {}).values)
+    for stance in (np.ones(6, bool), np.array([True] * 3 + [False] * 3), np.array([False] * 3 + [True] * 3)):
+        kp, ki = ctrl.gains(stance)
+        kp_f, ki_f = ctrl.gains_floats(stance)
+        assert kp.tolist() == kp_f and ki.tolist() == ki_f
+        assert all(type(x) is float for x in kp_f + ki_f)
