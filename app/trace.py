@@ -475,7 +475,13 @@ class FallDiagnosis:
         lam_rows, lam_d_rows = lam.tolist(), lam_d.tolist()  # Python floats, read several times below
         pads = g["pads_raw"]
         pad_rows = pads.tolist() if isinstance(pads, np.ndarray) else pads
-        touch = s.sim.pad_forces().sum(axis=1) > TOUCH_N if self.truth is not None else (False, False)
+        if self.truth is not None:  # ground truth: a foot's summed pad force above TOUCH_N
+            # Summed left to right on Python floats: the order numpy's sum(axis=1) of a (2, 4) row takes, so the
+            # same sums (tests/test_trace.py checks it), without its per-call overhead.
+            (a0, a1, a2, a3), (c0, c1, c2, c3) = s.sim.pad_forces().tolist()
+            touch = (a0 + a1 + a2 + a3 > TOUCH_N, c0 + c1 + c2 + c3 > TOUCH_N)
+        else:
+            touch = (False, False)
         self.fz_hist.append((t, lam_rows[0][2], lam_rows[1][2], float(g["k"]), float(any(pad_rows[0]) or touch[0]),
                              float(any(pad_rows[1]) or touch[1])))
         ec0, ec1 = g["ec_detected"]
@@ -488,7 +494,7 @@ class FallDiagnosis:
                 self.early.append(e)
         self.ec_prev = ec
         if self.truth is not None:
-            self._track_tips(t, lam)
+            self._track_tips(t, lam_rows)
         self._track_limits(s.params, t, g["dw"])
         margin = float(s.params["balance.cop_margin"])
         lx, ly = self.sole[0] - margin, self.sole[1] - margin
@@ -504,7 +510,7 @@ class FallDiagnosis:
             sy = abs(lam_d_rows[f][1]) >= SATURATION_FRAC * lim_y
             self.sat.append((t, sx, sy, int(sum(bool(p) for p in pad_rows[f]))))
         if self.truth is not None:
-            self._liftoff_figures(s, t, int(g["k"]), lam, g["incl_rate"])
+            self._liftoff_figures(s, t, int(g["k"]), lam_rows, g["incl_rate"])
             if "code_enh" in g:
                 self._check_estimator(s, t, g)
         if self.every and s.ticks % self.every == 0:
@@ -618,8 +624,14 @@ class FallDiagnosis:
         wound up by an infeasible wrench demand, a foot that cannot reach the ground). One tick at the limit
         opens an episode; the first tick off it closes it."""
         lim_t, lim_z = float(p["hybrid.max_tilt"]), float(p["hybrid.max_dz"])
-        ats = [(at_limit(max(abs(sx), abs(sy)), lim_t), at_limit(dz, lim_z)) for sx, sy, dz in dw.tolist()]
-        if not self._open and not any(a or b for a, b in ats):
+        # at_limit(max(|sx|, |sy|), lim_t) and at_limit(dz, lim_z) of both feet, inlined (max() as a comparison:
+        # the same value, NaN included; the max is >= 0 or NaN, so at_limit's abs() leaves it unchanged)
+        (sx0, sy0, dz0), (sx1, sy1, dz1) = dw.tolist()
+        ax0, ay0, ax1, ay1 = abs(sx0), abs(sy0), abs(sx1), abs(sy1)
+        thr_t, thr_z = lim_t - 1e-12, lim_z - 1e-12
+        ats = (((ay0 if ay0 > ax0 else ax0) >= thr_t, abs(dz0) >= thr_z),
+               ((ay1 if ay1 > ax1 else ax1) >= thr_t, abs(dz1) >= thr_z))
+        if not self._open and not (ats[0][0] or ats[0][1] or ats[1][0] or ats[1][1]):
             return  # nothing open, nothing at a limit (most ticks): no episode to open, extend or close
         for f, (at_tilt, at_dz) in enumerate(ats):  # one tolist: this runs every tick, live too
             for what, param, lim, at in (("tilt", "hybrid.max_tilt", lim_t, at_tilt),

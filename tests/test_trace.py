@@ -514,3 +514,32 @@ def test_stance_feet_of_the_whole_plan_match_stance_foot():
     se = LolaSession("flat", "new", {"pattern.n_steps": 4}, duration=0.01)
     pat = se.pattern
     assert trace._stance_feet(pat) == [trace._stance_foot(pat, k) for k in range(pat.n)]
+
+
+def test_touch_sums_on_floats_match_numpys_row_sums():
+    """FallDiagnosis sums each foot's four pad forces left to right on Python floats: the same sums as numpy's
+    sum(axis=1) of the (2, 4) pad_forces array (cancellation-prone magnitudes included)."""
+    rng = np.random.default_rng(3)
+    crafted = [np.array([[1e16, 1.0, 1.0, -1e16], [5.0, 1e-17, -0.0, 0.0]])]
+    for x in crafted + [rng.standard_normal((2, 4)) * 10.0 ** rng.integers(-3, 5, (2, 4)) for _ in range(5000)]:
+        (a0, a1, a2, a3), (c0, c1, c2, c3) = x.tolist()
+        assert [a0 + a1 + a2 + a3, c0 + c1 + c2 + c3] == x.sum(axis=1).tolist()
+
+
+def test_limit_test_inlined_matches_at_limit():
+    """_track_limits' inlined test gives at_limit(max(|sx|, |sy|), lim_t) and at_limit(dz, lim_z) of both feet,
+    NaN included: an episode opens exactly when at_limit says so."""
+    from app.runner import LolaSession
+    from controllers.hybrid_control import at_limit
+
+    p = {"hybrid.max_tilt": 0.25, "hybrid.max_dz": 0.10}
+    vals = [0.0, 0.25, -0.25, 0.25 - 5e-13, 0.24, 0.1, -0.1, 0.1 - 2e-12, float("nan"), 0.3]
+    rng = np.random.default_rng(1)
+    diag = FallDiagnosis(LolaSession("flat", "new", duration=0.01))
+    for _ in range(2000):
+        dw = rng.choice(vals, size=(2, 3))
+        diag._open, diag.limits = {}, []  # no episode open before this tick
+        diag._track_limits(p, 1.0, dw)
+        want = [(f, w) for f, (sx, sy, dz) in enumerate(dw.tolist())
+                for w, at in (("tilt", at_limit(max(abs(sx), abs(sy)), 0.25)), ("height", at_limit(dz, 0.10))) if at]
+        assert [(0 if e["foot"] == "left" else 1, e["what"]) for e in diag.limits] == want
