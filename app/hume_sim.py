@@ -267,7 +267,7 @@ class HumeSim:
         # operations in the same order as the former array code, so the trajectories are bit-identical).
         q, qd = d.qpos[self._q_act].tolist(), d.qvel[self._v_act].tolist()
         tau_s = [k * (th - qj) for k, th, qj in zip(self._k_s, theta, q)]  # k_s (θ_m - q)
-        tau_m = self.torque_ctrl.motor_torque_floats(tau_des, tau_s, omega, qd, kp, ki, h)
+        tau_m = self.torque_ctrl.motor_torque(tau_des, tau_s, omega, qd, kp, ki, h)
         lim, eff = p["sea.torque_limit"], p["sea.efficiency"]
         visc, coulomb, stiction = p["sea.viscous"], p["sea.coulomb"], p["sea.stiction"]
         h_inertia = h / p["sea.rotor_inertia"]
@@ -297,7 +297,7 @@ class HumeSim:
         """One servo tick: `substeps` physics steps with the SEA integrated at each."""
         d = self.data
         ideal = self.values["sea.ideal"] > 0.5
-        kp, ki = self.torque_ctrl.gains_floats(self.stance)  # the SEA substeps work on floats
+        kp, ki = self.torque_ctrl.gains(self.stance)  # the SEA substeps work on floats
         tau_des = self.tau_des.tolist()
         d.xfrc_applied[self.torso_id] = self.torso_wrench
         if ideal:

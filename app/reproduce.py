@@ -288,7 +288,7 @@ class _EcRecorder:
 
 
 class _InclinationRecorder:
-    """Observer for a run whose scenario keeps no series (step_off): the torso inclination per tick, for the
+    """Observer for the step_off runs, whose scenario keeps no series: the torso inclination per tick, for the
     step-off figure (fig16c), in the layout of the trackers' series ("t" (n,), "incl" (n, 2) [rad])."""
 
     def __init__(self, session):
@@ -355,7 +355,7 @@ def run_job(job: Job, queue=None) -> dict:
                 rec = _EcRecorder(session)
                 session.observers.append(rec)
             incl_rec = None
-            if session.tracker is None:
+            if session.tracker is None and job.scenario == "step_off":  # fig16c's runs; no other figure needs it
                 incl_rec = _InclinationRecorder(session)
                 session.observers.append(incl_rec)
             dur = session.duration

@@ -516,7 +516,7 @@ class FallDiagnosis:
         if self.every and s.ticks % self.every == 0:
             if self.truth is not None:
                 k = int(g["k"])
-                f = _stance_foot(self.pattern, k)
+                f = self._stance[k]
                 cp, v, self.L_now, _ = self.truth.capture_and_momentum(f)
                 self.cp_now = (cp, v, planned_capture(self.pattern, k, f)[0])
                 self.gap_now = [self.truth.foot_gap(0)[0], self.truth.foot_gap(1)[0]]
@@ -585,7 +585,9 @@ class FallDiagnosis:
             e = int(g["code_enh"][f])
             new = e & ~self._enh_prev[f] & ~int(g["code_raw"][f])
             self._enh_prev[f] = e
-            for k in range(4 if new else 0):
+            if not new:
+                continue
+            for k in range(4):
                 if new >> k & 1:
                     self.rule_closures.append((t, f, k))
                     self._closing.append([t, f, k])
@@ -624,16 +626,15 @@ class FallDiagnosis:
         wound up by an infeasible wrench demand, a foot that cannot reach the ground). One tick at the limit
         opens an episode; the first tick off it closes it."""
         lim_t, lim_z = float(p["hybrid.max_tilt"]), float(p["hybrid.max_dz"])
-        # at_limit(max(|sx|, |sy|), lim_t) and at_limit(dz, lim_z) of both feet, inlined (max() as a comparison:
-        # the same value, NaN included; the max is >= 0 or NaN, so at_limit's abs() leaves it unchanged)
-        (sx0, sy0, dz0), (sx1, sy1, dz1) = dw.tolist()
-        ax0, ay0, ax1, ay1 = abs(sx0), abs(sy0), abs(sx1), abs(sy1)
-        thr_t, thr_z = lim_t - 1e-12, lim_z - 1e-12
-        ats = (((ay0 if ay0 > ax0 else ax0) >= thr_t, abs(dz0) >= thr_z),
-               ((ay1 if ay1 > ax1 else ax1) >= thr_t, abs(dz1) >= thr_z))
+        # Per foot: the tilt at its limit (the larger of |sin γx|, |sin γy|; max() as a comparison, the same value,
+        # NaN included) and the height at its limit. One tolist: this runs every tick, live too.
+        ats = []
+        for sx, sy, dz in dw.tolist():
+            ax, ay = abs(sx), abs(sy)
+            ats.append((at_limit(ay if ay > ax else ax, lim_t), at_limit(dz, lim_z)))
         if not self._open and not (ats[0][0] or ats[0][1] or ats[1][0] or ats[1][1]):
             return  # nothing open, nothing at a limit (most ticks): no episode to open, extend or close
-        for f, (at_tilt, at_dz) in enumerate(ats):  # one tolist: this runs every tick, live too
+        for f, (at_tilt, at_dz) in enumerate(ats):
             for what, param, lim, at in (("tilt", "hybrid.max_tilt", lim_t, at_tilt),
                                          ("height", "hybrid.max_dz", lim_z, at_dz)):
                 key = (f, what)

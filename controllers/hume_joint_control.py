@@ -78,7 +78,7 @@ class SeaTorqueController:
     """The six joint torque loops. `motor_torque` is called at every physics substep (the DSP rate).
 
     Attributes:
-        integral: (6,) ∫(τ_des - τ_s) dt in [N m s] (kept as Python floats between substeps, see `motor_torque_floats`).
+        integral: (6,) ∫(τ_des - τ_s) dt in [N m s] (kept as Python floats between substeps, see `motor_torque`).
     """
 
     def __init__(self, values: dict[str, float]):
@@ -92,13 +92,9 @@ class SeaTorqueController:
     def integral(self) -> np.ndarray:
         return np.array(self._integral)
 
-    def gains(self, stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(K_P (6,), K_I (6,)) for the stance mask (6,) bool: the gain schedule of Sec. IV-A."""
-        kp, ki = self.gains_floats(stance)
-        return np.array(kp, float), np.array(ki, float)
-
-    def gains_floats(self, stance: np.ndarray) -> tuple[list[float], list[float]]:
-        """`gains` as two lists of six Python floats (the form `motor_torque_floats` takes)."""
+    def gains(self, stance: np.ndarray) -> tuple[list[float], list[float]]:
+        """(K_P, K_I) of the six joints for the stance mask (6,) bool: the gain schedule of Sec. IV-A, as two lists
+        of Python floats (the form `motor_torque` takes)."""
         p = self.values
         kp, ki = [], []
         for (kp_st, ki_st, kp_sw, ki_sw), st in zip(self._gain_names, stance.tolist()):
@@ -109,19 +105,14 @@ class SeaTorqueController:
     def reset(self) -> None:
         self._integral = [0.0] * 6
 
-    def motor_torque(self, tau_des: np.ndarray, tau_spring: np.ndarray, motor_vel: np.ndarray,
-                     joint_vel: np.ndarray, kp: np.ndarray, ki: np.ndarray, dt: float) -> np.ndarray:
-        """τ_m of the module docstring for one DSP sample of length dt [s]. All (6,), joint side.
+    def motor_torque(self, tau_des: list[float], tau_spring: list[float], motor_vel: list[float],
+                     joint_vel: list[float], kp: list[float], ki: list[float], dt: float) -> list[float]:
+        """τ_m [N m] of the module docstring for one DSP sample of length dt [s]: six Python floats per argument
+        (joint side), called at every physics substep by the sim adapter.
 
         Anti-windup: the integral is bounded so that |K_I ∫e| <= joint.integral_limit, and it is cleared on joints
         whose K_I is off (stance hip and knee).
         """
-        return np.array(self.motor_torque_floats(tau_des.tolist(), tau_spring.tolist(), motor_vel.tolist(),
-                                                 joint_vel.tolist(), kp.tolist(), ki.tolist(), dt))
-
-    def motor_torque_floats(self, tau_des: list[float], tau_spring: list[float], motor_vel: list[float],
-                            joint_vel: list[float], kp: list[float], ki: list[float], dt: float) -> list[float]:
-        """`motor_torque` on lists of six Python floats (the sim adapter's per-substep form); returns τ_m [N m]."""
         p = self.values
         lim, comp = p["joint.integral_limit"], p["joint.damping_joint_comp"]
         ff, damping = p["joint.feedforward"], p["joint.motor_damping"]

@@ -134,23 +134,10 @@ class LolaKinematics:
         return q
 
     # ----- measured kinematics (torso frame) ---------------------------------------------------------
-    def measured_frames(self, joints: np.ndarray) -> tuple[list[pin.SE3], list[pin.SE3], np.ndarray]:
-        """Foot frames from the encoder angles with the torso at the origin, upright (torso frame T).
-
-        Returns ([TCP placements], [FT site placements], com_torso (3,)).
-        """
-        m, d = self.model, self.data_meas
-        q = self._q_meas
-        q[7:] = joints
-        com = pin.centerOfMass(m, d, q, False)
-        # updateFramePlacement returns the placement it just stored, i.e. d.oMf[i] (a reference, as before).
-        upd, (t0, t1), (f0, f1) = pin.updateFramePlacement, self.tcp_ids, self.ft_ids
-        return [upd(m, d, t0), upd(m, d, t1)], [upd(m, d, f0), upd(m, d, f1)], com.copy()
-
     def measured_points(self, joints: np.ndarray) -> tuple[list[list[float]], list[tuple[list, list[float]]], float]:
-        """`measured_frames` as Python floats, what the controller's tick reads of it: ([TCP position (3)] of both
-        feet, [(rotation rows (3 x 3), position (3))] of both FT sites, the CoM's z), torso frame T. The same
-        pinocchio calls, read through views of data_meas (no SE3 objects, no 4x4 homogeneous matrices)."""
+        """Foot frames from the encoder angles with the torso at the origin, upright (torso frame T), as Python
+        floats: ([TCP position (3)] of both feet, [(rotation rows (3 x 3), position (3))] of both FT sites, the
+        CoM's z). Read through views of data_meas (no SE3 objects, no 4x4 homogeneous matrices per tick)."""
         m, d = self.model, self.data_meas
         q = self._q_meas
         q[7:] = joints

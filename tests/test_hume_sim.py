@@ -112,13 +112,16 @@ def test_hume_bench_times_physics_and_the_adapter_inside_the_loop():
     assert 0 < r["mj_step_us_per_tick"] < r["sim_adapter_us_per_tick"] < r["loop_us_per_tick"]
 
 
-def test_gains_floats_match_gains():
-    """The sim adapter's float gain schedule is the array one, value for value (stance and swing masks)."""
-    from controllers.hume_joint_control import SeaTorqueController
+def test_the_gain_schedule_reads_each_joints_stance_or_swing_gains():
+    """SeaTorqueController.gains: per joint, the registry's joint.{kp,ki}_{stance|swing}_{class} for its stance
+    flag (Sec. IV-A), as Python floats (the sim adapter's per-substep form)."""
+    from controllers.hume_joint_control import CLASS_OF_JOINT, JOINT_CLASSES, SeaTorqueController
 
-    ctrl = SeaTorqueController(build_params(scenarios.get("balance"), "new", {}).values)
+    p = build_params(scenarios.get("balance"), "new", {}).values
+    ctrl = SeaTorqueController(p)
     for stance in (np.ones(6, bool), np.array([True] * 3 + [False] * 3), np.array([False] * 3 + [True] * 3)):
-        kp, ki = ctrl.gains(stance)
-        kp_f, ki_f = ctrl.gains_floats(stance)
-        assert kp.tolist() == kp_f and ki.tolist() == ki_f
+        kp_f, ki_f = ctrl.gains(stance)
+        modes = ["stance" if st else "swing" for st in stance.tolist()]
+        assert kp_f == [p[f"joint.kp_{m}_{JOINT_CLASSES[c]}"] for m, c in zip(modes, CLASS_OF_JOINT)]
+        assert ki_f == [p[f"joint.ki_{m}_{JOINT_CLASSES[c]}"] for m, c in zip(modes, CLASS_OF_JOINT)]
         assert all(type(x) is float for x in kp_f + ki_f)

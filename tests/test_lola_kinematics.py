@@ -77,15 +77,19 @@ def test_ik_views_follow_the_ik_buffer():
             assert np.array_equal(kin._ik_tcp_p[f], d.oMf[i].translation)
 
 
-def test_measured_points_equal_measured_frames():
-    """measured_points (the controller's tick) reads the same placements as measured_frames, as Python floats."""
+def test_measured_points_equal_a_fresh_forward_kinematics():
+    """measured_points (the controller's tick, read through views of its buffer) gives the placements and the CoM
+    that a fresh pinocchio Data computes at the same configuration (torso at the origin, upright)."""
     kin = LolaKinematics(str(LOLA_ROBOT))
     rng = np.random.default_rng(5)
     for _ in range(3):
         joints = np.array([0, 0, -0.5, 1.0, -0.5, 0] * 2) + rng.uniform(-0.2, 0.2, 12)
         tcp_p, ft, com_z = kin.measured_points(joints)
-        tcp_T, ft_T, com = kin.measured_frames(joints)
+        d = kin.model.createData()
+        q = kin.full_q(joints)
+        com = pin.centerOfMass(kin.model, d, q, False)
+        pin.updateFramePlacements(kin.model, d)
         assert com_z == com[2]
         for f in range(2):
-            assert tcp_p[f] == tcp_T[f].translation.tolist()
-            assert ft[f] == (ft_T[f].rotation.tolist(), ft_T[f].translation.tolist())
+            assert tcp_p[f] == d.oMf[kin.tcp_ids[f]].translation.tolist()
+            assert ft[f] == (d.oMf[kin.ft_ids[f]].rotation.tolist(), d.oMf[kin.ft_ids[f]].translation.tolist())

@@ -526,9 +526,9 @@ def test_touch_sums_on_floats_match_numpys_row_sums():
         assert [a0 + a1 + a2 + a3, c0 + c1 + c2 + c3] == x.sum(axis=1).tolist()
 
 
-def test_limit_test_inlined_matches_at_limit():
-    """_track_limits' inlined test gives at_limit(max(|sx|, |sy|), lim_t) and at_limit(dz, lim_z) of both feet,
-    NaN included: an episode opens exactly when at_limit says so."""
+def test_limit_episodes_open_exactly_when_at_limit_says_so():
+    """_track_limits (its max() written as a comparison, and its early return when nothing is at a limit) opens an
+    episode exactly for at_limit(max(|sx|, |sy|), lim_t) and at_limit(dz, lim_z) of each foot, NaN included."""
     from app.runner import LolaSession
     from controllers.hybrid_control import at_limit
 
