@@ -527,6 +527,28 @@ def _toe_down_note(ref: dict | None, new: dict | None) -> str:
             f"{PAPER['heel_toe_down_s']:.2f} s (Fig. 12)")
 
 
+def _board_phase_note(ref: dict | None, new: dict | None) -> str:
+    """Which phase the maximum sagittal inclination of a board row came from (`ImpactTracker`'s split at the
+    board foot's planned lift-off): the foothold itself, or the step off the board after it, with the on-board
+    maxima compared when a maximum came after. "" without the split."""
+    lo = _num(ref, "board_liftoff_planned_s")
+    lo = _num(new, "board_liftoff_planned_s") if lo is None else lo
+    if lo is None:
+        return ""
+    where = []
+    for v, r in (("ref", ref), ("new", new)):
+        t = _num(r, "max_abs_sagittal_t_s")
+        if t is not None:
+            where.append(f"{v} at {t:.2f} s ({'after' if t >= lo else 'before'})")
+    text = (f"maximum sagittal inclination {', '.join(where)} the board foot's planned lift-off at {lo:.2f} s "
+            f"(after it: the step off the board)")
+    on_r, on_n = _num(ref, "max_abs_sagittal_on_board_deg"), _num(new, "max_abs_sagittal_on_board_deg")
+    if on_r is not None and on_n is not None and any("(after)" in w for w in where):
+        pct = _pct(on_r, on_n)
+        text += f"; up to that lift-off: ref {on_r:.2f}°, new {on_n:.2f}°" + ("" if pct is None else f" ({pct:+.0f} %)")
+    return text
+
+
 def _add_note(note: str, more: str) -> str:
     return "; ".join(x for x in (note, more) if x)
 
@@ -692,7 +714,8 @@ def build_rows(runs: dict) -> list[dict]:
 
     to_r, to_n = _res(runs, "toe_only/ref"), _res(runs, "toe_only/new")
     to_note = "; ".join(n for n in (_fall_note(to_r, "ref", "; its maximum is taken up to the fall"),
-                                    _fall_note(to_n, "new", "; its maximum is taken up to the fall")) if n)
+                                    _fall_note(to_n, "new", "; its maximum is taken up to the fall"),
+                                    _board_phase_note(to_r, to_n)) if n)
     rows.append(_reduction_row(
         "toe_only_sagittal", "toe_only: max sagittal inclination, dynamic contact only (ref) vs combined (Fig. 17)",
         _num(to_r, "max_abs_sagittal_incl_deg"), _num(to_n, "max_abs_sagittal_incl_deg"), "ref (100 %)",
@@ -1239,8 +1262,15 @@ def _fig16_com_height(plt, runs):
 
 
 def _fig17(plt, runs):
-    return _fig_compare(plt, runs, "toe_only", _sagittal, 0.5, 2.5, "sagittal inclination φy [deg] (+ forward)",
-                        "Fig. 17 — toe only: dynamic contact only (ref) vs combined (new)", "toe contact")
+    fig = _fig_compare(plt, runs, "toe_only", _sagittal, 0.5, 2.5, "sagittal inclination φy [deg] (+ forward)",
+                       "Fig. 17 — toe only: dynamic contact only (ref) vs combined (new)", "toe contact")
+    lo = _num(_res(runs, "toe_only/new"), "board_liftoff_planned_s")
+    if fig is not None and lo is not None:  # the step off the board starts here (row note: which phase peaked)
+        ax = fig.axes[0]
+        ax.axvline(lo, color="k", ls=":", lw=0.8)
+        ax.text(lo, 0.98, f" board foot lifts off (plan) {lo:.2f} s", transform=ax.get_xaxis_transform(),
+                fontsize=8, va="top")
+    return fig
 
 
 def _fig_uneven_plates(plt, runs: dict):

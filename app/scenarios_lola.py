@@ -259,6 +259,7 @@ class ImpactTracker:
                                     if self.floor_touch is not None else None),
         }
         out["board_missed"] = board_missed(out)
+        out.update(self._board_phase_maxima(incl))
         if self.t_impact is not None:
             w = self.window(self.t_impact, 0.5)
             i0 = w.start
@@ -269,6 +270,37 @@ class ImpactTracker:
             t0 = min(t0, self.t_impact) - PEAK_LEAD_S
             fz = self.fz[self.window(t0, 0.3 + PEAK_LEAD_S), self.foot]
             out["force_peaks_after_impact"] = count_force_peaks(fz, self.s.controller.kin.mass * GRAVITY)
+        return out
+
+    def _board_phase_maxima(self, incl: np.ndarray) -> dict:
+        """Where the largest sagittal inclination came: while the board foot stood on its board, or after.
+
+        The phases split at the board foot's first planned lift-off after it touched its board (on the sensor
+        clock, from the plan samples k). A board under part of a foot (heel_only, toe_only) and a step_down board
+        are stepped off at that lift-off, so a maximum after it belongs to the step off the board, not to the
+        foothold; toe_only's is (fig. 17's ref and new peak after it). `incl`: (n, 2) degrees, recorded ticks.
+        Keys are None where the foot never touched its board or never lifted from it."""
+        n, f = self.n, self.foot
+        out = {"board_liftoff_planned_s": None, "max_abs_sagittal_t_s": None,
+               "max_abs_sagittal_on_board_deg": None, "max_abs_sagittal_after_board_deg": None}
+        if not n:
+            return out
+        sag = np.abs(incl[:n, 1])
+        i_max = int(np.argmax(sag))
+        out["max_abs_sagittal_t_s"] = float(self.t[i_max])
+        t_touch = self.board_touch.get(f)
+        if t_touch is None:
+            return out
+        i0 = int(np.searchsorted(self.t[:n], t_touch))
+        in_swing = self.s.pattern.swing[self.k[i0:n]] == f
+        # the board touch is early (still in the planned swing): first its planned stance, then the lift-off
+        i_st = int(np.argmax(~in_swing)) if (~in_swing).any() else len(in_swing)
+        if not in_swing[i_st:].any():
+            return out
+        i_lo = i0 + i_st + int(np.argmax(in_swing[i_st:]))
+        out["board_liftoff_planned_s"] = float(self.t[i_lo])
+        out["max_abs_sagittal_on_board_deg"] = float(sag[i0:i_lo].max()) if i_lo > i0 else None
+        out["max_abs_sagittal_after_board_deg"] = float(sag[i_lo:].max())
         return out
 
     def series(self) -> dict[str, np.ndarray]:

@@ -573,3 +573,33 @@ def test_a_run_whose_height_control_railed_says_so():
     s.controller.max_abs_dz = float(s.params["hybrid.max_dz"])
     (w,) = s.result()["warnings"]
     assert "hybrid.max_dz" in w
+
+
+def test_the_sagittal_maximum_is_split_at_the_board_foot_s_planned_lift_off():
+    """ImpactTracker._board_phase_maxima: the board touch comes early (in the planned swing), the split is the
+    first planned lift-off after the planned stance that follows; a maximum after it is the step off."""
+    from types import SimpleNamespace
+
+    from app.scenarios_lola import ImpactTracker
+
+    dt = 0.001
+    t = np.arange(0.0, 3.0, dt)
+    k = np.arange(len(t))
+    swing = np.full(len(t), -1)
+    swing[(t >= 0.5) & (t < 1.0)] = 1  # right foot swings, meets the board at 0.9 s (early), stands 1.0-2.0 s
+    swing[(t >= 2.0) & (t < 2.5)] = 1  # and lifts off the board at 2.0 s
+    incl = np.zeros((len(t), 2))
+    incl[1500, 1] = 1.0   # t = 1.5 s, on the board
+    incl[2300, 1] = -2.0  # t = 2.3 s, after the lift-off (backward counts: absolute)
+    tr = object.__new__(ImpactTracker)
+    tr.n, tr.foot, tr.t, tr.k = len(t), 1, t, k
+    tr.s = SimpleNamespace(pattern=SimpleNamespace(swing=swing))
+    tr.board_touch = {1: 0.9}
+    out = tr._board_phase_maxima(incl)
+    assert out["board_liftoff_planned_s"] == pytest.approx(2.0)
+    assert out["max_abs_sagittal_t_s"] == pytest.approx(2.3)
+    assert out["max_abs_sagittal_on_board_deg"] == 1.0 and out["max_abs_sagittal_after_board_deg"] == 2.0
+    tr.board_touch = {}  # the foot never met its board: no split
+    out = tr._board_phase_maxima(incl)
+    assert out["board_liftoff_planned_s"] is None and out["max_abs_sagittal_on_board_deg"] is None
+    assert out["max_abs_sagittal_t_s"] == pytest.approx(2.3)

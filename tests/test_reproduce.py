@@ -757,3 +757,18 @@ def test_the_two_minute_walk_reports_the_height_of_the_combined_scheme():
     (row,) = [r for r in rp.build_rows(runs) if r["id"] == "flat_long_height"]
     assert "early contacts detected on this flat ground at 3 of 148 touchdowns" in row["ours_new"]
     assert row["values"]["flat_early_contacts"] == 3
+
+
+def test_the_toe_only_note_says_which_phase_its_maxima_came_from():
+    runs = paper_like_runs()
+    runs["toe_only/ref"]["result"].update(board_liftoff_planned_s=9.0, max_abs_sagittal_t_s=9.19,
+                                          max_abs_sagittal_on_board_deg=1.2, max_abs_sagittal_after_board_deg=5.0)
+    runs["toe_only/new"]["result"].update(board_liftoff_planned_s=9.0, max_abs_sagittal_t_s=8.5,
+                                          max_abs_sagittal_on_board_deg=3.6, max_abs_sagittal_after_board_deg=2.0)
+    note = {r["id"]: r for r in rp.build_rows(runs)}["toe_only_sagittal"]["note"]
+    assert "ref at 9.19 s (after), new at 8.50 s (before) the board foot's planned lift-off at 9.00 s" in note
+    assert "up to that lift-off: ref 1.20°, new 3.60° (+200 %)" in note
+    runs["toe_only/new"]["result"].update(max_abs_sagittal_t_s=8.7)
+    runs["toe_only/ref"]["result"].update(max_abs_sagittal_t_s=8.6)  # both on the board: no second comparison
+    note = {r["id"]: r for r in rp.build_rows(runs)}["toe_only_sagittal"]["note"]
+    assert "(before)" in note and "up to that lift-off" not in note
