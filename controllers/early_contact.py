@@ -20,7 +20,9 @@ Notes on the PDF text (checked against the stated purpose):
 - The load modification must survive the distribution: its double-support shift recomputes the loads from the
   desired CoP alone (controllers.balance), which erased ρ_ec the tick the planned double support began (F_z,d of
   the early-contact foot 29 N -> 0 in one tick, early_contact/new at 8.040 s, found in review). `rho_floor` is the
-  modified load while it is in force; the controller passes it to the distribution as that foot's lowest load.
+  modified load while it is in force; the controller passes it to the distribution as that foot's lowest load
+  and reports the result back (`distributed`), which hands the floor back once the shift carries the foot
+  above it (it had been handed back with ρ_f, by the plan's ρ: a second drop, 30 N -> 0 at 8.071 s).
 
 See also: controllers.lowpass.LowPass2 (lpf), controllers.com_acceleration (the other feed into (5)).
 """
@@ -68,17 +70,13 @@ def linear_ramp(elapsed: float, duration: float) -> float:
     return r if r > 0.0 else 0.0  # max(0.0, r) without the builtin call
 
 
-def other_foot_rho(rho_f: float) -> float:
-    """Relative load of the opposite foot: the relative loads of both feet sum to 1 (Fig. 5 text)."""
-    return 1.0 - rho_f
-
-
 class EarlyContactOutput(NamedTuple):
     """Result of one tick.
 
     Attributes:
         b_f: blending factor position (0) / force (1) control of this foot for (5), in [0, 1].
-        rho_f: relative load of this foot, in [0, 1]; the other foot gets `other_foot_rho(rho_f)`.
+        rho_f: relative load of this foot, in [0, 1]; the other foot gets 1 − rho_f (the loads sum to 1,
+            Fig. 5 text; the controller sets it).
         dw_ec: feed-forward Δẇ_ec of (12) in [γ̇x, γ̇y, ż] = [1/s, 1/s, m/s] (torso frame), shape (3,).
     """
 
@@ -158,6 +156,7 @@ class EarlyContact:
         self._rho_mod = 0.0  # s ρ_ec of the last tick
         self._released_b = False
         self._released_rho = False
+        self._released_floor = False
         self.dw_ec_raw = np.zeros(3)
         self.dw_ec = np.asarray(self._lpf.y, dtype=float).copy()
 
@@ -259,12 +258,28 @@ class EarlyContact:
 
     @property
     def rho_floor(self) -> float:
-        """The modified load s ρ_ec while it is in force (detected, not yet handed back to the plan), else 0: the
-        distribution holds this foot's load at least there after its double-support shift
-        (controllers.balance.distribute_scalars), which would otherwise erase the modification."""
-        if not self.detected or self._released_rho:
+        """The modified load s ρ_ec while it is in force, else 0: the distribution holds this foot's load at
+        least there after its double-support shift (controllers.balance.distribute_scalars), which would
+        otherwise erase the modification. In force from the detection until `distributed` reports, in the
+        planned double support, a distributed load above it (or the next swing)."""
+        if not self.detected or self._released_floor:
             return 0.0
         return self._rho_mod
+
+    def distributed(self, rho_dist: float, floor_used: float) -> None:
+        """The distribution's result for this foot this tick: `rho_dist` its load, `floor_used` the floor it was
+        given (`rho_floor`, possibly rescaled by the caller). Once the planned double support has begun and the
+        shift carries the foot above the floor, the floor no longer binds and is handed back for good: from
+        then on the distribution alone sets the load, continuing from a value above the floor (no jump).
+
+        The floor's release used to follow `rho_f`'s, which compares the plan's own ρ with ρ_ec; but the
+        double-support shift recomputes the load from the desired CoP, balance feedback included, and can
+        lie below the plan's ρ. At that release F_z,d of the early-contact foot dropped from 30 N to 0 in one
+        tick and came back ~10 ms later (early_contact/new at 8.071 s, found in review: the plan's ρ_r 0.053
+        ≥ ρ_ec 0.051, the distributed load 0.0507 -> 0)."""
+        if (self.detected and not self._released_floor and floor_used > 0.0 and not math.isnan(self.t_ds)
+                and rho_dist > floor_used):
+            self._released_floor = True
 
     def signals(self) -> dict[str, float | bool | np.ndarray]:
         """The named signals of the last tick, for telemetry."""

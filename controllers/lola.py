@@ -356,6 +356,9 @@ class LolaController:
         r0, r1, pdx, pdy, rx, ry = distribute_scalars(p, Fx, Fy, Fz_mod, Tx + dTx, Ty + dTy, cx, cy, cz, x0, y0,
                                                       x1, y1, rho[0], rho[1], contact_plan[0] and contact_plan[1],
                                                       self.sole_half, floor, b[1] if b[1] < b[0] else b[0])
+        for f, r_f in ((0, r0), (1, r1)):
+            if floor[f] > 0.0:
+                self.early[f].distributed(r_f, floor[f])  # the floor is handed back once it stops binding
         Fz0, Fz1 = r0 * Fz_mod, r1 * Fz_mod
         sole = self.sole_half
         tx0, ty0 = foot_torques(p, rx, ry, lam_rows[0][2], Fz0, sole)

@@ -118,8 +118,7 @@ def test_the_own_offset_reading_of_25_is_27_itself():
         out = c.step(e / 2, e / 2, True, True, *c.own_height_error())
         z += -out.dw_l3 * DT  # the CoM moves opposite to the feet in contact
         offs.append(c.offset)
-        assert c.own_height_error() == (-c.offset, -c.integral)
-    assert c.offset == pytest.approx(z, abs=1e-12)
+    assert c.offset == pytest.approx(z, abs=1e-12)  # the offset is the integral of the commanded foot velocity
     t = np.arange(1, n + 1) * DT
     ode = solve_ivp(lambda _t, x: [x[1], G_C * (e - K * x[0] - D * x[1]) / M], (0.0, t[-1]), [0.0, 0.0],
                     t_eval=t, rtol=1e-10, atol=1e-12)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from controllers.early_contact import PARAMS, EarlyContact, other_foot_rho
+from controllers.early_contact import PARAMS, EarlyContact
 from controllers.params import InvalidParam, ParamSet
 
 DT = 0.001
@@ -57,7 +57,8 @@ def test_t_ec_recorded_and_one_contact_per_swing():
     run(ec, 10, pads=(False,) * 4)
     _, k = run(ec, 5, 10)
     assert ec.t_ec == pytest.approx(10 * DT)
-    run(ec, 5, k, pads=(False,) * 4, F_z=0.0)  # foot bounces off: no second event
+    _, k = run(ec, 5, k, pads=(False,) * 4, F_z=0.0)  # the foot bounces off ...
+    run(ec, 5, k, pads=(True,) * 4, F_z=400.0)  # ... and lands again in the same window: no second event
     assert ec.t_ec == pytest.approx(10 * DT) and ec.detected
     run(ec, 5, k + 5, window=False, ds=True)
     run(ec, 1, k + 10, window=True, pads=(False,) * 4, F_z=0.0)  # next swing starts: reset
@@ -90,7 +91,6 @@ def test_b_f_and_rho_fade_in_over_dt_b():
     np.testing.assert_allclose(rho, ramp * 30.0 / F_TOTAL, atol=1e-12)
     assert b[50] == 1.0 and b[49] < 1.0
     assert rho[-1] * F_TOTAL == pytest.approx(30.0)  # F_z,ec on the impacting foot
-    assert other_foot_rho(rho[-1]) * F_TOTAL == pytest.approx(570.0)
 
 
 def test_planned_stance_takes_over_without_jump():
@@ -121,8 +121,7 @@ def test_feedforward_matches_bilinear_filter_and_buildup():
     analytic = 1.0 - (1.0 + t / T) * np.exp(-t / T)
     np.testing.assert_allclose(frac, analytic, atol=0.01)
     # Paper: "99 % in 5T". The second-order lpf gives 1 - 6 e^-5 = 96.0 % at 5T and 99 % at 6.64T.
-    assert 1.0 - 6.0 * math.exp(-5.0) == pytest.approx(0.9596, abs=1e-4)
-    assert 0.95 < frac[15] < 0.99
+    assert frac[15] == pytest.approx(1.0 - 6.0 * math.exp(-5.0), abs=0.01) and frac[15] < 0.99
     assert frac[20] >= 0.99  # 99 % reached within 20 ms (6.64T = 19.9 ms)
     assert np.all(np.diff(frac) > 0) and np.all(frac < 1.0)  # critically damped: no overshoot
 
@@ -173,3 +172,28 @@ def test_live_param_edit_applies_next_tick():
     assert not ec.detected
     run(ec, 1, 4, F_z=161.0)
     assert ec.detected and ec.t_ec == pytest.approx(4 * DT)
+
+
+def test_the_load_floor_is_handed_back_only_once_the_distribution_carries_the_foot_above_it():
+    """`rho_floor` holds the modified load ρ_ec through the distribution's double-support shift; `distributed`
+    hands it back once, in the planned double support, the shifted load lies above it. Handed back with ρ_f (by
+    the plan's own ρ) it dropped F_z,d 30 N -> 0 where the shift still lay below (found in review)."""
+    ec = EarlyContact()
+    _, k = run(ec, 100)  # detected at tick 0, fully modified: ρ_ec = 30 / 600
+    floor = ec.rho_floor
+    assert floor == pytest.approx(30.0 / F_TOTAL)
+    ec.distributed(0.5, floor)  # before the planned double support: kept, whatever the load
+    assert ec.rho_floor == floor
+    # planned double support, the plan's ρ above ρ_ec (so ρ_f is handed back), the shifted load below it
+    ec.step(k * DT, False, True, (True,) * 4, 300.0, W_ID, 1.0, 0.2, F_TOTAL)
+    assert ec.rho_f == 0.2  # the planned load input is the plan's again
+    ec.distributed(floor, floor)  # the floor binds: kept
+    assert ec.rho_floor == floor
+    ec.distributed(floor + 1e-6, floor)  # the shift carries the foot above it: handed back for good
+    assert ec.rho_floor == 0.0
+    ec.step((k + 1) * DT, False, True, (True,) * 4, 300.0, W_ID, 1.0, 0.2, F_TOTAL)
+    ec.distributed(0.0, 0.0)
+    assert ec.rho_floor == 0.0
+    ec.new_swing()
+    _, _ = run(ec, 60, k + 2)  # the next swing's early contact has its own floor
+    assert ec.rho_floor == pytest.approx(30.0 / F_TOTAL)

@@ -65,6 +65,10 @@ def test_the_early_contact_load_survives_the_planned_touchdown():
     assert binding and max(abs(fz - s.params["early_contact.F_z_ec"]) for fz in binding) < 1e-6
     around = [fz for t, fz, _, _ in rows if t_ds - 0.02 <= t <= t_ds + 0.02]
     assert min(np.diff(around)) > -5.0  # no step down across the planned touchdown
+    # nor when the floor is handed back in the double support: it was handed back with ρ_f, by the plan's ρ,
+    # while the shifted load lay below the floor (30 N -> 0 in one tick at 8.071 s, found in review)
+    after = [fz for t, fz, _, _ in rows if t >= ec.t_ec + 0.05 + 1e-9]
+    assert ec.rho_floor == 0.0 and min(np.diff(after)) > -5.0
 
 
 def test_an_early_contact_is_forgotten_at_the_foot_s_next_lift_off():

@@ -207,8 +207,14 @@ def test_pipeline_switch(enabled: float) -> None:
     for _ in range(200):
         v = pipe.step([0.0, 0.085 * 400.0, 400.0], HEEL, in_swing=False)  # CoP at the heel
     assert pipe.estimator.out.enhanced_code == 12
-    target = pipe.model.v_full if enabled == 0.0 else pipe.model.out.v_f_raw
+    # independent of the pipeline: the numeric inverse of (13) for full contact (off) or the two heel pads (on,
+    # after the lpf (20) has settled; the controller blends it by (21))
+    u_full = stiffness_matrix(contact_geometry(ALL, LAYOUT), C_Z)
+    u_heel = stiffness_matrix(contact_geometry(code_to_pads(12), LAYOUT), C_Z)
+    v_full_num, v_heel_num = np.linalg.inv(u_full), np.linalg.inv(u_heel)
+    target = v_full_num if enabled == 0.0 else v_heel_num
     np.testing.assert_allclose(v, target, rtol=1e-6, atol=1e-9 * np.abs(target).max())
+    assert (enabled == 0.0) == bool(np.allclose(v, v_full_num))  # the switch makes a difference
 
 
 def test_boundary_rules_follow_the_layout_values_not_its_id() -> None:
@@ -234,13 +240,30 @@ def test_a_live_edit_of_T_V_reaches_the_running_filter() -> None:
     from controllers.lola import LolaController
     from models import LOLA_ROBOT
 
+    from controllers.partial_footholds import ContactModelFilter
+
     c = LolaController(str(LOLA_ROBOT))
-    y0 = [pipe.model._lpf.y.copy() for pipe in c.partial]
+    pipe = c.partial[1]
+    for _ in range(5):  # the running filter under way towards the heel model at the default T = 5 ms
+        pipe.model.step(12)
+    y0 = pipe.model.out.v_f.copy()
     c.params.set("partial.T_V", 0.02)
     c._sync_params()
-    for pipe, y in zip(c.partial, y0):
-        assert pipe.model._lpf.T == 0.02
-        np.testing.assert_array_equal(pipe.model._lpf.y, y)
+    slow = [pipe.model.step(12).v_f for _ in range(30)]
+    # the same 35 ticks of an independent filter: 5 at 5 ms, then 30 at 20 ms started from its output
+    ref = ContactModelFilter(pipe.model.c_z, pipe.model.layout, 0.005)
+    for _ in range(5):
+        ref.step(12)
+    np.testing.assert_array_equal(ref.out.v_f, y0)
+    ref.set_time_constant(0.02)
+    expect = [ref.step(12).v_f for _ in range(30)]
+    np.testing.assert_allclose(slow, expect, rtol=1e-12, atol=0.0)
+    fast = ContactModelFilter(pipe.model.c_z, pipe.model.layout, 0.005)
+    fast_out = [fast.step(12).v_f for _ in range(35)][5:]
+    target = fast.out.v_f_raw
+    # slower than before the edit, and continuous across it: the first step after it is small
+    assert np.abs(slow[-1] - target).max() > 10 * np.abs(fast_out[-1] - target).max()
+    assert np.abs(slow[0] - y0).max() < 0.1 * np.abs(target - y0).max()
 
 
 # ----- the CoP calculator against ground truth, and the margin d it implies (app/cop_calibration.py) -----------
@@ -262,27 +285,33 @@ def test_the_ground_truth_cop_agrees_with_the_ft_cop_on_a_standing_robot():
         assert np.allclose(np.asarray(sg["cop_foot"][f]), truth[f][0], atol=2e-4), (f, sg["cop_foot"][f], truth[f])
 
 
-@pytest.mark.parametrize("contact_d, rule_acts", [(None, False), (0.9, True)])
-def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_experiment(contact_d, rule_acts):
+SOFT_AS_FOUND = {"contact.solimp_d": 0.9, "pattern.multibody_iters": 0, "hybrid.c_z": 4.1e7,
+                 "hybrid.release_load": 0.0, "pattern.swing_x_frac": 1.0, "contact.noslip_iterations": 0}
+
+
+@pytest.mark.parametrize("sets, margin_d, false_expected", [
+    ({}, None, False), (SOFT_AS_FOUND, None, False), (SOFT_AS_FOUND, 0.01, True)])
+def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_experiment(sets, margin_d,
+                                                                                        false_expected):
     """Strategy (iii) with the default margin d: every pad it closes while the right heel lands on the board
-    (heel_only/new, 7.8-8.4 s) carries force within 0.1 s. On the soft d = 0.9 contact (the model up to f5e8807,
-    with the walking pattern's plain cart-table plan of then) the rule acts in this window (the toe's neighbour pad), and with margin d = 10 mm (the old default) its first
-    CoP sample after activation (FT x = -49.7 mm, true -59.8 mm, boundary -50 mm) closed both toe pads 140 ms before
-    the toe touched, so the estimator reported full contact through the heel-only phase. On the model's stiff
-    contact it acted too with c_z 1.65e7 and the swing foot's travel over all of single support (2 closures, up to
-    b008e5b); with the contact-only 4.1e7 of up to 5a959bf, or now that the heel lands on its planned footprint
-    (pattern.swing_x_frac 0.8), it does not: the pad switches close first."""
+    (heel_only/new, 7.8-8.4 s) carries force within 0.1 s, on the model's contact and on the soft d = 0.9 contact
+    with the walking pattern's plain cart-table plan of then (the model up to f5e8807, `SOFT_AS_FOUND`). There,
+    with margin d = 10 mm (the old default), the rule's first CoP sample after activation (FT x = -49.7 mm, true
+    -59.8 mm, boundary -50 mm) closed both toe pads 140 ms before the toe touched, so the estimator reported full
+    contact through the heel-only phase: the third case, which shows that the check finds such closures.
+    With d = 20 mm the rule closed one pad correctly there (the toe's neighbour) until the early-contact load
+    floor was handed back by the distributed load instead of the plan's (2026-12-15); now it closes none in this
+    window, nor on the model's contact, where the pad switches close first."""
     from app.cop_calibration import measure
 
-    d = next(p.default for p in PARAMS if p.name == "partial.margin_d")
-    # the soft contact with the plain cart-table plan it was found on (tests/test_trace.py, SOFT)
-    sets = {} if contact_d is None else {"contact.solimp_d": contact_d, "pattern.multibody_iters": 0,
-                                             "hybrid.c_z": 4.1e7, "hybrid.release_load": 0.0,
-                                             "pattern.swing_x_frac": 1.0, "contact.noslip_iterations": 0}
+    d = next(p.default for p in PARAMS if p.name == "partial.margin_d") if margin_d is None else margin_d
     r = measure("heel_only", "new", d, t_end=8.4, t_start=7.8, sets=sets)
     assert r["status"] == "walking"
-    assert (r["rule_closures"] >= 1) == rule_acts, r
-    assert r["false_closures"] == [], r
+    if false_expected:
+        assert [(t, f) for t, f, _ in r["false_closures"]] == [(8.122, "right")] * 2, r
+        assert {pad for _, _, pad in r["false_closures"]} == {"front left", "front right"}
+    else:
+        assert r["false_closures"] == [], r
 
 
 def test_the_cop_calibration_refuses_bad_runs_and_margins_before_running():
