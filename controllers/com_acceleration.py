@@ -23,7 +23,7 @@ Other notes on the PDF text:
   m Δz̈_c + g_c D Δż_c + g_c K Δz_c = g_c e_z (effective mass m / g_c); the static compliance 1/K is
   unchanged. The test compares against this g_c form.
 - What z_c of (25) is (`com_accel.own_offset`): **the measured CoM height over the loaded feet** (default 0;
-  `LolaController._com_height_error`, kinematics + IMU tilt, weighted by the relative loads: the same estimate the
+  `LolaController._com_height_error`, kinematics in the torso frame T as the section says, weighted by the relative loads: the same estimate the
   original balance controller's height feedback uses in every ref, `balance.height_force`), against the plan's.
   The text: (25) is a spring "between the actual vertical CoM position z_c and the reference position"; it is
   there because "the actual position of the CoM needs to be constrained - or kinematic limits are violated";

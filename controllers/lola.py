@@ -306,8 +306,12 @@ class LolaController:
         lam_rows = self._wrench_rows(s.ft_force_foot.tolist(), s.ft_torque_foot.tolist(), tcp_p, ft)  # (7)
         lam = np.array(lam_rows)
         incl_x, incl_y = s.incl.tolist()
-        tilt = math.cos(incl_x) * math.cos(incl_y)
-        heights = [(com_z - tcp_p[0][2]) * tilt, (com_z - tcp_p[1][2]) * tilt]  # CoM over each TCP [m]
+        # The CoM over each TCP along the torso's z axis [m]: z_c − z_TCP = −w_f,3 of (4) as measured, in the torso
+        # frame T, in which section "Contact forces through CoM acceleration" describes all quantities of (23)-(26)
+        # (and the plan's reference −w_id,3 is). Up to 2026-12-15 this was multiplied by cos φx cos φy, neither the
+        # torso-frame value nor the world vertical (that needs the terms −sin φy dx + ..., dropped): found in
+        # review; 0.6 mm at 2° of tilt. The safety check below keeps the tilted height.
+        heights = [com_z - tcp_p[0][2], com_z - tcp_p[1][2]]
         c = self._ROW_CONTACT
         contact_plan = (row[c] != 0.0, row[c + 1] != 0.0)
         swing = int(row[self._ROW_SWING])
@@ -409,7 +413,8 @@ class LolaController:
         self.q_ik, qd = self.kin.ik_step(self.q_ik, [cx, cy, cz], row[cv:cv + 3], foot_pos, foot_vel, foot_R, omega,
                                          self.dt, p["ik.gain"])
 
-        stop = self._fall_check(s, heights[1] if heights[1] > heights[0] else heights[0])  # max(heights)
+        stop = self._fall_check(s, (heights[1] if heights[1] > heights[0] else heights[0])  # max(heights)
+                                * math.cos(incl_x) * math.cos(incl_y))
         self._record(s, k, row, lam_d, lam, rho_d, cop_desired, b, dw, dw_dot, dw_ec, dT, V, swing)
         return JointCommand(self.q_ik[7:].copy(), qd[6:].copy(), stop)
 
@@ -502,8 +507,8 @@ class LolaController:
 
     def _com_height_error(self, heights: list[float], rho: np.ndarray | list[float], z_ref: float
                           ) -> tuple[float, float]:
-        """z_c,ref − z_c and its rate, z_c = Σ ρ_f h_f the CoM height over the loaded feet (kinematics + IMU tilt,
-        h_f over foot f, weighted by the relative loads). ρ: (2,) array or two floats; computed on Python floats,
+        """z_c,ref − z_c and its rate, z_c = Σ ρ_f h_f the CoM height over the loaded feet (kinematics, torso frame:
+        h_f over foot f along the torso's z axis, weighted by the relative loads). ρ: (2,) array or two floats; computed on Python floats,
         z_c handed on as a numpy float (as the array arithmetic gave it: `com_height`, the signal and result()).
 
         The rate is Σ ρ_f ḣ_f, each foot's own height rate, not d/dt Σ ρ_f h_f: with the feet at different heights
