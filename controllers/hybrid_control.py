@@ -115,4 +115,13 @@ class HybridControl:
         if max(max(flat), -min(flat)) > min(lim_t, lim_z):  # cheap test first, then the exact limits
             np.clip(dw[:, :2], -lim_t, lim_t, out=dw[:, :2])
             np.clip(dw[:, 2], -lim_z, lim_z, out=dw[:, 2])
+            # A coordinate held at its limit does not move on: its rate outward is 0, so the IK's velocity
+            # target agrees with the clipped position (found in review: it had kept pushing past the limit,
+            # which the IK's position feedback then pulled back).
+            dd = self.dw_dot
+            for f in range(2):
+                for j in range(3):
+                    v = float(dw[f, j])
+                    if at_limit(v, lim_t if j < 2 else lim_z) and dd[f, j] * v > 0.0:
+                        dd[f, j] = 0.0
         return self.dw
