@@ -11,7 +11,7 @@ import numpy as np
 
 from app import scenarios
 from app.session_base import SessionEdits, TickTimes, build_param_set
-from app.sim import LolaSim, SimDiverged
+from app.sim import LolaSim, SimConfig, SimDiverged
 from controllers.hybrid_control import at_limit
 from controllers.lola import LolaController, lola_param_decls
 from controllers.params import ParamSet
@@ -45,7 +45,8 @@ class LolaSession(SessionEdits):
         apply_pad_contact(self.spec, float(self.params["contact.solimp_d"]))  # models/contact.py
         apply_noslip(self.spec, int(self.params["contact.noslip_iterations"]))
         apply_servos(self.spec, float(self.params["servo.kp"]))  # models/servos.py
-        self.sim = LolaSim(self.spec.compile())
+        self.sim = LolaSim(self.spec.compile(), SimConfig(switch_max_tilt_deg=float(
+            self.params["contact.switch_max_tilt_deg"])))  # models/contact.py
         bp, bq, j = self.controller.initial_configuration()
         bp[2] += self.terrain.start_height - self.sim.static_sink()  # start_height: on a platform (step_off)
         self.sim.set_configuration(bp, bq, j)

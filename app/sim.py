@@ -80,9 +80,12 @@ def inclination_from_quat(quat_wxyz: np.ndarray) -> np.ndarray:
 
 @dataclass
 class SimConfig:
-    """Adapter settings. switch_threshold: pad switch closing force in [N]."""
+    """Adapter settings. switch_threshold: pad switch closing force in [N]. switch_max_tilt_deg: a pad's switch
+    closes only if one of its contacts has its normal within this angle of the pad's normal (the foot's z axis),
+    0 = any contact (`contact.switch_max_tilt_deg`, models/contact.py)."""
 
     switch_threshold: float = 30.0
+    switch_max_tilt_deg: float = 0.0
 
 
 class LolaSim:
@@ -114,6 +117,8 @@ class LolaSim:
         self.s_gyro = sl("imu_gyro")
         self.gyro_xy_idx = np.arange(self.s_gyro.start, self.s_gyro.start + 2)
         self.torso_id = m.body("torso").id
+        ids = pad_geom_ids(m)
+        self._pad_of_geom = {g: (f, k) for f, gs in enumerate(ids) for k, g in enumerate(gs)}  # geom -> (foot, pad)
         self.tcp_ids = (m.site("l_tcp").id, m.site("r_tcp").id)
         # read(): every controller sensor in one gather, in the order force (2, 3), torque (2, 3), pads (2, 4),
         # IMU quaternion (4), gyro x/y (2); the frame's arrays are views of that one copy.
@@ -170,10 +175,38 @@ class LolaSim:
             qd=self._qvel[self._qd_slice].copy(),
             ft_force_foot=g[0:6].reshape(2, 3),
             ft_torque_foot=g[6:12].reshape(2, 3),
-            pads=g[12:20].reshape(2, 4) > self.config.switch_threshold,
+            pads=self._switches(g[12:20].reshape(2, 4)),
             incl=inclination_from_quat(g[20:24]),
             incl_rate=g[24:26],
         )
+
+    def _switches(self, touch: np.ndarray) -> np.ndarray:
+        """(2, 4) pad switch states from the touch forces: closed above the closing force, and, with
+        `switch_max_tilt_deg` > 0, only for a pad that meets the ground within that angle (paper, Fig. 12 text: at
+        the heel-only foothold "the toe touches the ground, but the switches in the pads are unable to detect this
+        contact because of the high inclination of the foot")."""
+        closed = touch > self.config.switch_threshold
+        max_tilt = self.config.switch_max_tilt_deg
+        if max_tilt <= 0.0 or not closed.any():
+            return closed
+        return closed & self.pads_flat(max_tilt)
+
+    def pads_flat(self, max_tilt_deg: float) -> np.ndarray:
+        """(2, 4) bool: the pad has a contact whose normal lies within `max_tilt_deg` of the pad's normal."""
+        d, pads = self.data, self._pad_of_geom
+        flat = np.zeros((2, 4), dtype=bool)
+        cos_max = math.cos(math.radians(max_tilt_deg))
+        xmat = d.geom_xmat
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            g = g1 if g1 in pads else g2 if g2 in pads else -1
+            if g < 0:
+                continue
+            n, z = c.frame[:3], xmat[g]  # contact normal (world); the pad's z axis is column 2 of its xmat
+            if abs(n[0] * z[2] + n[1] * z[5] + n[2] * z[8]) >= cos_max:
+                flat[pads[g]] = True
+        return flat
 
     def apply(self, q_des: np.ndarray) -> None:
         self._ctrl[self._act_slice] = q_des

@@ -60,6 +60,10 @@ PARAMS: list[Param] = [
     Param("contact.noslip_iterations", MODEL_NOSLIP, 0, 20, "1", "", "MuJoCo option noslip_iterations", SECTION,
           "iterations of MuJoCo's noslip solver, which removes the soft friction's creep (5: the model file's "
           "setting; 0: off, the soft friction creeps); applies at the next Reset", kind="int"),
+    Param("contact.switch_max_tilt_deg", 0.0, 0.0, 30.0, "deg", "", "Fig. 12 text", SECTION,
+          "a pad switch closes only for a pad meeting the ground within this angle (LOLA's switches miss a contact "
+          "'because of the high inclination of the foot'); 0: off, every pad contact above the closing force "
+          "(the model's); applies at the next Reset"),
 ]
 
 

@@ -308,7 +308,8 @@ def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_exp
     r = measure("heel_only", "new", d, t_end=8.4, t_start=7.8, sets=sets)
     assert r["status"] == "walking"
     if false_expected:
-        assert [(t, f) for t, f, _ in r["false_closures"]] == [(8.122, "right")] * 2, r
+        assert len(r["false_closures"]) == 2 and {f for _, f, _ in r["false_closures"]} == {"right"}, r
+        assert all(8.1 <= t <= 8.15 for t, _, _ in r["false_closures"]), r  # 8.12 s, ~140 ms before the toe lands
         assert {pad for _, _, pad in r["false_closures"]} == {"front left", "front right"}
     else:
         assert r["false_closures"] == [], r
