@@ -17,6 +17,9 @@ Runs (job key: scenario, variant, --set):
                                  distinct set, named after its first experiment: toe_only's is step_down's too)
     early_contact/{ref,new}      Figs 4-8, 4 cm board
     heel_only/{ref,new}          Figs 11-14
+    heel_only/new_tilt_switches  Fig. 12 with LOLA-like pad switches, which miss a pad meeting the ground over
+                                 10 deg (contact.switch_max_tilt_deg=10; not in quick mode, nor if --set gives
+                                 that key)
     step_down_4cm/{ref,new}      Fig. 16, board.height=0.04
     step_down_6cm/{ref,new}      Fig. 16, board.height=0.06
     step_down_{1,2,3}cm/{ref,new} the rest of the board-height ladder (with 4 and 6 cm: the largest board each
@@ -100,6 +103,12 @@ class Job:
     """for a sweep (custom_run): fewer sweep points."""
 
 
+# Fig. 12's switches: the paper's pad switches miss the toe of the heel-only foot "because of the high inclination
+# of the foot" (~13° there, <2° on flat ground), so Fig. 12's enhanced state catches it by the CoP rule (iii). Our
+# model's switches see any pad contact (contact.switch_max_tilt_deg = 0), which hides that rule; one extra run
+# with switches that miss a pad meeting the ground over 10° (between the two) shows it at work.
+TILT_SWITCH_DEG = 10.0
+
 # Heights of the diagnostic step_off rows [cm]: the late contact of step_down alone, without its step-up. 4 and 6
 # are step_down's Fig. 16 boards, so the two rows separate what the step off costs from what the step up adds.
 STEP_OFF_CM = (1, 2, 4, 6)
@@ -164,6 +173,9 @@ def plan_jobs(quick: bool = False, available: dict | None = None, sets: dict | N
     for v in ("ref", "new"):
         jobs.append(Job(f"early_contact/{v}", "early_contact", v, q, extras=True))
         jobs.append(Job(f"heel_only/{v}", "heel_only", v, q))
+        if v == "new" and not quick and "contact.switch_max_tilt_deg" not in q:
+            jobs.append(Job("heel_only/new_tilt_switches", "heel_only", "new",
+                            {**q, "contact.switch_max_tilt_deg": f"{TILT_SWITCH_DEG:g}"}))
         for cm in sorted(STEP_DOWN_LADDER_CM, reverse=True):  # 6 and 4 cm are also Fig. 16's own rows
             jobs.append(Job(f"step_down_{cm}cm/{v}", "step_down", v, {**q, "board.height": f"{cm / 100:g}"}))
         jobs.append(Job(f"toe_only/{v}", "toe_only", v, q))
@@ -690,7 +702,8 @@ def build_rows(runs: dict) -> list[dict]:
 
     rows.append(walk_row("heel_only", "heel_only: static (ref) vs dynamic (new) contact model (Fig. 13)",
                          "heel_only/ref", "heel_only/new", f"falls (shutdown at t = {P['heel_fall_t']} s)",
-                         _toe_down_note(_res(runs, "heel_only/ref"), _res(runs, "heel_only/new"))))
+                         _add_note(_toe_down_note(_res(runs, "heel_only/ref"), _res(runs, "heel_only/new")),
+                                   _tilt_switch_note(runs))))
     rows.append(walk_row("step_down_6cm", "step_down 6 cm: CoM dynamics off (ref) vs on (new) (Fig. 16)",
                          "step_down_6cm/ref", "step_down_6cm/new", "falls",
                          "; ".join(n for n in (_overhang_note({"ref": _res(runs, "step_down_6cm/ref"),
@@ -1127,24 +1140,68 @@ def _fig08(plt, runs):
 
 
 def _fig12(plt, runs):
+    """Raw vs enhanced contact code of the heel-only foot; below, if it ran, the same with LOLA-like switches
+    (`heel_only/new_tilt_switches`), where only the CoP rule (iii) can close the toe pads."""
     s = _series(runs, "heel_only/new")
     if s is None:
         return None
     f, t_imp = int(s.get("foot", 1)), _impact(runs, "heel_only/new")
-    m = _window(s, *_lim(t_imp, 0.2, 1.2))
-    code = np.asarray(s["code"])
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.step(s["t"][m], code[m, f, 0], where="post", color="tab:orange", lw=1.0, label="raw")
-    ax.step(s["t"][m], code[m, f, 1], where="post", color="tab:blue", lw=1.6, label="enhanced")
-    ax.set_yticks(range(0, 16))
-    ax.set_ylim(-0.5, 15.5)
-    ax.set_ylabel("contact state (bit code, 15 = all pads)")
-    ax.set_xlabel("t [s]")
-    _mark_impact(ax, t_imp, "heel contact")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=9)
-    ax.set_title(f"Fig. 12 — heel only, new: raw vs enhanced contact state, {FOOT_NAME.get(f, '')} foot")
+    s2 = _series(runs, "heel_only/new_tilt_switches")
+    panels = [(s, "model's switches (any pad contact)")]
+    if s2 is not None:
+        panels.append((s2, f"switches missing a pad over {TILT_SWITCH_DEG:g}° (contact.switch_max_tilt_deg)"))
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 4 if len(panels) == 1 else 7), sharex=True, squeeze=False)
+    for ax, (ser, label) in zip(axes[:, 0], panels):
+        m = _window(ser, *_lim(t_imp, 0.2, 1.2))
+        code = np.asarray(ser["code"])
+        ax.step(ser["t"][m], code[m, f, 0], where="post", color="tab:orange", lw=1.0, label="raw")
+        ax.step(ser["t"][m], code[m, f, 1], where="post", color="tab:blue", lw=1.6, label="enhanced")
+        ax.set_yticks(range(0, 16, 3 if len(panels) > 1 else 1))
+        ax.set_ylim(-0.5, 15.5)
+        ax.set_ylabel("contact code (15 = all pads)")
+        _mark_impact(ax, t_imp, "heel contact")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=9, loc="lower right")
+        ax.set_title(label, fontsize=9)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle(f"Fig. 12 — heel only, new: raw vs enhanced contact state, {FOOT_NAME.get(f, '')} foot")
+    fig.tight_layout()
     return fig
+
+
+def toe_pad_closures(series: dict | None, t0: float | None, t1: float | None
+                     ) -> tuple[float | None, float | None]:
+    """First times in [t0, t1) (the heel's impact to the foot's planned lift-off) at which the heel-only foot's raw
+    and enhanced codes include a toe pad (bits 0, 1: front left, front right), or None; an ImpactTracker's series."""
+    if series is None or t0 is None:
+        return None, None
+    f = int(series.get("foot", 1))
+    t, code = np.asarray(series["t"]), np.asarray(series["code"])
+    after = (t >= t0) & (t < (np.inf if t1 is None else t1))
+    out = []
+    for j in (0, 1):
+        hit = np.flatnonzero(after & (code[:, f, j] & 0b0011 != 0))
+        out.append(float(t[hit[0]]) if len(hit) else None)
+    return out[0], out[1]
+
+
+def _tilt_switch_note(runs: dict) -> str:
+    """heel_only's row: what the LOLA-like switches run showed (Fig. 12's mechanism), "" if it did not run."""
+    r = _res(runs, "heel_only/new_tilt_switches")
+    if r is None:
+        return ""
+    r0 = _res(runs, "heel_only/new")
+    raw, enh = toe_pad_closures(_series(runs, "heel_only/new_tilt_switches"), _num(r, "impact_time_s"),
+                                _num(r, "board_liftoff_planned_s"))
+    d_raw, d_enh = toe_pad_closures(_series(runs, "heel_only/new"), _num(r0, "impact_time_s"),
+                                    _num(r0, "board_liftoff_planned_s"))
+
+    def f(t):
+        return "never on the board" if t is None else f"{t:.3f} s"
+
+    return (f"with switches missing a pad over {TILT_SWITCH_DEG:g}° (Fig. 12's): toe pads raw {f(raw)}, enhanced "
+            f"{f(enh)} (by the CoP rule) against raw {f(d_raw)} / enhanced {f(d_enh)} with the model's; new "
+            f"{_outcome(r)}")
 
 
 def _fig13(plt, runs):

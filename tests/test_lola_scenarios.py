@@ -607,3 +607,24 @@ def test_the_sagittal_maximum_is_split_at_the_board_foot_s_planned_lift_off():
     out = tr._board_phase_maxima(incl)
     assert out["board_liftoff_planned_s"] is None and out["max_abs_sagittal_on_board_deg"] is None
     assert out["max_abs_sagittal_t_s"] == pytest.approx(2.3)
+
+
+def test_tilt_sensitive_switches_miss_the_toe_and_the_cop_rule_closes_it():
+    """contact.switch_max_tilt_deg (models/contact.py): a pad switch closes only for a pad meeting the ground within
+    that angle. heel_only/new at 8.3 s: the right foot stands ~13° toe-down (heel on the board's edge, toe on the
+    floor). The model's switches (0: any contact) report the toe pad; with 10° none of that foot's switches is
+    closed although the toe pad carries its load, and the estimator's CoP rule (iii) has closed the toe pads: the
+    paper's Fig. 12 ("the switches ... are unable to detect this contact because of the high inclination of the
+    foot. The enhanced state, however, reflects this state change")."""
+    out = {}
+    for a in (0.0, 10.0):
+        s = LolaSession("heel_only", "new", {"contact.switch_max_tilt_deg": a}, duration=8.3)
+        s.run()
+        out[a] = (s.sim.pad_forces()[1], s.sensors.pads[1].copy(), int(s.controller.signals["code_enh"][1]),
+                  s.sim.pads_flat(10.0)[1])
+    touch, sw, enh, flat = out[0.0]
+    assert touch[0] > 30.0 and sw[0] and enh & 1  # the toe pad touches and its switch says so
+    assert not flat.any()  # every loaded pad of the foot meets its ground (floor, board top) tilted over 10°
+    touch, sw, enh, _ = out[10.0]
+    assert touch[0] > 30.0 and not sw.any()  # loaded, but no switch closed
+    assert enh == 15  # closed by the CoP rule: the estimator latched the heel pads and the CoP put the toes down

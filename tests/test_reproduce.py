@@ -273,7 +273,7 @@ def test_plan_jobs_and_the_optional_sweep():
     names = {"flat", "early_contact", "heel_only", "toe_only", "step_down", "uneven"}
     jobs = rp.plan_jobs(False, dict.fromkeys(names))
     keys = [j.key for j in jobs]
-    assert len(keys) == 37 and len(set(keys)) == 37 and "flat/ref" in keys and "flat/new" not in keys
+    assert len(keys) == 38 and len(set(keys)) == 38 and "flat/ref" in keys and "flat/new" not in keys
     plates = {j.key: j.sets for j in jobs if j.key.startswith("uneven_plate")}  # 9 plates besides seed 1's
     assert plates == {f"uneven_plate{s}/{v}": {"plate.seed": str(s)} for s in (0, 2, 3, 4, 5, 6, 7, 8, 9)
                       for v in ("ref", "new")}
@@ -772,3 +772,21 @@ def test_the_toe_only_note_says_which_phase_its_maxima_came_from():
     runs["toe_only/ref"]["result"].update(max_abs_sagittal_t_s=8.6)  # both on the board: no second comparison
     note = {r["id"]: r for r in rp.build_rows(runs)}["toe_only_sagittal"]["note"]
     assert "(before)" in note and "up to that lift-off" not in note
+
+
+def test_fig12_s_tilt_switch_run_is_planned_and_its_toe_closures_read():
+    keys = [j.key for j in rp.plan_jobs()]
+    assert "heel_only/new_tilt_switches" in keys
+    job = next(j for j in rp.plan_jobs() if j.key == "heel_only/new_tilt_switches")
+    assert job.variant == "new" and job.sets["contact.switch_max_tilt_deg"] == f"{rp.TILT_SWITCH_DEG:g}"
+    assert "heel_only/new_tilt_switches" not in [j.key for j in rp.plan_jobs(sets={"contact.switch_max_tilt_deg": "5"})]
+    t = np.arange(0.0, 3.0, DT)
+    code = np.zeros((len(t), 2, 2), dtype=np.int8)
+    code[t >= 0.5, 1, 0] = 12  # the heel pads (bits 2, 3) from 0.5 s
+    code[t >= 0.5, 1, 1] = 12
+    code[t >= 1.2, 1, 1] = 15  # the toe pads closed by the estimator at 1.2 s, never by the switches on the board
+    code[t >= 2.5, 1, 0] = 15  # the next flat landing, after the planned lift-off at 2.0 s
+    series = {"t": t, "code": code, "foot": 1}
+    raw, enh = rp.toe_pad_closures(series, 0.5, 2.0)
+    assert raw is None and enh == pytest.approx(1.2)
+    assert rp.toe_pad_closures(series, 0.5, None)[0] == pytest.approx(2.5)
