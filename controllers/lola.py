@@ -207,7 +207,8 @@ class LolaController:
 
     # ----- sensing ----------------------------------------------------------------------------------
     @staticmethod
-    def _wrench_rows(F: list, Tq: list, tcp_p: list, ft: list) -> list[tuple[float, float, float]]:
+    def _wrench_rows(F: list, Tq: list, tcp_p: list, ft: list
+                     ) -> tuple[list[tuple[float, float, float]], list[tuple[float, float, float]]]:
         """λ_f = A_TF λ_f,m (7): [T_x, T_y, F_z] of the ground on each foot about its TCP, torso frame, as two rows
         of Python floats. F, Tq: the FT readings (2, 3) in the site frames; tcp_p: the TCP positions (2, 3); ft: the
         FT site placements (rotation rows (3, 3), position (3)) of both feet (LolaKinematics.measured_points).
@@ -217,9 +218,15 @@ class LolaController:
         into the torso frame by the measured kinematics: the SE3 action on a force, f_T = R f_site,
         τ_T = R τ_site + p × f_T with (R, p) the FT site placement relative to the TCP (what pinocchio's
         SE3.act on a Force computes), written out in scalars since only [τ_x, τ_y, f_z] are needed.
+
+        Returns (torso rows, foot rows): the second is the same wrench about the TCP in the foot's own axes (the FT
+        site's, which the TCP shares: models/lola.xml), for the CoP calculator, which the paper computes "in the
+        foot plane" where the pads and the boundaries of Fig. 10 lie. Up to 2026-12-15 the CoP was computed from
+        the torso rows: off by the factor cos γ of the foot's tilt against the torso and by the tangential force
+        mixed into T_x, T_y (found in review; ~3 % at the tilt limit).
         """
         w, rc = _FOOT_WEIGHT, _FOOT_COM_Z
-        rows = []
+        rows, foot_rows = [], []
         for f in range(2):
             ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22)), (px, py, pz) = ft[f]
             tx, ty, tz = tcp_p[f]
@@ -234,7 +241,11 @@ class LolaController:
             gz = r20 * fx + r21 * fy + r22 * fz
             rows.append((r00 * ux + r01 * uy + r02 * uz + (py * gz - pz * gy),  # τ_T = R τ_site + p × f_T
                          r10 * ux + r11 * uy + r12 * uz + (pz * gx - px * gz), gz))
-        return rows
+            qx = r00 * px + r10 * py + r20 * pz  # p in the foot's axes: Rᵀ p
+            qy = r01 * px + r11 * py + r21 * pz
+            qz = r02 * px + r12 * py + r22 * pz
+            foot_rows.append((ux + (qy * fz - qz * fy), uy + (qz * fx - qx * fz), fz))  # τ_F = τ_site + q × f_site
+        return rows, foot_rows
 
     def planned_blend(self, k: int) -> np.ndarray:
         """Planned b_f of (5): 0 -> 1 over hybrid.t_blend after the planned touchdown, 1 -> 0 over t_blend after
@@ -303,7 +314,8 @@ class LolaController:
             k = self._hold_for_contact(p, s, k)
         row = self._plan_rows[k].tolist()
         tcp_p, ft, com_z = self.kin.measured_points(s.q)
-        lam_rows = self._wrench_rows(s.ft_force_foot.tolist(), s.ft_torque_foot.tolist(), tcp_p, ft)  # (7)
+        lam_rows, foot_rows = self._wrench_rows(s.ft_force_foot.tolist(), s.ft_torque_foot.tolist(), tcp_p,
+                                                ft)  # (7); foot_rows: the same in the foot's axes, for the CoP
         lam = np.array(lam_rows)
         incl_x, incl_y = s.incl.tolist()
         # The CoM over each TCP along the torso's z axis [m]: z_c − z_TCP = −w_f,3 of (4) as measured, in the torso
@@ -381,7 +393,7 @@ class LolaController:
         V = V_full
         for f in range(2):
             pipe = self.partial[f]
-            V_f = pipe.step(lam_rows[f], pads[f], swing == f and not self.early[f].detected)
+            V_f = pipe.step(foot_rows[f], pads[f], swing == f and not self.early[f].detected)
             if pipe.enabled and V_f is not pipe.model.v_full:
                 if V is V_full:
                     V = V_full.copy()

@@ -93,3 +93,29 @@ def test_measured_points_equal_a_fresh_forward_kinematics():
         for f in range(2):
             assert tcp_p[f] == d.oMf[kin.tcp_ids[f]].translation.tolist()
             assert ft[f] == (d.oMf[kin.ft_ids[f]].rotation.tolist(), d.oMf[kin.ft_ids[f]].translation.tolist())
+
+
+def test_the_ft_wrench_about_the_tcp_in_torso_and_in_foot_axes():
+    """LolaController._wrench_rows (7): the ground's wrench on each foot about its TCP, in torso axes (for the
+    force control) and in the foot's own axes (for the CoP "in the foot plane"), from an FT reading, against the
+    same wrench built with pinocchio's SE3 action: the ground wrench at the FT site (sign and the foot's weight
+    below the sensor compensated) moved to the TCP, then rotated into the torso frame."""
+    from controllers.lola import _FOOT_COM_Z, _FOOT_WEIGHT, LolaController
+
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        R = pin.utils.rpyToMatrix(*rng.uniform(-0.4, 0.4, 3))  # FT site axes -> torso axes
+        p_site = rng.normal(size=3) * 0.3
+        p_tcp = p_site + R @ np.array([0.0, 0.0, -0.065])  # the TCP 6.5 cm below the site, same axes
+        F, Tq = rng.normal(size=3) * 300, rng.normal(size=3) * 20  # the sensor's reading (ankle on foot)
+        mg = R.T @ np.array([0.0, 0.0, -_FOOT_WEIGHT])  # the foot's weight below the sensor, site axes
+        f_site = -F - mg
+        tau_site = -Tq - np.cross([0.0, 0.0, _FOOT_COM_Z], mg)
+        # pinocchio: the site placement in the TCP's frame (foot axes) acting on the site wrench
+        at_tcp_foot = pin.SE3(np.eye(3), R.T @ (p_site - p_tcp)).act(pin.Force(f_site, tau_site))
+        at_tcp_torso = pin.SE3(R, np.zeros(3)).act(at_tcp_foot)
+        ft = [(R.tolist(), p_site.tolist())] * 2
+        rows, foot_rows = LolaController._wrench_rows([F.tolist()] * 2, [Tq.tolist()] * 2, [p_tcp.tolist()] * 2, ft)
+        for got, want in ((rows[0], at_tcp_torso), (foot_rows[0], at_tcp_foot)):
+            np.testing.assert_allclose(got, [want.angular[0], want.angular[1], want.linear[2]], rtol=1e-10,
+                                       atol=1e-9)

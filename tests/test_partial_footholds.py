@@ -290,7 +290,7 @@ SOFT_AS_FOUND = {"contact.solimp_d": 0.9, "pattern.multibody_iters": 0, "hybrid.
 
 
 @pytest.mark.parametrize("sets, margin_d, false_expected", [
-    ({}, None, False), (SOFT_AS_FOUND, None, False), (SOFT_AS_FOUND, 0.01, True)])
+    ({}, None, False), ({}, 0.01, False), (SOFT_AS_FOUND, None, False), (SOFT_AS_FOUND, 0.005, True)])
 def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_experiment(sets, margin_d,
                                                                                         false_expected):
     """Strategy (iii) with the default margin d: every pad it closes while the right heel lands on the board
@@ -298,10 +298,10 @@ def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_exp
     with the walking pattern's plain cart-table plan of then (the model up to f5e8807, `SOFT_AS_FOUND`). There,
     with margin d = 10 mm (the old default), the rule's first CoP sample after activation (FT x = -49.7 mm, true
     -59.8 mm, boundary -50 mm) closed both toe pads 140 ms before the toe touched, so the estimator reported full
-    contact through the heel-only phase: the third case, which shows that the check finds such closures.
-    With d = 20 mm the rule closed one pad correctly there (the toe's neighbour) until the early-contact load
-    floor was handed back by the distributed load instead of the plan's (2026-12-15); now it closes none in this
-    window, nor on the model's contact, where the pad switches close first."""
+    contact through the heel-only phase. Since the CoP is computed in the foot's axes (2026-12-15; it was the
+    torso-axis wrench's) that takes d = 5 mm there: the last case, which shows that the check finds such
+    closures. On the model's contact the rule closes two pads at d = 10 mm, both touching (the second case), and
+    none at 20 mm, where the pad switches close first."""
     from app.cop_calibration import measure
 
     d = next(p.default for p in PARAMS if p.name == "partial.margin_d") if margin_d is None else margin_d
@@ -309,8 +309,10 @@ def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_exp
     assert r["status"] == "walking"
     if false_expected:
         assert len(r["false_closures"]) == 2 and {f for _, f, _ in r["false_closures"]} == {"right"}, r
-        assert all(8.1 <= t <= 8.15 for t, _, _ in r["false_closures"]), r  # 8.12 s, ~140 ms before the toe lands
+        assert all(8.1 <= t <= 8.15 for t, _, _ in r["false_closures"]), r  # 8.127 s, before the toe lands
         assert {pad for _, _, pad in r["false_closures"]} == {"front left", "front right"}
+    elif margin_d == 0.01:
+        assert r["rule_closures"] >= 1 and r["false_closures"] == [], r  # the rule acts, and rightly
     else:
         assert r["false_closures"] == [], r
 
