@@ -75,6 +75,16 @@ def foot_rotations(dw: np.ndarray | list) -> np.ndarray:
     return np.array(_foot_rotation_flat(gx0, gy0) + _foot_rotation_flat(gx1, gy1)).reshape(2, 3, 3)
 
 
+def foot_omega(sx: float, sy: float, dsx: float, dsy: float) -> list[float]:
+    """Angular velocity [rad/s] (torso axes) of R_x(γx) R_y(γy) for tilt coordinates sin γ = (sx, sy) (4) moving
+    at d(sin γ)/dt = (dsx, dsy): γ̇ = d(sin γ)/dt / cos γ, and ω = γ̇x e_x + R_x(γx) γ̇y e_y
+    = (γ̇x, γ̇y cos γx, γ̇y sin γx). Up to 2026-12-15 the IK was given (dsx, dsy, 0) (found in review: ~3 % off at
+    sin γ = 0.25, and without the coupling of the two axes); its position feedback had corrected the rest."""
+    cx, cy = math.sqrt(1.0 - sx * sx), math.sqrt(1.0 - sy * sy)
+    gx, gy = dsx / cx, dsy / cy
+    return [gx, gy * cx, gy * sx]
+
+
 def _foot_rotation_flat(sx: float, sy: float) -> list[float]:
     """R_x(γx) R_y(γy) for sin γx = sx, sin γy = sy, row-major in one list of 9 (|γ| < 90°, so
     cos γ = sqrt(1 − sin² γ))."""
@@ -419,7 +429,8 @@ class LolaController:
                     [row[fp + 3], row[fp + 4], row[fp + 5] + dwl[1][2]]]
         foot_vel = [[row[fv], row[fv + 1], row[fv + 2] + ddl[0][2]],
                     [row[fv + 3], row[fv + 4], row[fv + 5] + ddl[1][2]]]
-        omega = [[ddl[0][0], ddl[0][1], 0.0], [ddl[1][0], ddl[1][1], 0.0]]
+        omega = [foot_omega(dwl[0][0], dwl[0][1], ddl[0][0], ddl[0][1]),
+                 foot_omega(dwl[1][0], dwl[1][1], ddl[1][0], ddl[1][1])]
         foot_R = foot_rotations(dwl)
         cv = self._ROW_COM_VEL
         self.q_ik, qd = self.kin.ik_step(self.q_ik, [cx, cy, cz], row[cv:cv + 3], foot_pos, foot_vel, foot_R, omega,

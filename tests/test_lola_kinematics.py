@@ -119,3 +119,17 @@ def test_the_ft_wrench_about_the_tcp_in_torso_and_in_foot_axes():
         for got, want in ((rows[0], at_tcp_torso), (foot_rows[0], at_tcp_foot)):
             np.testing.assert_allclose(got, [want.angular[0], want.angular[1], want.linear[2]], rtol=1e-10,
                                        atol=1e-9)
+
+
+def test_the_foot_tilt_rate_handed_to_the_ik_is_the_angular_velocity_of_its_rotation():
+    """controllers.lola.foot_omega against a central finite difference of foot_rotation: ω with
+    [ω]x = Ṙ Rᵀ, for tilt coordinates sin γ (4) moving at a given rate, up to the tilt limit."""
+    from controllers.lola import foot_omega, foot_rotation
+
+    rng = np.random.default_rng(5)
+    h = 1e-6
+    for _ in range(20):
+        s0, ds = rng.uniform(-0.25, 0.25, 2), rng.normal(size=2)
+        Rp, Rm = foot_rotation(*(s0 + h * ds)), foot_rotation(*(s0 - h * ds))
+        W = (Rp - Rm) / (2 * h) @ foot_rotation(*s0).T
+        np.testing.assert_allclose(foot_omega(*s0, *ds), [W[2, 1], W[0, 2], W[1, 0]], rtol=1e-6, atol=1e-8)
