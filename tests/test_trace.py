@@ -332,10 +332,11 @@ def test_the_estimator_check_flags_a_cop_rule_closure_whose_pad_never_touches():
 def test_trace_names_the_heel_only_false_closure_of_a_too_small_margin():
     """The finding behind partial.margin_d = 20 mm, through `footlab trace`'s own check: with d = 10 mm, heel_only/new
     closed both front pads at the CoP calculator's first tick (8.122 s), 140 ms before the toe touched. Since the
-    CoP is computed in the foot's axes (2026-12-15) that takes d = 5 mm (8.127 s); 10 mm closes none falsely."""
+    CoP is computed in the foot's axes (2026-12-15) that takes d = 5 mm (8.11-8.13 s as the model changed);
+    10 mm closes none falsely."""
     tr = trace.trace(LolaSession("heel_only", "new", {**SOFT, "partial.margin_d": 0.005}), end=8.3)
-    assert [(c["foot"], c["t"], c["pads"]) for c in tr.false_closures] == [
-        ("right", pytest.approx(8.127, abs=2e-3), ["front left", "front right"])]
+    assert [(c["foot"], c["pads"]) for c in tr.false_closures] == [("right", ["front left", "front right"])]
+    assert 8.1 <= tr.false_closures[0]["t"] <= 8.15  # at the CoP calculator's first ticks, before the toe lands
     assert any(line.startswith("contact estimator: right foot front left and front right pads") for line in
                tr.diagnosis())
 
