@@ -26,7 +26,7 @@ no closure was false in these runs. The missed pad-ticks changed by -5 to +23 % 
 344 / 327, flat 255 / 298 / 313 at 10 / 15 / 20 mm), at most 3 % of the loaded ticks in every run.
 Part of that error was the frame: the CoP was computed from the torso-axis wrench until 2026-12-15, now from the
 foot-axis one (the paper's "foot plane"). heel_only/new 7.8-9.5 s on the model's contact: p99 14.4 / 7.6 ->
-13.6 / 1.5 mm (x / y); on that soft run d = 10 mm no longer closes falsely, 5 mm does (8.127 s). The default
+13.6 / 1.5 mm (x / y); on that soft run d = 10 mm no longer closes falsely, 5 mm does (8.113 s). The default
 stays 20 mm (the error's p99 along x is still over 10 mm).
 """
 from __future__ import annotations

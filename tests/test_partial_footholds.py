@@ -309,7 +309,7 @@ def test_the_cop_rule_closes_no_pad_before_that_pad_touches_in_the_heel_only_exp
     assert r["status"] == "walking"
     if false_expected:
         assert len(r["false_closures"]) == 2 and {f for _, f, _ in r["false_closures"]} == {"right"}, r
-        assert all(8.1 <= t <= 8.15 for t, _, _ in r["false_closures"]), r  # 8.127 s, before the toe lands
+        assert all(8.1 <= t <= 8.15 for t, _, _ in r["false_closures"]), r  # 8.113 s, before the toe lands
         assert {pad for _, _, pad in r["false_closures"]} == {"front left", "front right"}
     elif margin_d == 0.01:
         assert r["rule_closures"] >= 1 and r["false_closures"] == [], r  # the rule acts, and rightly
