@@ -547,15 +547,13 @@ def _board_phase_note(ref: dict | None, new: dict | None) -> str:
     lo = _num(new, "board_liftoff_planned_s") if lo is None else lo
     if lo is None:
         return ""
-    where = []
-    for v, r in (("ref", ref), ("new", new)):
-        t = _num(r, "max_abs_sagittal_t_s")
-        if t is not None:
-            where.append(f"{v} at {t:.2f} s ({'after' if t >= lo else 'before'})")
-    text = (f"maximum sagittal inclination {', '.join(where)} the board foot's planned lift-off at {lo:.2f} s "
+    peaks = [(v, t) for v, t in (("ref", _num(ref, "max_abs_sagittal_t_s")), ("new", _num(new, "max_abs_sagittal_t_s")))
+             if t is not None]
+    where = ", ".join(f"{v} at {t:.2f} s ({'after' if t >= lo else 'before'})" for v, t in peaks)
+    text = (f"maximum sagittal inclination {where} the board foot's planned lift-off at {lo:.2f} s "
             f"(after it: the step off the board)")
     on_r, on_n = _num(ref, "max_abs_sagittal_on_board_deg"), _num(new, "max_abs_sagittal_on_board_deg")
-    if on_r is not None and on_n is not None and any("(after)" in w for w in where):
+    if on_r is not None and on_n is not None and any(t >= lo for _, t in peaks):
         pct = _pct(on_r, on_n)
         text += f"; up to that lift-off: ref {on_r:.2f}°, new {on_n:.2f}°" + ("" if pct is None else f" ({pct:+.0f} %)")
     return text
@@ -1321,12 +1319,9 @@ def _fig16_com_height(plt, runs):
 def _fig17(plt, runs):
     fig = _fig_compare(plt, runs, "toe_only", _sagittal, 0.5, 2.5, "sagittal inclination φy [deg] (+ forward)",
                        "Fig. 17 — toe only: dynamic contact only (ref) vs combined (new)", "toe contact")
-    lo = _num(_res(runs, "toe_only/new"), "board_liftoff_planned_s")
-    if fig is not None and lo is not None:  # the step off the board starts here (row note: which phase peaked)
-        ax = fig.axes[0]
-        ax.axvline(lo, color="k", ls=":", lw=0.8)
-        ax.text(lo, 0.98, f" board foot lifts off (plan) {lo:.2f} s", transform=ax.get_xaxis_transform(),
-                fontsize=8, va="top")
+    if fig is not None:  # the step off the board starts here (row note: which phase peaked)
+        _mark_impact(fig.axes[0], _num(_res(runs, "toe_only/new"), "board_liftoff_planned_s"),
+                     "board foot lifts off (plan)")
     return fig
 
 
