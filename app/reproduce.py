@@ -555,7 +555,8 @@ def _board_phase_note(ref: dict | None, new: dict | None) -> str:
     on_r, on_n = _num(ref, "max_abs_sagittal_on_board_deg"), _num(new, "max_abs_sagittal_on_board_deg")
     if on_r is not None and on_n is not None and any(t >= lo for _, t in peaks):
         pct = _pct(on_r, on_n)
-        text += f"; up to that lift-off: ref {on_r:.2f}°, new {on_n:.2f}°" + ("" if pct is None else f" ({pct:+.0f} %)")
+        text += f"; up to that lift-off: ref {on_r:.2f}°, new {on_n:.2f}°"
+        text += "" if pct is None else f" ({pct:+.0f} %)"
     return text
 
 

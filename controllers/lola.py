@@ -78,8 +78,8 @@ def foot_rotations(dw: np.ndarray | list) -> np.ndarray:
 def foot_omega(sx: float, sy: float, dsx: float, dsy: float) -> list[float]:
     """Angular velocity [rad/s] (torso axes) of R_x(γx) R_y(γy) for tilt coordinates sin γ = (sx, sy) (4) moving
     at d(sin γ)/dt = (dsx, dsy): γ̇ = d(sin γ)/dt / cos γ, and ω = γ̇x e_x + R_x(γx) γ̇y e_y
-    = (γ̇x, γ̇y cos γx, γ̇y sin γx). Up to 2026-12-15 the IK was given (dsx, dsy, 0) (found in review: ~3 % off at
-    sin γ = 0.25, and without the coupling of the two axes); its position feedback had corrected the rest."""
+    = (γ̇x, γ̇y cos γx, γ̇y sin γx). Up to 2026-12-15 the IK was given (dsx, dsy, 0) (found in review: ~3 %
+    off at sin γ = 0.25, and without the coupling of the two axes); its position feedback had corrected the rest."""
     cx, cy = math.sqrt(1.0 - sx * sx), math.sqrt(1.0 - sy * sy)
     gx, gy = dsx / cx, dsy / cy
     return [gx, gy * cx, gy * sx]
@@ -531,8 +531,9 @@ class LolaController:
     def _com_height_error(self, heights: list[float], rho: np.ndarray | list[float], z_ref: float
                           ) -> tuple[float, float]:
         """z_c,ref − z_c and its rate, z_c = Σ ρ_f h_f the CoM height over the loaded feet (kinematics, torso frame:
-        h_f over foot f along the torso's z axis, weighted by the relative loads). ρ: (2,) array or two floats; computed on Python floats,
-        z_c handed on as a numpy float (as the array arithmetic gave it: `com_height`, the signal and result()).
+        h_f over foot f along the torso's z axis, weighted by the relative loads). ρ: (2,) array or two floats;
+        computed on Python floats, z_c handed on as a numpy float (as the array arithmetic gave it: `com_height`,
+        the signal and result()).
 
         The rate is Σ ρ_f ḣ_f, each foot's own height rate, not d/dt Σ ρ_f h_f: with the feet at different heights
         (a board) a change of the loads alone moved the differenced mix by up to 0.74 m/s while the CoM moved at
