@@ -63,6 +63,12 @@ Other notes on the PDF text:
   older defaults; on the current ones 6.7 cm over the floor, 213 ms).
 - The rate limiter on a_f makes a_f continuous (C^0), not C^2 as the text says; Δẇ_f,3 is then C^0 and
   the foot position C^1.
+- Choice (anti-windup, not in the paper): the integral does not grow while every foot it moves (a_f > 0) has its
+  height modification Δz held at the kinematic limit `hybrid.max_dz` in the direction the growth would push it
+  (`held` of `step`). There the foot cannot move on (controllers.hybrid_control zeroes its outward rate), so the
+  CoM the integral stands for does not accelerate, and what it integrated would have to be unwound before the
+  foot could move back: step_down 6 cm/new held the right foot at its 0.10 m limit for the last 7 ms before its fall
+  (found in review). The paper states no limit.
 - Choice: g_c is applied inside the integral (∫ g_c (...) dτ), identical for a constant g_c, so that a
   live edit of g_c changes the slope and does not scale the stored integral (no velocity jump).
 
@@ -174,7 +180,7 @@ class ComAcceleration:
         self.dw_l3 = self.dw_r3 = 0.0
 
     def step(self, e_l3: float, e_r3: float, contact_l: bool, contact_r: bool,
-             z_err: float, dz_err: float) -> ComAccelerationOutput:
+             z_err: float, dz_err: float, held: tuple[float, float] = (0.0, 0.0)) -> ComAccelerationOutput:
         """Advance one tick.
 
         Args:
@@ -182,6 +188,9 @@ class ComAcceleration:
             contact_l, contact_r: the foot touches the ground (any pad switch closed).
             z_err: CoM height error z_c,ref - z_c in [m], torso frame.
             dz_err: CoM vertical velocity error ż_c,ref - ż_c in [m/s], torso frame.
+            held: per foot (left, right), the sign of the kinematic limit its height modification Δz sits at
+                (+1 at +hybrid.max_dz, -1 at -hybrid.max_dz, 0 free), from the last tick (anti-windup, module
+                notes).
 
         Returns:
             Δẇ_f,λ,3 of (26) for the left and right foot in [m/s].
@@ -200,7 +209,11 @@ class ComAcceleration:
         if self.a_l == 0.0 and self.a_r == 0.0:
             self.integral = self.offset = 0.0  # no contact: reset (text after (24))
         else:
-            self.integral += p["com_accel.g_c"] * (self.ddz_c + self.ddz_c_h) * self.dt    # (26), Euler
+            inc = p["com_accel.g_c"] * (self.ddz_c + self.ddz_c_h) * self.dt                # (26), Euler
+            # Anti-windup: Δẇ_f,3 = -a_f ∫ grows outward of a held foot's limit where inc * held_f < 0.
+            wound = (self.a_l == 0.0 or inc * held[0] < 0.0) and (self.a_r == 0.0 or inc * held[1] < 0.0)
+            if not wound:
+                self.integral += inc
             self.offset += self.integral * self.dt                                         # Δz_c of (27)
         self.dw_l3 = -self.a_l * self.integral                                              # (26)
         self.dw_r3 = -self.a_r * self.integral

@@ -2,15 +2,33 @@
 
 One `EarlyContact` per foot f in {l, r}, stepped once per control tick (dt = 0.001 s):
 
-1. Detection: inside the early-contact window (foot in its planned swing, planned double support not
-   begun), an early contact is detected once any pad switch of the foot is closed AND the measured
-   vertical force F_z > F_ec,th. The activation factor a_ec is set to 1 and faded out linearly over
-   Δt_a once the planned double support begins.
+1. Detection: inside the early-contact window, an early contact is detected once any pad switch of the foot
+   is closed AND the measured vertical force F_z > F_ec,th. The window "starts once the swing foot is in the
+   air and ends with the planned beginning of the double-support phase". The controller passes its planned
+   part (`in_window`: past 10 % of the planned swing, the foot planned 1 cm up, DS not begun); the window opens
+   at the first tick of that at which the foot is also sensed in the air, no pad switch closed and F_z < F_air
+   (`airborne`, latched until the next planned swing). The activation factor a_ec is set to 1 and faded out
+   linearly over Δt_a once the planned double support begins.
 2. Feed-forward (12): Δẇ_ec = lpf(T, -a_ec S_i ẇ_id), in the selected directions [γ̇x, γ̇y, ż].
 3. Contact transition: right after t_ec, b_f and the relative load ρ_f (towards ρ_ec = F_z,ec / F_z,total)
    are faded in linearly over Δt_b.
 
 Notes on the PDF text (checked against the stated purpose):
+- The window's start (2026-12-15). It had opened by the plan's clock alone, 10 % into the planned swing (64 ms
+  at T_step = 0.8 s): a foot still on the ground then (a late lift-off; a trailing foot is held in force control
+  while loaded, `hybrid.release_load`) with a closed pad and F_z > F_ec,th was an early contact the tick the
+  window opened. Now it must have been sensed in the air as well. Sensed alone (tried, not kept) the window
+  opened during lift-off: a foot's switches stay open under up to four times their ~30 N each (step_off 2
+  cm/new: a trailing foot at 36-74 N with every switch open, then pressed to 101 N, an early contact 7 ms into
+  its swing, and the run fell), and F_z dips under 30 N as a tilted foot rolls off a tile edge (uneven seed 7/new:
+  24 N at 7.405 s, 101 N at 7.430 s with the toe still on the tile; a_ec = 1 then holds the planned swing
+  velocity off for the rest of the swing, and the run fell 3 s sooner). In `footlab reproduce` (51 runs) the
+  combined rule changes one run against the clock alone: uneven seed 5/new, which falls either way (9.388 s ->
+  11.031 s). By the clock it had taken the right foot for an early contact at 9.065 s, the tick its window
+  opened, the foot not yet lifted off a sole edge (tilted 18.7° against the ground, F_z 148 N at 9.059 s and
+  103 N at 9.069 s, unloading); it had also met a tile at 7.527 s, 127 ms into the swing, which the combined
+  rule misses: a pad scuffing up a tile's side stayed closed from 7.459 s (F_z -144 to -362 N, friction pulling
+  the foot down), so the foot was never sensed in the air before it.
 - (12) reads "S_i^I lpf(...)"; the selection matrix is binary and maps back to the task space, so it is
   the transpose S_i^T. This module works in the selected coordinates, i.e. returns lpf(T, -a_ec S_i ẇ_id).
 - "99 % build-up in 5T" does not hold for the paper's own filter F(s) = 1/(T^2 s^2 + 2 T s + 1): its step
@@ -49,6 +67,10 @@ PARAMS: list[Param] = [
           "Time constant of the feed-forward jerk filter lpf"),
     Param("early_contact.dt_b", 0.05, 0.02, 0.1, "s", "Δt_b", "Fig. 5", SECTION,
           "Linear fade-in time of b_f and of the modified load after t_ec"),
+    Param("early_contact.F_air", 30.0, 5.0, 100.0, "N", "", "Early-contact detection", SECTION,
+          "The swing foot counts as in the air (the window opens) once no pad switch is closed and its F_z is "
+          "below this; our choice: the paper's switch activation force (≈ 30 N, section Contact geometry "
+          "estimation), as switches alone stay open under a foot still carrying up to four times that"),
     Param("early_contact.F_z_ec", 30.0, 15.0, 60.0, "N", "F_z,ec", "Fig. 5", SECTION,
           "Low normal force kept on the early-contact foot (instead of a zero-force reference)"),
 ]
@@ -91,6 +113,8 @@ class EarlyContact:
     Attributes:
         a_ec: activation factor a_ec in [0, 1].
         detected: an early contact was detected in the current swing.
+        airborne: at some tick of the current planned swing no pad switch of the foot was closed and F_z was
+            below F_air: the window is open (with `in_window`) from that tick on.
         t_ec: time of the early-contact event in [s] (nan if none this swing).
         t_ds: time the planned double support was first seen after t_ec in [s] (nan if not yet).
         b_f: blending factor output, [1].
@@ -102,6 +126,7 @@ class EarlyContact:
 
     a_ec: float
     detected: bool
+    airborne: bool
     t_ec: float
     t_ds: float
     b_f: float
@@ -150,6 +175,7 @@ class EarlyContact:
         """Forget the last early contact: one early contact per swing."""
         self.a_ec = 0.0
         self.detected = False
+        self.airborne = False
         self.t_ec = float("nan")
         self.t_ds = float("nan")
         self.rho_ec = 0.0
@@ -166,8 +192,9 @@ class EarlyContact:
 
         Args:
             t: time in [s].
-            in_window: early-contact window, i.e. the foot is in its planned swing and the planned double
-                support has not begun. Its rising edge (swing start) resets the detection.
+            in_window: the plan's part of the early-contact window: the foot is in its planned swing and the
+                planned double support has not begun. Its rising edge (swing start) resets the detection. The
+                window itself opens once the foot is also in the air (`airborne`).
             ds_started: the planned double-support phase that ends this swing has begun (level signal;
                 only its first True after t_ec matters).
             pads_closed: the pad contact switches of this foot (any closed = pad contact).
@@ -194,7 +221,10 @@ class EarlyContact:
         self._off_at_rest = False
         if rising:
             self._new_swing()
-        self._detect(t, in_window, pads_closed, F_z)
+        if in_window and not self.airborne and F_z < self._p["early_contact.F_air"] and \
+                not any(bool(c) for c in pads_closed):
+            self.airborne = True  # "once the swing foot is in the air"
+        self._detect(t, in_window and self.airborne, pads_closed, F_z)
         if not self.detected and self._idle:
             # Fast path, behaviour-preserving: nothing detected (a_ec = 0) and the filter at rest at 0, so
             # the feed-forward stays 0 and the planned values pass through.

@@ -20,7 +20,7 @@ from controllers.com_acceleration import ComAcceleration
 from controllers.contact_model import PadLayout, v_full
 from controllers.early_contact import EarlyContact
 from controllers.partial_footholds import PartialFootholdPipeline, control_matrix
-from controllers.hybrid_control import HybridControl
+from controllers.hybrid_control import HybridControl, at_limit
 from controllers.lola_kinematics import LolaKinematics
 from controllers.lowpass import ScalarLowPass2
 from controllers.params import Param, ParamSet
@@ -183,7 +183,8 @@ class LolaController:
 
     def _pack_plan(self) -> np.ndarray:
         """The plan samples a tick needs, packed per sample k (n, 40), in the column order of the `_ROW_*` indices:
-        contact (2), swing foot, early-contact window (swing foot in the air, DS not begun: swing_s > 0.1),
+        contact (2), swing foot, past the first 10 % of the planned swing (swing_s > 0.1: the early-contact
+        window's planned part and `_gate_release`),
         ż_id of each foot relative to the CoM (2), ρ (2), CoM (3), TCP xy (4), F_id (3), T_id (3), CoM velocity (3),
         TCP positions (2 x 3) and velocities (2 x 3), step index, double support, time to each foot's lift-off (2)."""
         pat = self.pattern
@@ -337,7 +338,7 @@ class LolaController:
         c = self._ROW_CONTACT
         contact_plan = (row[c] != 0.0, row[c + 1] != 0.0)
         swing = int(row[self._ROW_SWING])
-        in_window = row[self._ROW_WINDOW] != 0.0  # for the swing foot: in the air, DS not begun
+        in_window = row[self._ROW_WINDOW] != 0.0  # the swing foot past 10 % of its planned swing (1 cm up)
         Fx, Fy, Fz = row[self._ROW_F:self._ROW_F + 3]
         Tx, Ty, _ = row[self._ROW_T:self._ROW_T + 3]
 
@@ -355,6 +356,8 @@ class LolaController:
                 ec.new_swing()  # planned lift-off: the last step's early contact is over
             self._contact_prev[f] = contact_plan[f]
             w_dot_id[2] = row[self._ROW_WDOT + f]  # ż_f,id − ż_c,id
+            # Its window: planned in the air (past 10 % of the swing, DS not begun) and sensed in the air since
+            # (pads open, F_z < F_air), which ec decides (module notes of controllers.early_contact).
             out = ec.step(s.t, swing == f and in_window, contact_plan[f], pads[f], lam_rows[f][2], w_dot_id,
                           b[f], rho[f], Fz)
             if ec.detected:  # the module hands back to the plan once the plan catches up
@@ -412,7 +415,11 @@ class LolaController:
         # Contact forces through CoM acceleration (23)-(26), added to ẇ_f,λ of (8).
         # z_c of (25): the measured height over the loaded feet, or the method's own offset Δz_c (27)
         zh = self.com_accel.own_height_error() if p["com_accel.own_offset"] else (z_err, zd_err)
-        ca = self.com_accel.step(Fz0 - lam_rows[0][2], Fz1 - lam_rows[1][2], any(pads[0]), any(pads[1]), *zh)
+        dz_l, dz_r, lim_z = float(self.hybrid.dw[0, 2]), float(self.hybrid.dw[1, 2]), p["hybrid.max_dz"]
+        held = (math.copysign(1.0, dz_l) if at_limit(dz_l, lim_z) else 0.0,
+                math.copysign(1.0, dz_r) if at_limit(dz_r, lim_z) else 0.0)  # Δz at max_dz: (26)'s anti-windup
+        ca = self.com_accel.step(Fz0 - lam_rows[0][2], Fz1 - lam_rows[1][2], any(pads[0]), any(pads[1]), *zh,
+                                 held=held)
         extra_lambda = self._extra_lambda
         extra_lambda[0, 2], extra_lambda[1, 2] = ca.dw_l3, ca.dw_r3
 
@@ -444,7 +451,7 @@ class LolaController:
     def _gate_release(self, p, to_liftoff: list, t: float, b: np.ndarray | list[float], swing: int, in_window: bool,
                       lam_rows) -> None:
         """hybrid.release_load: a foot in its blend-out phase (the last t_blend of planned contact, or its swing
-        before the early-contact window) keeps b_f = 1 while its measured F_z exceeds the threshold, then
+        before 10 % of it: the early-contact window) keeps b_f = 1 while its measured F_z exceeds the threshold, then
         ramps out over t_blend from the last loaded tick: b_f = max(planned, 1 − (t − t_loaded) / t_blend).
 
         Why: in a late contact the trailing foot still carries the robot at its planned lift-off. With b_f

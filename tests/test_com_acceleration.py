@@ -77,6 +77,27 @@ def test_constant_error_ramps_with_slope():
     np.testing.assert_allclose(slope, -G_C * 1.0 * e / M, rtol=1e-9)
 
 
+def test_the_integral_does_not_wind_up_against_a_held_foot():
+    """Anti-windup (our choice, module notes): while every foot the integral moves sits at its max_dz limit in
+    the direction it would push, the integral holds; growth away from the limit, or with one foot free, goes on."""
+    c = ComAcceleration()
+    for _ in range(50):
+        c.step(-100.0, 0.0, True, False, 0.0, 0.0)  # too much force: Δẇ_l,3 > 0, the foot moves up (Δz grows)
+    v = c.integral
+    assert v < 0.0 and c.dw_l3 > 0.0
+    for _ in range(30):
+        c.step(-100.0, 0.0, True, False, 0.0, 0.0, held=(1.0, 0.0))  # the left foot at +max_dz: frozen
+    assert c.integral == v and c.dw_l3 == -v
+    c.step(-100.0, 0.0, True, False, 0.0, 0.0, held=(-1.0, 0.0))  # held at the other limit: this growth is free
+    assert c.integral < v
+    v = c.integral
+    c.step(100.0, 0.0, True, False, 0.0, 0.0, held=(1.0, 0.0))  # an error back out of the limit unwinds at once
+    assert c.integral > v
+    v = c.integral
+    c.step(-100.0, -100.0, True, True, 0.0, 0.0, held=(1.0, 0.0))  # the right foot in contact and free: grows
+    assert c.integral < v
+
+
 def test_both_feet_share_the_integral():
     c = ComAcceleration()
     for _ in range(100):

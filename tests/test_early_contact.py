@@ -27,6 +27,15 @@ def run(ec: EarlyContact, n: int, k0: int = 0, *, window=True, ds=False, pads=(T
     return outs, k0 + n
 
 
+def lifted(params=None) -> EarlyContact:
+    """An EarlyContact whose planned swing began at t = -dt with the foot in the air (no pad closed): its window
+    is open from tick 0 on."""
+    ec = EarlyContact(params)
+    ec.step(-DT, True, False, (False,) * 4, 0.0, W_ID, 0.0, 0.0, F_TOTAL)
+    assert ec.airborne and not ec.detected
+    return ec
+
+
 def test_params_declared_once_with_ranges():
     ps = ParamSet.from_decls(PARAMS)
     assert ps["early_contact.F_th"] == 100.0 and ps["early_contact.dt_a"] == 0.1
@@ -46,15 +55,39 @@ def test_params_declared_once_with_ranges():
     (False, (True, True, True, True), 500.0, False),  # outside the window (stance or double support)
 ])
 def test_detection_needs_pad_force_and_window(window, pads, F_z, expected):
-    ec = EarlyContact()
+    ec = lifted()
     run(ec, 3, window=window, pads=pads, F_z=F_z)
     assert ec.detected is expected
     assert ec.a_ec == (1.0 if expected else 0.0)
 
 
+def test_the_window_opens_once_the_swing_foot_is_in_the_air():
+    """"Early contacts occur only in the early-contact window, which starts once the swing foot is in the air":
+    a foot still loaded into its planned swing (a late lift-off) is no early contact, however long; the first
+    tick with no pad closed and F_z < F_air opens the window, and a loaded pad after it is one, however early."""
+    ec = EarlyContact()
+    run(ec, 120, pads=(True, True, False, False), F_z=400.0)  # planned swing, the foot still carrying 400 N
+    assert not ec.airborne and not ec.detected and ec.a_ec == 0.0
+    run(ec, 5, 120, pads=(False,) * 4, F_z=55.0)  # every switch open, but 55 N on the foot: not in the air
+    assert not ec.airborne
+    run(ec, 1, 125, pads=(True, True, False, False), F_z=101.0)  # pressed again before it lifted: no event
+    assert not ec.detected
+    run(ec, 1, 126, pads=(False,) * 4, F_z=20.0)  # lifts: all switches open, F_z < F_air
+    assert ec.airborne and not ec.detected
+    run(ec, 1, 127, pads=(True, False, False, False), F_z=150.0)  # meets an obstacle 1 ms later
+    assert ec.detected and ec.t_ec == pytest.approx(127 * DT)
+    run(ec, 5, 128, window=False, ds=True)  # planned double support
+    run(ec, 1, 133, pads=(True,) * 4, F_z=300.0)  # the next planned swing begins on the ground: reset, shut
+    assert not ec.airborne and not ec.detected
+    run(ec, 1, 134, pads=(False,) * 4, F_z=0.0)
+    assert ec.airborne  # latched for the rest of the swing ...
+    run(ec, 1, 135, pads=(True,) * 4, F_z=0.0)
+    assert ec.airborne and not ec.detected  # ... and a closed pad alone is still no early contact
+
+
 def test_t_ec_recorded_and_one_contact_per_swing():
     ec = EarlyContact()
-    run(ec, 10, pads=(False,) * 4)
+    run(ec, 10, pads=(False,) * 4, F_z=0.0)
     _, k = run(ec, 5, 10)
     assert ec.t_ec == pytest.approx(10 * DT)
     _, k = run(ec, 5, k, pads=(False,) * 4, F_z=0.0)  # the foot bounces off ...
@@ -66,7 +99,7 @@ def test_t_ec_recorded_and_one_contact_per_swing():
 
 
 def test_a_ec_fades_out_exactly_dt_a_after_ds_start():
-    ec = EarlyContact()
+    ec = lifted()
     _, k = run(ec, 50)  # contact at tick 0, a_ec stays 1 while the window is open
     assert ec.a_ec == 1.0
     k_ds = k
@@ -82,7 +115,7 @@ def test_a_ec_fades_out_exactly_dt_a_after_ds_start():
 
 def test_b_f_and_rho_fade_in_over_dt_b():
     ec = EarlyContact()
-    run(ec, 5, pads=(False,) * 4)
+    run(ec, 5, pads=(False,) * 4, F_z=0.0)
     outs, _ = run(ec, 80, 5)
     b = np.array([o.b_f for o in outs])
     rho = np.array([o.rho_f for o in outs])
@@ -94,7 +127,7 @@ def test_b_f_and_rho_fade_in_over_dt_b():
 
 
 def test_planned_stance_takes_over_without_jump():
-    ec = EarlyContact()
+    ec = lifted()
     _, k = run(ec, 100)  # modified: b = 1, rho = 0.05
     rho_plan = np.concatenate([np.linspace(0.0, 0.5, 100), np.linspace(0.5, 0.0, 100)])  # load, unload
     outs = [ec.step((k + j) * DT, False, j < 100, (True,) * 4, 300.0, np.zeros(3), 1.0 if j < 150 else 0.0,
@@ -108,7 +141,7 @@ def test_planned_stance_takes_over_without_jump():
 
 def test_feedforward_matches_bilinear_filter_and_buildup():
     ec = EarlyContact()
-    run(ec, 5, pads=(False,) * 4)
+    run(ec, 5, pads=(False,) * 4, F_z=0.0)
     outs, _ = run(ec, 40, 5, ds=False)
     y = np.array([o.dw_ec for o in outs])  # (40, 3)
     T = 0.003
@@ -127,7 +160,7 @@ def test_feedforward_matches_bilinear_filter_and_buildup():
 
 
 def test_feedforward_returns_to_zero_after_fade():
-    ec = EarlyContact()
+    ec = lifted()
     _, k = run(ec, 30)
     _, k = run(ec, 200, k, window=False, ds=True)
     np.testing.assert_allclose(ec.dw_ec, 0.0, atol=1e-12)
@@ -147,7 +180,7 @@ def test_switch_off_equals_reference():
 def test_switching_off_mid_contact_resets_once_and_on_again_detects():
     """Off in the middle of an early contact: the next tick is the reference (detection and feed-forward gone),
     and stays so while off (the reset is done once, not every tick); on again, a new window detects again."""
-    ec = EarlyContact()
+    ec = lifted()
     _, k = run(ec, 30)
     assert ec.detected and np.any(ec.dw_ec != 0.0)
     ec.update_params({"early_contact.enabled": 0})
@@ -160,12 +193,13 @@ def test_switching_off_mid_contact_resets_once_and_on_again_detects():
     assert len(resets) == 1
     ec.update_params({"early_contact.enabled": 1})
     ec.step(k * DT, False, False, (False,) * 4, 0.0, W_ID, 0.0, 0.0, F_TOTAL)  # the window closes
-    run(ec, 3, k + 1)  # and opens again with a loaded pad
+    run(ec, 1, k + 1, pads=(False,) * 4, F_z=0.0)  # the next swing, the foot in the air
+    run(ec, 3, k + 2)  # and a loaded pad
     assert ec.detected
 
 
 def test_live_param_edit_applies_next_tick():
-    ec = EarlyContact()
+    ec = lifted()
     run(ec, 3, F_z=150.0, pads=(False,) * 4)
     ec.update_params({"early_contact.F_th": 160.0, "early_contact.T_ff": 0.005})
     run(ec, 1, 3, F_z=150.0)
@@ -178,7 +212,7 @@ def test_the_load_floor_is_handed_back_only_once_the_distribution_carries_the_fo
     """`rho_floor` holds the modified load ρ_ec through the distribution's double-support shift; `distributed`
     hands it back once, in the planned double support, the shifted load lies above it. Handed back with ρ_f (by
     the plan's own ρ) it dropped F_z,d 30 N -> 0 where the shift still lay below (found in review)."""
-    ec = EarlyContact()
+    ec = lifted()
     _, k = run(ec, 100)  # detected at tick 0, fully modified: ρ_ec = 30 / 600
     floor = ec.rho_floor
     assert floor == pytest.approx(30.0 / F_TOTAL)
@@ -195,5 +229,6 @@ def test_the_load_floor_is_handed_back_only_once_the_distribution_carries_the_fo
     ec.distributed(0.0, 0.0)
     assert ec.rho_floor == 0.0
     ec.new_swing()
-    _, _ = run(ec, 60, k + 2)  # the next swing's early contact has its own floor
+    _, k = run(ec, 1, k + 2, pads=(False,) * 4, F_z=0.0)  # the next swing, the foot in the air
+    _, _ = run(ec, 60, k)  # the next swing's early contact has its own floor
     assert ec.rho_floor == pytest.approx(30.0 / F_TOTAL)
