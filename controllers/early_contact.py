@@ -287,6 +287,12 @@ class EarlyContact:
             self.rho_f = rho_mod if rho_mod > rho_planned else rho_planned  # max(rho_planned, rho_mod)
 
     @property
+    def window_open(self) -> bool:
+        """The early-contact window is open this tick: its planned part (`in_window` of the last `step`) and the
+        foot sensed in the air since (`airborne`)."""
+        return self._prev_window and self.airborne
+
+    @property
     def rho_floor(self) -> float:
         """The modified load s ρ_ec while it is in force, else 0: the distribution holds this foot's load at
         least there after its double-support shift (controllers.balance.distribute_scalars), which would

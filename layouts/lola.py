@@ -38,7 +38,8 @@ def overview() -> rrb.Blueprint:
     main = rrb.Horizontal(rrb.Vertical(robot3d(), events(), row_shares=[3, 1]),
                           rrb.Vertical(inclination(), per_foot("F_z", "F_z [N]")), name="overview")
     blending = rrb.Vertical(per_foot("a_ec", "a_ec"), per_foot("b", "b_f"), per_foot("rho", "ρ"),
-                            per_foot("ec_detected", "early contact"), name="blending")
+                            per_foot("ec_window", "early-contact window"), per_foot("ec_detected", "early contact"),
+                            name="blending")
     control = rrb.Vertical(per_foot("dw", "Δw"), per_foot("force_error", "force error"),
                            per_foot("cop", "CoP (foot frame) [m]"), name="controller outputs")
     contact = rrb.Vertical(contact_codes(), feet2d(), name="contact")
@@ -50,8 +51,8 @@ def overview() -> rrb.Blueprint:
 def early_contact() -> rrb.Blueprint:
     """Figs 7-8: torso inclination; desired and measured contact forces with a_ec at an early contact."""
     fig7 = rrb.Horizontal(rrb.Vertical(robot3d(), events()), inclination(), name="Fig. 7 inclination")
-    fig8 = rrb.Vertical(per_foot("F_z", "F_z [N]"), per_foot("a_ec", "a_ec"), per_foot("ec_detected", "detected"),
-                        per_foot("b", "b_f"), name="Fig. 8 contact forces")
+    fig8 = rrb.Vertical(per_foot("F_z", "F_z [N]"), per_foot("a_ec", "a_ec"), per_foot("ec_window", "window"),
+                        per_foot("ec_detected", "detected"), per_foot("b", "b_f"), name="Fig. 8 contact forces")
     return blueprint(fig7, fig8, contact_codes(), forces())
 
 

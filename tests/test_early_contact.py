@@ -72,8 +72,9 @@ def test_the_window_opens_once_the_swing_foot_is_in_the_air():
     assert not ec.airborne
     run(ec, 1, 125, pads=(True, True, False, False), F_z=101.0)  # pressed again before it lifted: no event
     assert not ec.detected
+    assert not ec.window_open
     run(ec, 1, 126, pads=(False,) * 4, F_z=20.0)  # lifts: all switches open, F_z < F_air
-    assert ec.airborne and not ec.detected
+    assert ec.airborne and ec.window_open and not ec.detected
     run(ec, 1, 127, pads=(True, False, False, False), F_z=150.0)  # meets an obstacle 1 ms later
     assert ec.detected and ec.t_ec == pytest.approx(127 * DT)
     run(ec, 5, 128, window=False, ds=True)  # planned double support

@@ -59,7 +59,8 @@ def test_every_signal_is_recorded(early):
     want = {"/torso/incl/sagittal": sc, "/torso/incl/frontal": sc, "/com/ddz_c": sc, "/com/height": sc, "/com/offset": sc,
             "/timing/controller_step": sc, "/gait/phase": sc}
     for f in FEET:
-        for q in ("F_z", "T_x", "T_y", "a_ec", "b", "rho", "code", "pads", "V/elements", "ec_detected"):
+        for q in ("F_z", "T_x", "T_y", "a_ec", "b", "rho", "code", "pads", "V/elements", "ec_detected",
+                  "ec_window"):
             want[f"/feet/{f}/{q}"] = sc
         want[f"/feet/{f}/V/matrix"] = "Tensor:data"
         want[f"/feet/{f}/sole/cop"] = "Points2D:positions"
@@ -114,6 +115,10 @@ def test_values_equal_what_the_controller_computed(early):
     after = rise[rise >= res["impact_time_s"] - 0.002]
     assert len(after), "no early contact detected at the board"
     assert after[0] <= res["impact_time_s"] + 0.1
+    # ... inside its window (planned, and the foot sensed in the air since), which closes in the double support
+    tw, win = recording.scalar_series(chunks, f"/feet/{foot}/ec_window")
+    i = int(np.searchsorted(tw, after[0], side="right")) - 1  # the value in force then (logged on change or per tick)
+    assert i >= 0 and win[i, 0] == 1.0 and win[:, 0].min() == 0.0
     _, a_ec = recording.scalar_series(chunks, f"/feet/{foot}/a_ec")
     assert a_ec.max() == 1.0
     _, code = recording.scalar_series(chunks, "/feet/left/code")

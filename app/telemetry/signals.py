@@ -74,6 +74,7 @@ LOLA_SIGNALS: tuple[Signal, ...] = (
     Signal("b", (2,), "feet/{foot}/b", series="b_f"),
     Signal("a_ec", (2,), "feet/{foot}/a_ec", series="a_ec"),
     Signal("ec_detected", (2,), "feet/{foot}/ec_detected", "step", series="ec_detected", event="early_contact"),
+    Signal("ec_window", (2,), "feet/{foot}/ec_window", "step", series="ec_window"),  # planned and in the air
     Signal("dw", (2, 3), "feet/{foot}/dw", series=("sin_gamma_x", "sin_gamma_y", "z"), unit="1, 1, m"),
     Signal("dw_dot", (2, 3), "feet/{foot}/dw_dot", series=("gamma_x", "gamma_y", "z"), unit="1/s, 1/s, m/s"),
     # Contact states (Fig. 12): bit codes 0-15 and the raw pad switches.
