@@ -277,6 +277,8 @@ class TraceResult:
     """pads the contact estimator closed by its CoP rule that did not touch (`FallDiagnosis.false_closures`)"""
     tips: list[dict] = field(default_factory=list)
     """episodes of a loaded foot standing on an edge of its sole (`FallDiagnosis.all_tips`)"""
+    unseen: list[dict] = field(default_factory=list)
+    """episodes of a swing foot loaded outside its early-contact window (`FallDiagnosis.unseen`)"""
 
     def diagnosis(self) -> list[str]:
         r = self.result
@@ -284,8 +286,8 @@ class TraceResult:
                 + (f" at t={r['fall_time_s']:.3f} s ({r['fall_reason']})" if r["status"] == "fell" else "")
                 + (f" up to t={r['sim_time_s']:.3f} s (stopped at the window end)" if self.stopped_early else ""))
         return [head, *summary_lines(self.late_contacts, self.early_contacts, self.saturation),
-                *limit_lines(self.limits), *tip_lines(self.tips), *_estimator_lines(self.false_closures),
-                *_liftoff_lines(self.liftoffs[-LIFTOFFS_SHOWN:])]
+                *unseen_lines(self.unseen), *limit_lines(self.limits), *tip_lines(self.tips),
+                *_estimator_lines(self.false_closures), *_liftoff_lines(self.liftoffs[-LIFTOFFS_SHOWN:])]
 
 
 def _capture_text(c: dict) -> str:
@@ -303,6 +305,15 @@ def _liftoff_lines(liftoffs: list[dict]) -> list[str]:
                else "no double support before it") + f"), {c['L_roll']:+.1f} roll; "
             f"the {c['foot']} foot pushed {c['push_off_n']:.0f} N in the {1000 * PUSH_OFF_WINDOW_S:.0f} ms after it"
             for c in liftoffs]
+
+
+def unseen_lines(episodes: list[dict]) -> list[str]:
+    """A swing foot past the first 10 % of its planned swing, carrying more than F_ec,th with a pad closed, while its
+    early-contact window was shut: it had not been sensed in the air since its lift-off (controllers.early_contact),
+    so the contact was no early contact."""
+    return [f"{e['foot']} foot loaded in its swing outside the early-contact window from t={e['t_start']:.3f} s for "
+            f"{1000 * e['duration_s']:.0f} ms (up to {e['max_fz']:.0f} N, a pad closed): not sensed in the air since "
+            f"its lift-off at t={e['t_liftoff']:.3f} s, so no early contact" for e in episodes]
 
 
 def limit_lines(episodes: list[dict]) -> list[str]:
@@ -446,6 +457,12 @@ class FallDiagnosis:
         self._k_prev = -1
         self._L_touchdown = math.nan  # pitch angular momentum at the latest planned touchdown [N m s]
         self.limits: list[dict] = []  # closed and open episodes of Δw at a kinematic limit, in start order
+        # A swing foot loaded (F_z > F_ec,th, a pad closed) past 10 % of its planned swing with its early-contact
+        # window shut (not sensed in the air since lift-off): a contact the early-contact method did not see.
+        self.unseen: list[dict] = []
+        self._unseen_open: list[dict | None] = [None, None]
+        self._window_plan = (self.pattern.swing_s > 0.1).tolist()  # the window's planned part, per plan sample
+        self._liftoff_t = [math.nan, math.nan]  # each foot's latest planned lift-off [s]
         self._open: dict[tuple[int, str], dict] = {}  # (foot, "tilt" | "height") -> its open episode
         self.cause_window_s = CAUSE_WINDOW_STEPS * float(session.params["pattern.T_step"])
         # The contact estimator's CoP rule (iii) against the pads' touch sensors (ground truth, cheap: only the
@@ -493,6 +510,7 @@ class FallDiagnosis:
                     e.update(self._early_contact_truth(f, int(g["k"]), g))
                 self.early.append(e)
         self.ec_prev = ec
+        self._track_unseen(s.params, t, int(g["k"]), int(g["swing"]), ec, g.get("ec_window"), lam_rows, pad_rows)
         if self.truth is not None:
             self._track_tips(t, lam_rows)
         self._track_limits(s.params, t, g["dw"])
@@ -648,6 +666,35 @@ class FallDiagnosis:
                           "t_start": t, "duration_s": 0.0}
                     self._open[key] = ep
                     self.limits.append(ep)
+
+    def _track_unseen(self, p, t: float, k: int, swing: int, ec: tuple[bool, bool], window, lam_rows,
+                      pad_rows) -> None:
+        """Episodes for `unseen`: one tick of a swing foot past the first 10 % of its planned swing with its window
+        shut, no early contact detected, F_z > early_contact.F_th and a pad closed opens one; the first tick
+        without closes it. Only while the early-contact method is on (window None: a recording without it)."""
+        for f in range(2):
+            if self._contact[k][f]:
+                self._liftoff_t[f] = math.nan
+            elif math.isnan(self._liftoff_t[f]):
+                self._liftoff_t[f] = t
+        if window is None or not p["early_contact.enabled"]:
+            return
+        th = float(p["early_contact.F_th"])
+        for f in range(2):
+            hit = (swing == f and self._window_plan[k] and not ec[f] and not window[f] and lam_rows[f][2] > th
+                   and any(pad_rows[f]))
+            ep = self._unseen_open[f]
+            if ep is not None:
+                if hit:
+                    ep["duration_s"] = t - ep["t_start"]
+                    ep["max_fz"] = max(ep["max_fz"], lam_rows[f][2])
+                else:
+                    self._unseen_open[f] = None
+            elif hit:
+                ep = {"foot": "left" if f == 0 else "right", "t_start": t, "duration_s": 0.0,
+                      "max_fz": float(lam_rows[f][2]), "t_liftoff": self._liftoff_t[f]}
+                self._unseen_open[f] = ep
+                self.unseen.append(ep)
 
     def open_limits(self) -> list[dict]:
         """The limit episodes still open (their foot modification is at its limit now), in `limits` too."""
@@ -815,7 +862,9 @@ class FallDiagnosis:
         if last is not None:
             late, early = late[-last:], early[-1:]
         lines = summary_lines(late, early, self.saturation(t_end) if fell else {})
-        if fell:  # the latest limit and tip episodes and false estimator closure; the last lift-off's capture point
+        if fell:  # the latest unseen swing contact, limit and tip episodes and false estimator closure; the last
+            # lift-off's capture point
+            lines += unseen_lines(self.unseen[-1:])
             lines += limit_lines(self.limits[-1:])
             lines += tip_lines(self.longest_tip(t_end - self.cause_window_s, t_end))
             lines += _estimator_lines(self.false_closures[-1:])
@@ -837,7 +886,7 @@ def trace(session, start: float | None = None, end: float | None = None, every_m
     t_end, window, rows = window_rows(res, obs.rows, start, end)
     sat = obs.saturation(t_end) if res["status"] == "fell" else {}
     return TraceResult(res, rows, window, obs.late_contacts(), obs.early, sat, stopped, obs.all_liftoffs(),
-                       obs.limits, obs.false_closures, obs.all_tips())
+                       obs.limits, obs.false_closures, obs.all_tips(), obs.unseen)
 
 
 def window_rows(res: dict, rows: list[list], start: float | None, end: float | None

@@ -466,6 +466,31 @@ def test_early_contact_on_the_board_is_an_obstacle():
     assert f"on an obstacle {100 * board:.1f} cm above the planned ground" in line
 
 
+def test_a_swing_contact_outside_the_early_contact_window_is_named():
+    """uneven seed 5 (new): the right foot's pad scuffs up a tile's side from just after its lift-off (F_z
+    negative, friction pulling the foot down), so the foot is never sensed in the air and its window stays shut;
+    at 7.527 s it meets the tile's top with 100+ N, which the trace names as a contact the method did not see.
+    The early_contact run above it (every early contact seen) has no such line; the episode's fields are checked
+    against the controller's own signals tick by tick."""
+    s = LolaSession("uneven", "new", {"plate.seed": 5}, duration=7.6)
+    ticks = []
+    s.observers.append(lambda ss: ticks.append((ss.controller.signals["t"], ss.controller.signals["swing"],
+                                                bool(ss.controller.signals["ec_window"][1]),
+                                                bool(ss.controller.signals["ec_detected"][1]),
+                                                float(ss.controller.signals["lambda"][1, 2]),
+                                                bool(np.any(ss.controller.signals["pads_raw"][1])))))
+    tr = trace.trace(s, every_ms=100.0)
+    (ep,) = [e for e in tr.unseen if e["foot"] == "right" and 7.4 < e["t_start"] < 7.6]
+    hit = [t for t, sw, win, det, fz, pad in ticks if sw == 1 and not win and not det and fz > 100.0 and pad
+           and t > 7.46]
+    assert hit and ep["t_start"] == pytest.approx(hit[0]) and ep["t_liftoff"] == pytest.approx(7.4, abs=1e-6)
+    assert ep["max_fz"] > 100.0
+    line = next(ln for ln in tr.diagnosis() if ln.startswith("right foot loaded in its swing outside"))
+    assert f"t={ep['t_start']:.3f} s" in line and "not sensed in the air" in line
+    s2 = LolaSession("early_contact", "new", {}, duration=8.4)
+    assert trace.trace(s2, every_ms=100.0).unseen == []
+
+
 def test_step_down_board_foot_side_overhang_against_the_pads():
     """ImpactTracker's board_side_overhang_s (step_down 4 cm, ref): the right foot stands loaded on the board with
     a pad centre beyond the board's inner edge for a good part of its stance. Checked against an independent
