@@ -216,14 +216,15 @@ class EarlyContact:
                 self._lpf.reset(0.0)
                 self._new_swing()
                 self._off_at_rest = True
+            if rising:
+                self.airborne = False
+            self._sense_air(in_window, pads_closed, F_z)  # the window is reported with the method off too
             self.b_f, self.rho_f = float(b_planned), float(rho_planned)
             return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec.copy())
         self._off_at_rest = False
         if rising:
             self._new_swing()
-        if in_window and not self.airborne and F_z < self._p["early_contact.F_air"] and \
-                not any(bool(c) for c in pads_closed):
-            self.airborne = True  # "once the swing foot is in the air"
+        self._sense_air(in_window, pads_closed, F_z)
         self._detect(t, in_window and self.airborne, pads_closed, F_z)
         if not self.detected and self._idle:
             # Fast path, behaviour-preserving: nothing detected (a_ec = 0) and the filter at rest at 0, so
@@ -242,6 +243,13 @@ class EarlyContact:
             self._idle = False
         self._transition(t, float(b_planned), float(rho_planned), float(F_z_total))
         return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec.copy())
+
+    def _sense_air(self, in_window: bool, pads_closed: Sequence[bool], F_z: float) -> None:
+        """Latch `airborne` at the first tick of the window's planned part with no pad closed and F_z < F_air:
+        "once the swing foot is in the air"."""
+        if in_window and not self.airborne and F_z < self._p["early_contact.F_air"] and \
+                not any(bool(c) for c in pads_closed):
+            self.airborne = True
 
     def _detect(self, t: float, in_window: bool, pads_closed: Sequence[bool], F_z: float) -> None:
         if self.detected or not in_window:

@@ -178,6 +178,19 @@ def test_switch_off_equals_reference():
     assert not ec.detected
 
 
+def test_the_window_is_reported_with_the_method_off():
+    """The reference has no early-contact method, but its window (`window_open`, telemetry `ec_window`) is a
+    property of the plan and the sensors: reported alike, so ref and new line up in a recording."""
+    on, off = lifted(), lifted({"early_contact.enabled": 0})
+    seq = [(True, (True,) * 4, 300.0), (True, (False,) * 4, 0.0), (False, (False,) * 4, 0.0),  # loaded, lifted, DS
+           (True, (True,) * 4, 300.0), (True, (True,) * 4, 300.0), (True, (False,) * 4, 10.0)]  # next swing
+    for k, (win, pads, fz) in enumerate(seq):
+        for ec in (on, off):
+            ec.step(k * DT, win, not win, pads, fz, np.zeros(3), 0.0, 0.0, F_TOTAL)
+        assert on.window_open == off.window_open, k
+    assert off.window_open and not off.detected
+
+
 def test_switching_off_mid_contact_resets_once_and_on_again_detects():
     """Off in the middle of an early contact: the next tick is the reference (detection and feed-forward gone),
     and stays so while off (the reset is done once, not every tick); on again, a new window detects again."""
