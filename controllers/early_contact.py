@@ -327,6 +327,7 @@ class EarlyContact:
 
     def signals(self) -> dict[str, float | bool | np.ndarray]:
         """The named signals of the last tick, for telemetry."""
-        return {"a_ec": self.a_ec, "detected": self.detected, "t_ec": self.t_ec, "t_ds": self.t_ds,
+        return {"a_ec": self.a_ec, "detected": self.detected, "airborne": self.airborne,
+                "window_open": self.window_open, "t_ec": self.t_ec, "t_ds": self.t_ds,
                 "b_f": self.b_f, "rho_f": self.rho_f, "rho_ec": self.rho_ec,
                 "dw_ec_raw": self.dw_ec_raw.copy(), "dw_ec": self.dw_ec.copy()}
