@@ -192,9 +192,9 @@ class EarlyContact:
 
         Args:
             t: time in [s].
-            in_window: the plan's part of the early-contact window: the foot is in its planned swing and the
-                planned double support has not begun. Its rising edge (swing start) resets the detection. The
-                window itself opens once the foot is also in the air (`airborne`).
+            in_window: the plan's part of the early-contact window: the foot is in its planned swing (the
+                controller passes: past 10 % of it) and the planned double support has not begun. Its rising edge
+                resets the detection. The window itself opens once the foot is also in the air (`airborne`).
             ds_started: the planned double-support phase that ends this swing has begun (level signal;
                 only its first True after t_ec matters).
             pads_closed: the pad contact switches of this foot (any closed = pad contact).
