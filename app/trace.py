@@ -223,9 +223,19 @@ def _foot_cols(f: int, tag: str) -> list[Column]:
         Column(f"dwx{tag}", "{:6.3f}", lambda s, g: g["dw"][f][0]),
         Column(f"dwy{tag}", "{:6.3f}", lambda s, g: g["dw"][f][1]),
         Column(f"b{tag}", "{:4.2f}", lambda s, g: g["b"][f]),
+        Column(f"ec{tag}", "{:>3s}", lambda s, g: _ec_cell(g, f)),
         Column(f"gap{tag}", "{:6.1f}", lambda o, g: 1000.0 * o.gap_now[f]),
         Column(f"tilt{tag}", "{:>11s}", lambda o, g: _tilt_cell(o.tilt_now[f])),
     ]
+
+
+def _ec_cell(g, f: int) -> str:
+    """A foot's early-contact state: 'E' detected this swing, 'w' its window open (planned and the foot sensed in
+    the air since lift-off), '.' neither; '' for signals without the window."""
+    win = g.get("ec_window")
+    if win is None:
+        return ""
+    return "E" if g["ec_detected"][f] else ("w" if win[f] else ".")
 
 
 def _tilt_cell(tilt: tuple[float, float]) -> str:
@@ -252,7 +262,9 @@ COLUMNS: list[Column] = [
 ]
 """Units: forces [N], torques [N m] about each TCP (torso axes), dw: [sin γx, sin γy] and z [m], incl [deg],
 zc: CoM height over the loaded feet [m], ddzc: Δz̈_c of (23) [m/s^2], vca: the integral of (26) [m/s] (every foot in
-contact moves at −a_f · vca relative to the CoM, + up). From the simulator's ground truth: vx, the
+contact moves at −a_f · vca relative to the CoM, + up); ecL, ecR: the early-contact state, E detected this swing, w
+its window open (planned, and the foot sensed in the air since its lift-off), . neither. From the simulator's
+ground truth: vx, the
 CoM's forward speed [m/s]; cpx, cpy: the capture point ahead of / left of the stance foot's TCP [m] (the stance
 foot: the planned contact foot, in double support the leading one); cpxp: the plan's cpx; Lpit: the robot's
 angular momentum about its CoM, pitch (+ forward) in the stance foot's heading frame [N m s]; gapL, gapR: each

@@ -4,11 +4,11 @@ One `EarlyContact` per foot f in {l, r}, stepped once per control tick (dt = 0.0
 
 1. Detection: inside the early-contact window, an early contact is detected once any pad switch of the foot
    is closed AND the measured vertical force F_z > F_ec,th. The window "starts once the swing foot is in the
-   air and ends with the planned beginning of the double-support phase". The controller passes its planned
-   part (`in_window`: past 10 % of the planned swing, the foot planned 1 cm up, DS not begun); the window opens
-   at the first tick of that at which the foot is also sensed in the air, no pad switch closed and F_z < F_air
-   (`airborne`, latched until the next planned swing). The activation factor a_ec is set to 1 and faded out
-   linearly over Δt_a once the planned double support begins.
+   air and ends with the planned beginning of the double-support phase": it is open while its planned part
+   holds (`in_window`: past 10 % of the planned swing, the foot planned 1 cm up, DS not begun) and the foot has
+   been sensed in the air at some tick since its planned lift-off (`in_swing`): no pad switch closed and
+   F_z < F_air (`airborne`, latched until the next planned swing). The activation factor a_ec is set to 1 and
+   faded out linearly over Δt_a once the planned double support begins.
 2. Feed-forward (12): Δẇ_ec = lpf(T, -a_ec S_i ẇ_id), in the selected directions [γ̇x, γ̇y, ż].
 3. Contact transition: right after t_ec, b_f and the relative load ρ_f (towards ρ_ec = F_z,ec / F_z,total)
    are faded in linearly over Δt_b.
@@ -17,18 +17,20 @@ Notes on the PDF text (checked against the stated purpose):
 - The window's start (2026-12-15). It had opened by the plan's clock alone, 10 % into the planned swing (64 ms
   at T_step = 0.8 s): a foot still on the ground then (a late lift-off; a trailing foot is held in force control
   while loaded, `hybrid.release_load`) with a closed pad and F_z > F_ec,th was an early contact the tick the
-  window opened. Now it must have been sensed in the air as well. Sensed alone (tried, not kept) the window
-  opened during lift-off: a foot's switches stay open under up to four times their ~30 N each (step_off 2
-  cm/new: a trailing foot at 36-74 N with every switch open, then pressed to 101 N, an early contact 7 ms into
-  its swing, and the run fell), and F_z dips under 30 N as a tilted foot rolls off a tile edge (uneven seed 7/new:
-  24 N at 7.405 s, 101 N at 7.430 s with the toe still on the tile; a_ec = 1 then holds the planned swing
-  velocity off for the rest of the swing, and the run fell 3 s sooner). In `footlab reproduce` (51 runs) the
-  combined rule changes one run against the clock alone: uneven seed 5/new, which falls either way (9.388 s ->
-  11.031 s). By the clock it had taken the right foot for an early contact at 9.065 s, the tick its window
-  opened, the foot not yet lifted off a sole edge (tilted 18.7° against the ground, F_z 148 N at 9.059 s and
-  103 N at 9.069 s, unloading); it had also met a tile at 7.527 s, 127 ms into the swing, which the combined
-  rule misses: a pad scuffing up a tile's side stayed closed from 7.459 s (F_z -144 to -362 N, friction pulling
-  the foot down), so the foot was never sensed in the air before it.
+  window opened (uneven seed 5/new at 9.065 s, the right foot not yet lifted off a sole edge: tilted 18.7°
+  against the ground, F_z 148 N at 9.059 s and 103 N at 9.069 s, unloading). Now the foot must also have been
+  sensed in the air since its planned lift-off. Tried, not kept:
+  - the sensors alone (no clock): lift-off transients opened the window. A foot's switches stay open under up to
+    four times their ~30 N each (step_off 2 cm/new: a trailing foot at 36-74 N with every switch open, then
+    pressed to 101 N, an early contact 7 ms into its swing, and the run fell), and F_z dips under 30 N as a
+    tilted foot rolls off a tile edge (uneven seed 7/new: 24 N at 7.405 s, 101 N at 7.430 s with the toe still on
+    the tile; a_ec = 1 then holds the planned swing velocity off for the rest of the swing: it fell 3 s sooner).
+  - sensing only from the 10 % mark on: a foot in the air at 7.439-7.449 s (uneven seed 5/new) whose pad then
+    scuffed up a tile's side (closed from 7.459 s, F_z -144 to -362 N, friction pulling it down) was never
+    sensed in the air, and its tile contact at 7.527 s, which the clock had detected, was missed.
+  `footlab reproduce` (51 runs): every row as with the clock alone; one run moves, uneven seed 5/new, which falls
+  either way (9.388 -> 9.476 s), its false early contact at 9.065 s gone (`footlab trace` now names that contact
+  as one outside the window).
 - (12) reads "S_i^I lpf(...)"; the selection matrix is binary and maps back to the task space, so it is
   the transpose S_i^T. This module works in the selected coordinates, i.e. returns lpf(T, -a_ec S_i ẇ_id).
 - "99 % build-up in 5T" does not hold for the paper's own filter F(s) = 1/(T^2 s^2 + 2 T s + 1): its step
@@ -114,7 +116,7 @@ class EarlyContact:
         a_ec: activation factor a_ec in [0, 1].
         detected: an early contact was detected in the current swing.
         airborne: at some tick of the current planned swing no pad switch of the foot was closed and F_z was
-            below F_air: the window is open (with `in_window`) from that tick on.
+            below F_air: the window is open from then on while its planned part (`in_window`) holds.
         t_ec: time of the early-contact event in [s] (nan if none this swing).
         t_ds: time the planned double support was first seen after t_ec in [s] (nan if not yet).
         b_f: blending factor output, [1].
@@ -145,7 +147,8 @@ class EarlyContact:
         self._enabled = self._p["early_contact.enabled"] >= 0.5  # derived once per parameter update
         self._off_at_rest = False  # switched off, and the filter and the detection already reset for it
         self._lpf = LowPass2(self._p["early_contact.T_ff"], self.dt, shape=(3,))
-        self._prev_window = False
+        self._prev_swing = False  # the planned swing (`in_swing` of step) at the last tick
+        self._in_window = False  # the window's planned part (`in_window` of step) at the last tick
         self._idle = True
         self._new_swing()
         self.b_f = 0.0
@@ -187,14 +190,15 @@ class EarlyContact:
         self.dw_ec = np.asarray(self._lpf.y, dtype=float).copy()
 
     def step(self, t: float, in_window: bool, ds_started: bool, pads_closed: Sequence[bool], F_z: float,
-             w_dot_id_sel: np.ndarray, b_planned: float, rho_planned: float, F_z_total: float) -> EarlyContactOutput:
+             w_dot_id_sel: np.ndarray, b_planned: float, rho_planned: float, F_z_total: float,
+             in_swing: bool | None = None) -> EarlyContactOutput:
         """Advance one tick.
 
         Args:
             t: time in [s].
             in_window: the plan's part of the early-contact window: the foot is in its planned swing (the
-                controller passes: past 10 % of it) and the planned double support has not begun. Its rising edge
-                resets the detection. The window itself opens once the foot is also in the air (`airborne`).
+                controller passes: past 10 % of it) and the planned double support has not begun. The window
+                itself is open while this holds and the foot has been sensed in the air (`airborne`).
             ds_started: the planned double-support phase that ends this swing has begun (level signal;
                 only its first True after t_ec matters).
             pads_closed: the pad contact switches of this foot (any closed = pad contact).
@@ -203,12 +207,16 @@ class EarlyContact:
             b_planned: planned blending factor b_f, [1].
             rho_planned: planned relative load ρ_f of this foot, [1].
             F_z_total: total desired normal force of both feet in [N] (> 0).
+            in_swing: the foot is in its planned swing (from its planned lift-off to the planned double
+                support; default: `in_window`). Its rising edge resets the detection; from it on, a tick with no
+                pad closed and F_z < F_air sets `airborne`.
 
         Returns:
             b_f, rho_f and Δẇ_ec (see `EarlyContactOutput`).
         """
-        rising = in_window and not self._prev_window
-        self._prev_window = bool(in_window)
+        swing = bool(in_window) if in_swing is None else bool(in_swing)
+        rising = swing and not self._prev_swing
+        self._prev_swing, self._in_window = swing, bool(in_window)
         w_id = w_dot_id_sel if isinstance(w_dot_id_sel, np.ndarray) and w_dot_id_sel.shape == (3,) and \
             w_dot_id_sel.dtype == float else np.asarray(w_dot_id_sel, dtype=float).reshape(3)
         if not self._enabled:  # reference behaviour
@@ -218,13 +226,13 @@ class EarlyContact:
                 self._off_at_rest = True
             if rising:
                 self.airborne = False
-            self._sense_air(in_window, pads_closed, F_z)  # the window is reported with the method off too
+            self._sense_air(swing, pads_closed, F_z)  # the window is reported with the method off too
             self.b_f, self.rho_f = float(b_planned), float(rho_planned)
             return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec.copy())
         self._off_at_rest = False
         if rising:
             self._new_swing()
-        self._sense_air(in_window, pads_closed, F_z)
+        self._sense_air(swing, pads_closed, F_z)
         self._detect(t, in_window and self.airborne, pads_closed, F_z)
         if not self.detected and self._idle:
             # Fast path, behaviour-preserving: nothing detected (a_ec = 0) and the filter at rest at 0, so
@@ -244,10 +252,10 @@ class EarlyContact:
         self._transition(t, float(b_planned), float(rho_planned), float(F_z_total))
         return EarlyContactOutput(self.b_f, self.rho_f, self.dw_ec.copy())
 
-    def _sense_air(self, in_window: bool, pads_closed: Sequence[bool], F_z: float) -> None:
-        """Latch `airborne` at the first tick of the window's planned part with no pad closed and F_z < F_air:
-        "once the swing foot is in the air"."""
-        if in_window and not self.airborne and F_z < self._p["early_contact.F_air"] and \
+    def _sense_air(self, swing: bool, pads_closed: Sequence[bool], F_z: float) -> None:
+        """Latch `airborne` at the first tick of the planned swing with no pad closed and F_z < F_air: "once the
+        swing foot is in the air"."""
+        if swing and not self.airborne and F_z < self._p["early_contact.F_air"] and \
                 not any(bool(c) for c in pads_closed):
             self.airborne = True
 
@@ -298,7 +306,7 @@ class EarlyContact:
     def window_open(self) -> bool:
         """The early-contact window is open this tick: its planned part (`in_window` of the last `step`) and the
         foot sensed in the air since (`airborne`)."""
-        return self._prev_window and self.airborne
+        return self._in_window and self.airborne
 
     @property
     def rho_floor(self) -> float:

@@ -356,10 +356,10 @@ class LolaController:
                 ec.new_swing()  # planned lift-off: the last step's early contact is over
             self._contact_prev[f] = contact_plan[f]
             w_dot_id[2] = row[self._ROW_WDOT + f]  # ż_f,id − ż_c,id
-            # Its window: planned in the air (past 10 % of the swing, DS not begun) and sensed in the air since
-            # (pads open, F_z < F_air), which ec decides (module notes of controllers.early_contact).
+            # Its window: planned in the air (past 10 % of the swing, DS not begun) and sensed in the air at some
+            # tick since the planned lift-off (pads open, F_z < F_air), which ec decides (controllers.early_contact).
             out = ec.step(s.t, swing == f and in_window, contact_plan[f], pads[f], lam_rows[f][2], w_dot_id,
-                          b[f], rho[f], Fz)
+                          b[f], rho[f], Fz, in_swing=swing == f)
             if ec.detected:  # the module hands back to the plan once the plan catches up
                 b[f] = out.b_f
                 rho[f], rho[1 - f] = out.rho_f, 1.0 - out.rho_f

@@ -86,6 +86,23 @@ def test_the_window_opens_once_the_swing_foot_is_in_the_air():
     assert ec.airborne and not ec.detected  # ... and a closed pad alone is still no early contact
 
 
+def test_in_the_air_before_the_windows_planned_part_counts():
+    """The controller passes the planned swing (`in_swing`, from the planned lift-off) and the window's planned part
+    (`in_window`, past 10 % of it) apart: a foot sensed in the air early in its swing has its window open from the
+    planned part on, and a loaded pad before that is no early contact."""
+    ec = EarlyContact()
+    step = lambda k, win, pads, fz: ec.step(k * DT, win, False, pads, fz, W_ID, 0.0, 0.0, F_TOTAL, in_swing=True)
+    step(0, False, (True,) * 4, 300.0)  # planned lift-off, still loaded
+    step(1, False, (False,) * 4, 5.0)  # in the air
+    assert ec.airborne and not ec.window_open
+    step(2, False, (True, False, False, False), 150.0)  # a pad at 150 N before the planned part: ignored
+    assert not ec.detected
+    step(3, True, (False,) * 4, 0.0)  # the planned part begins: open, the rising edge of in_swing long past
+    assert ec.window_open and not ec.detected
+    step(4, True, (True, False, False, False), 150.0)
+    assert ec.detected and ec.t_ec == pytest.approx(4 * DT)
+
+
 def test_t_ec_recorded_and_one_contact_per_swing():
     ec = EarlyContact()
     run(ec, 10, pads=(False,) * 4, F_z=0.0)

@@ -467,23 +467,26 @@ def test_early_contact_on_the_board_is_an_obstacle():
 
 
 def test_a_swing_contact_outside_the_early_contact_window_is_named():
-    """uneven seed 5 (new): the right foot's pad scuffs up a tile's side from just after its lift-off (F_z
-    negative, friction pulling the foot down), so the foot is never sensed in the air and its window stays shut;
-    at 7.527 s it meets the tile's top with 100+ N, which the trace names as a contact the method did not see.
-    The early_contact run above it (every early contact seen) has no such line; the episode's fields are checked
-    against the controller's own signals tick by tick."""
-    s = LolaSession("uneven", "new", {"plate.seed": 5}, duration=7.6)
+    """uneven seed 5 (new): the right foot, planned to lift off at 9.000 s, still stands on a sole edge when the
+    window's planned part opens (9.064 s), unloading but never under F_air with its pads open, so its window stays
+    shut: at 9.065 s it carries 109 N with a pad closed, which the trace names as a contact the method did not see
+    (the plan's clock alone had taken it for an early contact). The early_contact run (every early contact seen) has
+    no such line; the episode's fields are checked against the controller's own signals tick by tick."""
+    s = LolaSession("uneven", "new", {"plate.seed": 5}, duration=9.2)
     ticks = []
-    s.observers.append(lambda ss: ticks.append((ss.controller.signals["t"], ss.controller.signals["swing"],
+    s.observers.append(lambda ss: ticks.append((ss.controller.signals["t"],
+                                                ss.controller.signals["swing"] if
+                                                ss.controller.pattern.swing_s[ss.controller.signals["k"]] > 0.1
+                                                else -1,  # the window's planned part
                                                 bool(ss.controller.signals["ec_window"][1]),
                                                 bool(ss.controller.signals["ec_detected"][1]),
                                                 float(ss.controller.signals["lambda"][1, 2]),
                                                 bool(np.any(ss.controller.signals["pads_raw"][1])))))
     tr = trace.trace(s, every_ms=100.0)
-    (ep,) = [e for e in tr.unseen if e["foot"] == "right" and 7.4 < e["t_start"] < 7.6]
+    (ep,) = [e for e in tr.unseen if e["foot"] == "right" and 9.0 < e["t_start"] < 9.2]
     hit = [t for t, sw, win, det, fz, pad in ticks if sw == 1 and not win and not det and fz > 100.0 and pad
-           and t > 7.46]
-    assert hit and ep["t_start"] == pytest.approx(hit[0]) and ep["t_liftoff"] == pytest.approx(7.4, abs=1e-6)
+           and 9.0 < t < 9.2]
+    assert hit and ep["t_start"] == pytest.approx(hit[0]) and ep["t_liftoff"] == pytest.approx(9.0, abs=1e-6)
     assert ep["max_fz"] > 100.0
     line = next(ln for ln in tr.diagnosis() if ln.startswith("right foot loaded in its swing outside"))
     assert f"t={ep['t_start']:.3f} s" in line and "not sensed in the air" in line
