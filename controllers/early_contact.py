@@ -70,9 +70,10 @@ PARAMS: list[Param] = [
     Param("early_contact.dt_b", 0.05, 0.02, 0.1, "s", "Δt_b", "Fig. 5", SECTION,
           "Linear fade-in time of b_f and of the modified load after t_ec"),
     Param("early_contact.F_air", 30.0, 5.0, 100.0, "N", "", "Early-contact detection", SECTION,
-          "The swing foot counts as in the air (the window opens) once no pad switch is closed and its F_z is "
-          "below this; our choice: the paper's switch activation force (≈ 30 N, section Contact geometry "
-          "estimation), as switches alone stay open under a foot still carrying up to four times that"),
+          "The swing foot counts as in the air (its window open from 10 % of the swing on) once, at some tick "
+          "since its planned lift-off, no pad switch is closed and its F_z is below this; our choice: the paper's "
+          "switch activation force (≈ 30 N, section Contact geometry estimation), as switches alone stay open "
+          "under a foot still carrying up to four times that"),
     Param("early_contact.F_z_ec", 30.0, 15.0, 60.0, "N", "F_z,ec", "Fig. 5", SECTION,
           "Low normal force kept on the early-contact foot (instead of a zero-force reference)"),
 ]

@@ -451,7 +451,7 @@ class LolaController:
     def _gate_release(self, p, to_liftoff: list, t: float, b: np.ndarray | list[float], swing: int, in_window: bool,
                       lam_rows) -> None:
         """hybrid.release_load: a foot in its blend-out phase (the last t_blend of planned contact, or its swing
-        before 10 % of it: the early-contact window) keeps b_f = 1 while its measured F_z exceeds the threshold, then
+        before 10 % of it, the window's planned part) keeps b_f = 1 while its measured F_z exceeds the threshold, then
         ramps out over t_blend from the last loaded tick: b_f = max(planned, 1 − (t − t_loaded) / t_blend).
 
         Why: in a late contact the trailing foot still carries the robot at its planned lift-off. With b_f
