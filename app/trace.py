@@ -474,7 +474,6 @@ class FallDiagnosis:
         self.unseen: list[dict] = []
         self._unseen_open: list[dict | None] = [None, None]
         self._window_plan = (self.pattern.swing_s > 0.1).tolist()  # the window's planned part, per plan sample
-        self._liftoff_t = [math.nan, math.nan]  # each foot's latest planned lift-off [s]
         self._open: dict[tuple[int, str], dict] = {}  # (foot, "tilt" | "height") -> its open episode
         self.cause_window_s = CAUSE_WINDOW_STEPS * float(session.params["pattern.T_step"])
         # The contact estimator's CoP rule (iii) against the pads' touch sensors (ground truth, cheap: only the
@@ -684,11 +683,6 @@ class FallDiagnosis:
         """Episodes for `unseen`: one tick of a swing foot past the first 10 % of its planned swing with its window
         shut, no early contact detected, F_z > early_contact.F_th and a pad closed opens one; the first tick
         without closes it. Only while the early-contact method is on (window None: a recording without it)."""
-        for f in range(2):
-            if self._contact[k][f]:
-                self._liftoff_t[f] = math.nan
-            elif math.isnan(self._liftoff_t[f]):
-                self._liftoff_t[f] = t
         if window is None or not p["early_contact.enabled"]:
             return
         th = float(p["early_contact.F_th"])
@@ -704,7 +698,8 @@ class FallDiagnosis:
                     self._unseen_open[f] = None
             elif hit:
                 ep = {"foot": "left" if f == 0 else "right", "t_start": t, "duration_s": 0.0,
-                      "max_fz": float(lam_rows[f][2]), "t_liftoff": self._liftoff_t[f]}
+                      "max_fz": float(lam_rows[f][2]),
+                      "t_liftoff": t - float(self.pattern.since_liftoff[k, f])}  # its planned lift-off
                 self._unseen_open[f] = ep
                 self.unseen.append(ep)
 

@@ -14,6 +14,8 @@ the caller through `extra`. The partial-foothold method replaces V by V_full + g
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from controllers.params import Param
@@ -46,6 +48,14 @@ def at_limit(value: float, limit: float) -> bool:
     """A force-control modification held at its kinematic limit (`hybrid.max_tilt`, `hybrid.max_dz`): the clip in
     `HybridControl.step` sets it to ±limit exactly (1e-12 for the float compare)."""
     return abs(value) >= limit - 1e-12
+
+
+def held_heights(dw: np.ndarray, lim_z: float) -> tuple[float, float]:
+    """Per foot (left, right), the sign of the `hybrid.max_dz` limit its height modification Δz = dw[f, 2] sits at
+    (`at_limit`: +1 or -1), 0.0 where it is free: what the CoM-acceleration integrator must not wind up against."""
+    zl, zr = float(dw[0, 2]), float(dw[1, 2])
+    return (math.copysign(1.0, zl) if at_limit(zl, lim_z) else 0.0,
+            math.copysign(1.0, zr) if at_limit(zr, lim_z) else 0.0)
 
 
 class HybridControl:

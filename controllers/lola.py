@@ -20,7 +20,7 @@ from controllers.com_acceleration import ComAcceleration
 from controllers.contact_model import PadLayout, v_full
 from controllers.early_contact import EarlyContact
 from controllers.partial_footholds import PartialFootholdPipeline, control_matrix
-from controllers.hybrid_control import HybridControl, at_limit
+from controllers.hybrid_control import HybridControl, held_heights
 from controllers.lola_kinematics import LolaKinematics
 from controllers.lowpass import ScalarLowPass2
 from controllers.params import Param, ParamSet
@@ -415,9 +415,8 @@ class LolaController:
         # Contact forces through CoM acceleration (23)-(26), added to ẇ_f,λ of (8).
         # z_c of (25): the measured height over the loaded feet, or the method's own offset Δz_c (27)
         zh = self.com_accel.own_height_error() if p["com_accel.own_offset"] else (z_err, zd_err)
-        dz_l, dz_r, lim_z = float(self.hybrid.dw[0, 2]), float(self.hybrid.dw[1, 2]), p["hybrid.max_dz"]
-        held = (math.copysign(1.0, dz_l) if at_limit(dz_l, lim_z) else 0.0,
-                math.copysign(1.0, dz_r) if at_limit(dz_r, lim_z) else 0.0)  # Δz at max_dz: (26)'s anti-windup
+        # (26)'s anti-windup: the feet whose Δz sits at hybrid.max_dz (last tick's), only while the method is on
+        held = held_heights(self.hybrid.dw, p["hybrid.max_dz"]) if self.com_accel.enabled else (0.0, 0.0)
         ca = self.com_accel.step(Fz0 - lam_rows[0][2], Fz1 - lam_rows[1][2], any(pads[0]), any(pads[1]), *zh,
                                  held=held)
         extra_lambda = self._extra_lambda

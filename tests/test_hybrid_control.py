@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from controllers.contact_model import PadLayout, v_full
-from controllers.hybrid_control import PARAMS, HybridControl, at_limit
+from controllers.hybrid_control import PARAMS, HybridControl, at_limit, held_heights
 
 DT = 0.001
 P = {q.name: q.default for q in PARAMS}
@@ -77,3 +77,14 @@ def test_a_coordinate_at_its_limit_is_held_and_does_not_move_on():
     dw = h.step(P, zero, zero, b, V, zero, extra_lambda=-push)  # pulled back inward: free to leave
     np.testing.assert_allclose(h.dw_dot, -push)
     assert dw[0, 0] == pytest.approx(lim_t - DT) and dw[1, 2] == pytest.approx(-lim_z + DT)
+
+
+def test_held_heights_are_the_signs_of_the_height_limits_at_limit_says():
+    lim = 0.1
+    dw = np.array([[0.2, -0.1, lim], [0.0, 0.0, -lim]])
+    assert held_heights(dw, lim) == (1.0, -1.0)
+    dw[0, 2], dw[1, 2] = lim - 1e-6, -(lim - 1e-13)  # just inside; within at_limit's 1e-12 of the limit
+    assert held_heights(dw, lim) == (0.0, -1.0)
+    dw[:, :2] = 0.25  # a tilt at its limit is not a held height
+    dw[1, 2] = 0.0
+    assert held_heights(dw, lim) == (0.0, 0.0)
